@@ -1,0 +1,109 @@
+"""The Lola robot description: where the MJCF lives and the names the code relies on.
+
+Everything here is read from `sim/assets/lola.xml` or names that file's elements; numbers
+that describe the robot (masses, lengths, gains) live only in the MJCF.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+LOLA_XML = Path(__file__).resolve().parent / "assets" / "lola.xml"
+
+#: The 24 actuated joints in the robot's own order (qpos[7:], qvel[6:], ctrl).
+JOINT_NAMES: tuple[str, ...] = (
+    "pelvis_rotation",
+    "pelvis_adduction",
+    *(
+        f"{side}_{j}"
+        for side in ("right", "left")
+        for j in (
+            "hip_rotation",
+            "hip_adduction",
+            "hip_flexion",
+            "knee",
+            "ankle_adduction",
+            "ankle_flexion",
+            "toe",
+        )
+    ),
+    *(
+        f"{side}_{j}"
+        for side in ("right", "left")
+        for j in ("shoulder_flexion", "shoulder_adduction", "elbow")
+    ),
+    "head_pan",
+    "head_tilt",
+)
+N_JOINTS = len(JOINT_NAMES)
+ROOT_BODY = "torso"
+ROOT_JOINT = "root"
+SIDES = ("left", "right")
+SOLE_SITES = {"left": "left_sole", "right": "right_sole"}
+FOOT_BODIES = {"left": "left_foot", "right": "right_foot"}
+TOE_BODIES = {"left": "left_toe", "right": "right_toe"}
+#: Collision geoms that may touch the floor (soles of foot and toe segments).
+FLOOR_CONTACT_GEOMS = frozenset({"left_foot", "right_foot", "left_toe", "right_toe"})
+#: Bodies that carry the upper body's mass (for `model_error.upper_body_mass_scale`).
+UPPER_BODY_BODIES = ("torso",)
+IMU_SITE = "imu"
+HEAD_CAMERA = "head_camera"
+TRACKING_CAMERA = "track"
+HOME_KEY = "home"
+
+
+def load_model() -> mujoco.MjModel:
+    """The robot alone (no floor), as MuJoCo compiles `lola.xml`."""
+    return mujoco.MjModel.from_xml_path(str(LOLA_XML))
+
+
+def home_qpos(model: mujoco.MjModel | None = None) -> np.ndarray:
+    """qpos of the `home` keyframe of the robot alone: (nq,) with the root at the origin's xy."""
+    model = model if model is not None else load_model()
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, HOME_KEY)
+    return model.key_qpos[key].copy()
+
+
+def home_sole_midpoint(model: mujoco.MjModel | None = None) -> np.ndarray:
+    """Point midway between the two sole sites in `home` (robot alone), world frame (3,) [m]."""
+    model = model if model is not None else load_model()
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model)
+    mujoco.mj_kinematics(model, data)
+    return 0.5 * (data.site(SOLE_SITES["left"]).xpos + data.site(SOLE_SITES["right"]).xpos)
+
+
+#: Servo design per joint group (see sim/assets/README.md): closed-loop natural frequency
+#: f [Hz] and damping ratio of the joint servo about the reflected motor inertia (armature).
+#: The MJCF's kp = J_r (2 pi f)^2 and kv = 2 zeta J_r (2 pi f); tests check the compiled model.
+SERVO_BANDWIDTH_HZ = {
+    "pelvis": 12.0,
+    "hip_rotation": 12.0,
+    "hip_adduction": 12.0,
+    "hip_flexion": 12.0,
+    "knee": 12.0,
+    "ankle": 12.0,
+    "toe": 12.0,
+    "arm": 10.0,
+    "head": 10.0,
+}
+SERVO_DAMPING_RATIO = 1.0
+#: First-order motor dynamics: time constant of the current/velocity loop [s] (MJCF timeconst).
+MOTOR_TIME_CONSTANT_S = 0.004
+
+
+def joint_group(joint_name: str) -> str:
+    """The servo design group of a joint (a key of SERVO_BANDWIDTH_HZ)."""
+    for group in ("hip_rotation", "hip_adduction", "hip_flexion", "knee", "toe"):
+        if joint_name.endswith(group):
+            return group
+    if "ankle" in joint_name:
+        return "ankle"
+    if joint_name.startswith("pelvis"):
+        return "pelvis"
+    if joint_name.startswith("head"):
+        return "head"
+    return "arm"
