@@ -1,0 +1,109 @@
+"""The `lola` command line.
+
+Bad input (a malformed scene, an unknown camera, a value out of range) is answered with one
+line on stderr naming the problem and the valid alternatives, and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+class UsageError(Exception):
+    """Bad input from the command line; printed as one line, exit code 2."""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {value}")
+    return value
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from scenes import list_scenes, load_scene
+
+    for path in list_scenes():
+        scene = load_scene(path)
+        print(f"{path.stem:24s} {len(scene.obstacles):2d} obstacles  {scene.description}")
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    import mujoco
+
+    from scenes import load_scene, resolve_scene
+    from sim.render import SceneRenderer, save_png
+    from sim.scene_builder import compile_scene, reset
+
+    scene = load_scene(resolve_scene(args.scene))
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise UsageError(f"--out must name a .png file, got '{out}'")
+    sm = compile_scene(scene)
+    data = mujoco.MjData(sm.model)
+    reset(sm, data)
+    try:
+        renderer = SceneRenderer(sm.model, width=args.width, height=args.height)
+    except ValueError as err:
+        raise UsageError(str(err)) from err
+    try:
+        image = renderer.render(data, camera=args.camera)
+    except ValueError as err:
+        raise UsageError(str(err)) from err
+    finally:
+        renderer.close()
+    save_png(image, out)
+    print(f"wrote {out} ({args.width}x{args.height}, camera '{args.camera}', scene '{scene.name}')")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="lola",
+        description="Lola walks obstacle courses in MuJoCo with predictive kinematic "
+        "evaluation and optimisation of every step (Hildebrandt et al. 2016).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("list", help="one line per scene in scenes/")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("show", help="render a scene offscreen to a PNG")
+    p.add_argument("scene", metavar="SCENE", help="a scene file, or a scene name from scenes/")
+    p.add_argument("--out", required=True, help="the PNG to write")
+    p.add_argument(
+        "--camera",
+        default="free",
+        help="'free' (an overview of the scene, default), 'track' (follows the robot) or "
+        "'head_camera' (the robot's RGB-D camera)",
+    )
+    p.add_argument("--width", type=_positive_int, default=1280, help="image width [px]")
+    p.add_argument("--height", type=_positive_int, default=720, help="image height [px]")
+    p.set_defaults(func=cmd_show)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from scenes import SceneError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (SceneError, UsageError) as err:
+        print(f"lola: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
