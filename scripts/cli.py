@@ -18,6 +18,13 @@ class UsageError(Exception):
     """Bad input from the command line; printed as one line, exit code 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (the usage is in --help)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -67,7 +74,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="lola",
         description="Lola walks obstacle courses in MuJoCo with predictive kinematic "
         "evaluation and optimisation of every step (Hildebrandt et al. 2016).",

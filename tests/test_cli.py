@@ -1,0 +1,72 @@
+"""The `lola` command as a user runs it: a subprocess, exit codes, one-line errors."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from scenes import list_scenes
+
+
+def lola(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "scripts.cli", *args], capture_output=True, text=True, cwd=cwd,
+        timeout=300,
+    )
+
+
+def test_help_lists_commands():
+    r = lola("--help")
+    assert r.returncode == 0
+    for command in ("list", "show"):
+        assert command in r.stdout
+
+
+def test_list_prints_one_line_per_scene():
+    r = lola("list")
+    assert r.returncode == 0
+    lines = r.stdout.strip().splitlines()
+    assert len(lines) == len(list_scenes())
+    assert any(line.startswith("paper_experiment") for line in lines)
+
+
+def test_show_renders_robot_and_obstacles(tmp_path):
+    out = tmp_path / "x.png"
+    r = lola("show", "scenes/paper_experiment.toml", "--out", str(out), "--width", "320",
+             "--height", "240")
+    assert r.returncode == 0, r.stderr
+    img = np.asarray(Image.open(out))
+    assert img.shape == (240, 320, 3)
+    # obstacles are orange, the robot light grey: both must be visible
+    orange = (img[..., 0] > 180) & (img[..., 1] > 80) & (img[..., 1] < 170) & (img[..., 2] < 90)
+    grey = (img[..., 0] > 170) & (np.abs(img[..., 0].astype(int) - img[..., 2]) < 25)
+    assert orange.sum() > 100 and grey.sum() > 100
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["show", "no_such_scene", "--out", "x.png"], "available"),
+        (["show", "flat", "--out", "x.png", "--camera", "nope"], "available cameras"),
+        (["show", "flat", "--out", "x.png", "--width", "5000"], "outside"),
+        (["show", "flat", "--out", "x.png", "--width", "-3"], "positive"),
+        (["show", "flat", "--out", "x.jpg"], ".png"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, needle):
+    r = lola(*[a if a != "x.png" else str(tmp_path / "x.png") for a in args])
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_malformed_scene_file_exit_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[start]\npose = [0, 0]\n[goal]\npose = [1, 0, 0]\nvelocity = 0.3\n')
+    r = lola("show", str(bad), "--out", str(tmp_path / "x.png"))
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "start.pose" in r.stderr
