@@ -1,0 +1,135 @@
+"""Explicit footsteps: a scene file's ``[[footsteps]]`` list as a ``FootstepPlanner``.
+
+The list is user input, so it is validated on construction (feet alternate) and on the first
+call to :meth:`ExplicitFootsteps.plan` (the first step uses the current swing foot). The
+planner keeps an index of consumed steps that the caller advances with
+:meth:`ExplicitFootsteps.consume` after each executed step; it is not advanced by matching
+the feet, because a simulated foot never lands exactly where it was sent and a pushed
+robot may not have landed where planned at all. As a guard against a forgotten
+``consume``, :meth:`~ExplicitFootsteps.plan` checks that the swing foot is the foot of the
+next remaining step.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from planner.footstep_plan import Foothold, FootstepPlan, goal_reached
+from scenes import Footstep, Pose2D
+
+
+class ExplicitFootsteps:
+    """Replays a fixed list of footsteps; a ``FootstepPlanner``.
+
+    Args:
+        footsteps: The steps in order, each a :class:`scenes.Footstep` (sole pose x [m],
+            y [m], yaw [rad] in the world frame; optional ``clearance_m`` [m], passed on).
+        floor_z: Height of the floor under every step in [m].
+
+    Raises:
+        ValueError: A step is not a ``Footstep``, two consecutive steps use the same foot,
+            or ``floor_z`` is not finite.
+    """
+
+    def __init__(self, footsteps: Sequence[Footstep], floor_z: float = 0.0) -> None:
+        if not math.isfinite(floor_z):
+            raise ValueError(f"floor_z must be finite, got {floor_z!r}")
+        steps = tuple(footsteps)
+        for i, step in enumerate(steps):
+            if not isinstance(step, Footstep):
+                raise ValueError(
+                    f"footsteps[{i}] must be a scenes.Footstep, got {type(step).__name__} {step!r}"
+                )
+            if i > 0 and step.foot == steps[i - 1].foot:
+                raise ValueError(
+                    f"footsteps[{i}] uses the {step.foot} foot like footsteps[{i - 1}]; "
+                    "explicit footsteps must alternate between left and right"
+                )
+        self._footholds = tuple(
+            Foothold(
+                foot=s.foot,
+                x=s.pose.x,
+                y=s.pose.y,
+                z=float(floor_z),
+                yaw=s.pose.yaw,
+                clearance_m=s.clearance_m,
+            )
+            for s in steps
+        )
+        self._consumed = 0
+        self._planned = False  # plan() has returned a plan since the last consume()
+
+    @property
+    def footholds(self) -> tuple[Foothold, ...]:
+        """All steps as footholds, consumed or not."""
+        return self._footholds
+
+    @property
+    def consumed(self) -> int:
+        """Number of steps already executed (advanced by :meth:`consume`)."""
+        return self._consumed
+
+    @property
+    def remaining(self) -> tuple[Foothold, ...]:
+        """The steps not yet consumed, next one first."""
+        return self._footholds[self._consumed :]
+
+    def consume(self, n: int = 1) -> None:
+        """Mark the next ``n`` steps as executed.
+
+        Raises:
+            ValueError: ``n`` is negative or more than the remaining steps.
+        """
+        left = len(self._footholds) - self._consumed
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0 or n > left:
+            raise ValueError(
+                f"consume(n) needs an integer 0 <= n <= {left} (steps remaining of "
+                f"{len(self._footholds)}), got {n!r}"
+            )
+        self._consumed += n
+        self._planned = False
+
+    def plan(self, stance: Foothold, swing: Foothold, goal: Pose2D, max_steps: int) -> FootstepPlan:
+        """The remaining steps, at most ``max_steps``.
+
+        ``reached_goal`` is whether the midpoint of the final two feet (the last two steps
+        of the list, or the stance / swing foot when fewer remain) is within
+        ``goal_reached``'s tolerance of ``goal``; reason "goal", else "end_of_footsteps",
+        or "horizon" (reached_goal False) when ``max_steps`` cuts the list.
+
+        Raises:
+            ValueError: The next remaining step is not for the swing foot (at the first call:
+                the list starts with the wrong foot; after a plan: a missing
+                :meth:`consume`), or
+                max_steps is negative.
+        """
+        if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
+            raise ValueError(f"max_steps must be an integer >= 0, got {max_steps!r}")
+        remaining = self.remaining
+        if remaining and remaining[0].foot != swing.foot:
+            i = self._consumed
+            if i == 0 and not self._planned:
+                problem = (
+                    f"footsteps[0] is for the {remaining[0].foot} foot, but the first step "
+                    f"must use the swing foot ({swing.foot}); start the list with a "
+                    f"{swing.foot} step"
+                )
+            else:
+                problem = (
+                    f"footsteps[{i}] is for the {remaining[0].foot} foot, but the swing foot "
+                    f"is {swing.foot}; was consume() called once after each executed step? "
+                    f"({i} of {len(self._footholds)} consumed)"
+                )
+            raise ValueError(problem)
+        self._planned = True
+        if len(remaining) > max_steps:
+            return FootstepPlan(remaining[:max_steps], False, "horizon")
+        # The feet after the last step: the last two footholds of the whole sequence of
+        # feet (stance, swing's current place is replaced by the steps).
+        feet = (swing, stance, *remaining)
+        reached = goal_reached(feet[-1], feet[-2], goal)
+        return FootstepPlan(remaining, reached, "goal" if reached else "end_of_footsteps")
+
+
+__all__ = ["ExplicitFootsteps"]

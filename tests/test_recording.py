@@ -1,0 +1,355 @@
+"""The episode recording: every documented entity holds data, and the file is complete."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import mujoco
+import numpy as np
+import pytest
+import trimesh
+from rerun.chunk import RrdReader
+
+from scenes import load_scene, parse_scene, resolve_scene
+from sim.recording import (
+    SIM_TIME,
+    EpisodeRecorder,
+    quat_xyzw_from_mat,
+    read_entities,
+    sole_rectangle,
+)
+from sim.scene_builder import compile_scene, reset
+
+LOG_EVERY_S = 0.02
+CONTROL_DT_S = 0.0015
+N_TICKS = 400  # 0.6 s of sim time
+
+
+@pytest.fixture(scope="module")
+def paper_experiment():
+    return compile_scene(load_scene(resolve_scene("paper_experiment")))
+
+
+def _foothold(foot, x, y, z=0.0, yaw=0.0):
+    return SimpleNamespace(foot=foot, x=x, y=y, z=z, yaw=yaw)
+
+
+def _record_episode(sm, path: Path) -> tuple[Path, float]:
+    """A short synthetic episode through every logging call; returns (file, duration)."""
+    model = sm.model
+    data = mujoco.MjData(model)
+    reset(sm, data)
+    substeps = round(CONTROL_DT_S / model.opt.timestep)
+    left = data.site("lola/left_sole")
+    right = data.site("lola/right_sole")
+    rec = EpisodeRecorder(path, sm, log_every_s=LOG_EVERY_S, recording_id="test")
+    rec.log_static()
+    footholds = [
+        _foothold("left", 0.0, 0.1),
+        _foothold("right", 0.3, -0.1),
+        _foothold("left", 0.6, 0.1),
+    ]
+    rec.log_footsteps(0.0, footholds, step_over=[False, True, False])
+    times = np.linspace(0.0, 0.8, 41)
+    com_plan = np.column_stack([0.3 * times, 0.02 * np.sin(times), np.full_like(times, 0.9)])
+    foot_plan = np.column_stack([0.4 * times, np.full_like(times, 0.1), 0.05 * np.sin(times)])
+    rec.log_plan(0.0, 0, times, com_plan, foot_plan, foot_plan * [1, -1, 1], com_plan[:, :2])
+    t = 0.0
+    for k in range(N_TICKS):
+        for _ in range(substeps):
+            mujoco.mj_step(model, data)
+        t = k * CONTROL_DT_S
+        com = data.subtree_com[1]
+        rec.log_robot(t, data)
+        rec.log_tick(
+            t,
+            com=com,
+            com_ref=com + 0.01,
+            cop=com[:2],
+            cop_ref=(com[0], com[1], 0.0),
+            left_force=300.0,
+            right_force=(1.0, 2.0, 310.0),
+            left_sole=left.xpos,
+            right_sole=right.xpos,
+        )
+    rec.log_collision(0.3, "left_foot", "low_bar", 0.004, (1.3, 0.0, 0.07))
+    rec.log_step(0, 0.0, "left foot to (0.3, 0.1)", {"step_time_s": 0.8, "length_m": 0.3})
+    rec.log_step(1, 0.8, "right foot over low_bar", {"step_time_s": 0.8, "length_m": 0.3})
+    return rec.close(), t
+
+
+DOCUMENTED_ENTITIES = (
+    ["world", "world/floor", "world/footsteps", "world/collisions", "log/collisions", "log/steps"]
+    + [f"world/plan/{w}" for w in ("com", "left_foot", "right_foot", "cop")]
+    + [f"world/forces/{s}" for s in ("left", "right")]
+    + [f"plots/com/{a}_{k}" for a in "xyz" for k in ("ref", "meas")]
+    + [f"plots/cop/{a}_{k}" for a in "xy" for k in ("ref", "meas")]
+    + ["plots/force/left_z", "plots/force/right_z", "plots/step/step_time_s", "plots/step/length_m"]
+)
+
+
+def test_every_documented_entity_holds_data(paper_experiment, tmp_path):
+    sm = paper_experiment
+    path, duration = _record_episode(sm, tmp_path / "run" / "recording.rrd")
+    entities = read_entities(path)
+    for entity in DOCUMENTED_ENTITIES:
+        assert entity in entities, f"{entity} missing; recorded: {sorted(entities)}"
+        assert entities[entity].rows > 0, entity
+    for obstacle in sm.scene.obstacles:
+        assert entities[f"world/obstacles/{obstacle.name}"].static
+    for g in sm.robot_geom_ids:
+        entity = entities[f"world/robot/{sm.geom_name(g)}"]
+        assert entity.static and SIM_TIME in entity.timelines
+    for what in ("com", "left_foot", "right_foot"):
+        blocks = [e for e in entities if e.startswith(f"world/executed/{what}/")]
+        assert blocks, what
+
+    # one sample per log_every_s of sim time (the first at t = 0)
+    expected = int(duration / LOG_EVERY_S) + 1
+    for entity in ("plots/com/x_meas", "plots/cop/y_ref", "plots/force/left_z"):
+        scalar_rows = entities[entity].rows - 1  # minus the static SeriesLines row
+        assert scalar_rows == expected, entity
+    assert entities["world/forces/left"].rows == expected
+    assert entities["world/robot/torso"].rows == expected + 1  # + the static shape
+
+    # timelines: sim_time everywhere temporal, step only on per-step data, no wall clock
+    assert {"sim_time", "step"} <= entities["plots/step/length_m"].timelines
+    assert {"sim_time", "step"} <= entities["world/plan/com"].timelines
+    assert entities["plots/com/x_meas"].timelines == {"sim_time"}
+    assert entities["log/collisions"].timelines == {"sim_time"}
+    assert not any("log_time" in e.timelines for e in entities.values())
+
+
+def test_scalar_values_and_robot_pose_read_back(paper_experiment, tmp_path):
+    sm = paper_experiment
+    model = sm.model
+    data = mujoco.MjData(model)
+    reset(sm, data)
+    # tilt and turn the root so that geom_xmat is far from symmetric
+    data.qpos[3:7] = [np.cos(0.4), np.sin(0.4) * 0.6, 0.0, np.sin(0.4) * 0.8]
+    mujoco.mj_forward(model, data)
+    rec = EpisodeRecorder(tmp_path / "r.rrd", sm, log_every_s=0.01)
+    for k in range(5):
+        rec.log_tick(
+            0.01 * k,
+            com=(k, 0.0, 0.9),
+            com_ref=(0.0, 0.0, 0.0),
+            cop=(0.0, 0.0),
+            cop_ref=(0.0, 0.0),
+            left_force=0.0,
+            right_force=0.0,
+            left_sole=(0.0, 0.1, 0.0),
+            right_sole=(0.0, -0.1, 0.0),
+        )
+    rec.log_robot(0.0, data)
+    path = rec.close()
+    chunks = list(RrdReader(path).store().stream())
+    x_meas = [c for c in chunks if c.entity_path == "/plots/com/x_meas" and not c.is_static]
+    batch = x_meas[0].to_record_batch().to_pydict()
+    values = [v[0] for v in batch["Scalars:scalars"]]
+    assert values == [0.0, 1.0, 2.0, 3.0, 4.0]
+
+    g = int(sm.robot_geom_ids[0])
+    name = sm.geom_name(g)
+    pose = [c for c in chunks if c.entity_path == f"/world/robot/{name}" and not c.is_static]
+    batch = pose[0].to_record_batch().to_pydict()
+    np.testing.assert_allclose(batch["Transform3D:translation"][0][0], data.geom_xpos[g], atol=1e-6)
+    x, y, z, w = batch["Transform3D:quaternion"][0][0]
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.array([w, x, y, z]))
+    np.testing.assert_allclose(mat, data.geom_xmat[g], atol=1e-6)
+
+
+def test_quat_from_mat_matches_mujoco():
+    rng = np.random.default_rng(0)
+    q_wxyz = rng.normal(size=(500, 4))
+    q_wxyz /= np.linalg.norm(q_wxyz, axis=1, keepdims=True)
+    q_wxyz *= np.sign(q_wxyz[:, :1])
+    mats = np.zeros((500, 9))
+    for q, m in zip(q_wxyz, mats, strict=True):
+        mujoco.mju_quat2Mat(m, q)
+    np.testing.assert_allclose(quat_xyzw_from_mat(mats), q_wxyz[:, [1, 2, 3, 0]], atol=1e-12)
+
+
+def test_executed_trail_grows_block_by_block(paper_experiment, tmp_path):
+    rec = EpisodeRecorder(
+        tmp_path / "trail.rrd", paper_experiment, chunk_rows=7, trail_block_rows=10, trail_stride=5
+    )
+    n = 23
+    for k in range(n):
+        rec.log_tick(
+            0.02 * k,
+            com=(0.01 * k, 0.0, 0.9),
+            com_ref=(0, 0, 0.9),
+            cop=(0, 0),
+            cop_ref=(0, 0),
+            left_force=0.0,
+            right_force=0.0,
+            left_sole=(0, 0.1, 0),
+            right_sole=(0, -0.1, 0),
+        )
+    path = rec.close()
+    strips: dict[str, list] = {}
+    for chunk in RrdReader(path).store().stream():
+        if chunk.entity_path.startswith("/world/executed/com/"):
+            batch = chunk.to_record_batch().to_pydict()
+            strips.setdefault(chunk.entity_path, []).extend(
+                zip(batch["sim_time"], batch["LineStrips3D:strips"], strict=True)
+            )
+    assert sorted(strips) == [f"/world/executed/com/{b:04d}" for b in range(3)]
+    # block 0: rows at samples 4 and 9; block 1 (prefix + 10 samples): 14, 19; block 2: 22
+    lengths = {e: [len(s[0]) for _, s in sorted(rows)] for e, rows in strips.items()}
+    assert lengths == {
+        "/world/executed/com/0000": [5, 10],
+        "/world/executed/com/0001": [6, 11],
+        "/world/executed/com/0002": [4],
+    }
+    last = sorted(strips["/world/executed/com/0002"])[-1][1][0]
+    np.testing.assert_allclose([p[0] for p in last], 0.01 * np.arange(19, 23), atol=1e-6)
+
+
+def test_close_makes_a_complete_file(paper_experiment, tmp_path):
+    with EpisodeRecorder(tmp_path / "ctx.rrd", paper_experiment) as rec:
+        rec.log_static()
+    assert read_entities(rec.path)["world/floor"].static  # leaving the block closes it
+
+    rec = EpisodeRecorder(tmp_path / "c.rrd", paper_experiment, recording_id="complete")
+    rec.log_static()
+    for k in range(50):
+        t = 0.001 * k
+        rec.log_tick(
+            t,
+            com=(0, 0, 0.9),
+            com_ref=(0, 0, 0.9),
+            cop=(0, 0),
+            cop_ref=(0, 0),
+            left_force=1.0,
+            right_force=1.0,
+            left_sole=(0, 0.1, 0),
+            right_sole=(0, -0.1, 0),
+        )
+    path = rec.close()
+    assert rec.close() == path  # a second close does nothing
+    with pytest.raises(RuntimeError, match="closed"):
+        rec.log_step(0, 0.0, "late", {})
+    [store] = RrdReader(path).recordings()
+    assert store.recording_id == "complete" and store.application_id == "lola"
+    assert read_entities(path)["plots/com/z_meas"].rows == 1 + 3  # t = 0, 0.02, 0.04
+    # the CLI shipped in the wheel accepts the file
+    rerun_cli = Path(sys.executable).with_name("rerun")
+    cmd = [str(rerun_cli)] if rerun_cli.exists() else [sys.executable, "-m", "rerun"]
+    done = subprocess.run([*cmd, "rrd", "verify", str(path)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+
+
+def _write_tetrahedron(path: Path) -> None:
+    vertices = [[0, 0, 0], [0.2, 0, 0], [0, 0.2, 0], [0, 0, 0.2]]
+    faces = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
+    trimesh.Trimesh(vertices=vertices, faces=faces).export(path)
+
+
+def test_an_obstacle_of_every_shape_is_logged(tmp_path):
+    _write_tetrahedron(tmp_path / "rock.stl")
+    data = {
+        "start": {"pose": [0.0, 0.0, 0.0]},
+        "goal": {"pose": [4.0, 0.0, 0.0], "velocity": 0.3},
+        "obstacles": [
+            {
+                "name": "a_box",
+                "shape": "box",
+                "size": [0.1, 0.5, 0.1],
+                "pos": [1, 0, 0.05],
+                "yaw": 0.4,
+            },
+            {
+                "name": "a_cylinder",
+                "shape": "cylinder",
+                "radius": 0.05,
+                "length": 0.6,
+                "axis": [0, 1, 0],
+                "pos": [1.5, 0, 0.05],
+            },
+            {"name": "a_sphere", "shape": "sphere", "radius": 0.1, "pos": [2, 0.5, 0.1]},
+            {
+                "name": "a_capsule",
+                "shape": "capsule",
+                "radius": 0.04,
+                "length": 0.5,
+                "axis": [1, 1, 0],
+                "pos": [2.5, -0.5, 0.04],
+            },
+            {"name": "a_mesh", "shape": "mesh", "file": "rock.stl", "pos": [3, 0.4, 0]},
+        ],
+    }
+    sm = compile_scene(parse_scene(data, source="shapes.toml", folder=tmp_path))
+    rec = EpisodeRecorder(tmp_path / "shapes.rrd", sm)
+    rec.log_static()
+    path = rec.close()
+    entities = read_entities(path)
+    expected = {
+        "a_box": "Boxes3D:half_sizes",
+        "a_cylinder": "Cylinders3D:lengths",
+        "a_sphere": "Ellipsoids3D:half_sizes",
+        "a_capsule": "Capsules3D:lengths",
+        "a_mesh": "Mesh3D:vertex_positions",
+    }
+    for name, component in expected.items():
+        entity = entities[f"world/obstacles/{name}"]
+        assert entity.static and component in entity.components, (name, entity)
+    assert entities["world/floor"].static
+
+
+def test_sole_rectangle_spans_heel_to_toe():
+    rect = sole_rectangle(1.0, 2.0, 0.0, np.pi / 2)
+    assert rect.shape == (5, 3)
+    np.testing.assert_allclose(rect[0], rect[-1])
+    # turned by 90 deg: along the foot is +y, across is -x
+    np.testing.assert_allclose(rect[:, 1].min(), 2.0 - 0.08)
+    np.testing.assert_allclose(rect[:, 1].max(), 2.0 + 0.18)
+    np.testing.assert_allclose(np.ptp(rect[:, 0]), 0.12)
+
+
+def test_bad_inputs_name_the_problem(paper_experiment, tmp_path):
+    rec = EpisodeRecorder(tmp_path / "bad.rrd", paper_experiment)
+    with pytest.raises(ValueError, match=r"cop_ref has shape \(3, 4\)"):
+        rec.log_plan(
+            0.0,
+            0,
+            [0, 1, 2],
+            np.zeros((3, 3)),
+            np.zeros((3, 3)),
+            np.zeros((3, 3)),
+            np.zeros((3, 4)),
+        )
+    with pytest.raises(ValueError, match="2 flags for 1 footholds"):
+        rec.log_footsteps(0.0, [_foothold("left", 0, 0)], step_over=[True, False])
+    with pytest.raises(ValueError, match="log_every_s"):
+        EpisodeRecorder(tmp_path / "bad2.rrd", paper_experiment, log_every_s=0.0)
+    rec.close()
+
+
+def test_skipped_and_buffered_ticks_are_cheap(paper_experiment, tmp_path):
+    rec = EpisodeRecorder(tmp_path / "fast.rrd", paper_experiment, chunk_rows=100_000)
+    com = np.array([0.0, 0.0, 0.9])
+    sole = np.zeros(3)
+    n = 20_000
+    start = time.perf_counter()
+    for k in range(n):
+        rec.log_tick(
+            k * CONTROL_DT_S,
+            com=com,
+            com_ref=com,
+            cop=com,
+            cop_ref=com,
+            left_force=300.0,
+            right_force=300.0,
+            left_sole=sole,
+            right_sole=sole,
+        )
+    per_call_s = (time.perf_counter() - start) / n
+    rec.close()
+    assert per_call_s < 10e-6, f"{1e6 * per_call_s:.1f} us per log_tick"
