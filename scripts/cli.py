@@ -73,6 +73,57 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from scenes import load_scene, resolve_scene
+    from sim.episode import EpisodeOptions, run_episode
+
+    scene = load_scene(resolve_scene(args.scene))
+    if args.seed is not None:
+        scene = replace(scene, seed=args.seed)
+    out = Path(args.out) if args.out else Path("outputs") / scene.name
+    options = EpisodeOptions(
+        out_dir=out, seed=args.seed, video=args.video, stabilizer=not args.no_stabilizer,
+        time_limit_s=args.time_limit, progress=not args.quiet,
+    )
+    result = run_episode(scene, options)
+    s = result.summary
+    m = s["metrics"]
+    print(
+        f"{s['scene']}: stop_reason={s['stop_reason']} reached_goal={s['reached_goal']} "
+        f"fell={s['fell']} collisions={len(s['collisions'])} steps={len(s['steps'])} "
+        f"sim_time={s['sim_time_s']:.2f}s wall_time={s['wall_time_s']:.1f}s "
+        f"rtf={m['real_time_factor']:.2f} tick={m['tick_us_median']}us "
+        f"com_rms={m['com_rms_error_m']} foothold_err_mean={m['foothold_error_m_mean']}"
+    )
+    for name, path in result.files.items():
+        print(f"  {name}: {path}")
+    if args.check and not result.ok:
+        return 1
+    return 0
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="lola",
@@ -97,6 +148,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=_positive_int, default=1280, help="image width [px]")
     p.add_argument("--height", type=_positive_int, default=720, help="image height [px]")
     p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("run", help="run an episode: plan and walk the scene in MuJoCo")
+    p.add_argument("scene", metavar="SCENE", help="a scene file, or a scene name from scenes/")
+    p.add_argument("--out", help="output folder (default: outputs/<scene name>/)")
+    p.add_argument("--seed", type=_non_negative_int, help="overrides the scene's seed")
+    p.add_argument("--video", action="store_true", help="write video.mp4 (tracking camera)")
+    p.add_argument("--check", action="store_true",
+                   help="exit 1 if the robot fell, collided or missed the goal")
+    p.add_argument("--no-stabilizer", action="store_true", help="switch the stabiliser off")
+    p.add_argument("--time-limit", type=_positive_float, metavar="SECONDS",
+                   help="sim-time limit [s] (default: from the distance to the goal)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
     return parser
 
 

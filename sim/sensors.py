@@ -38,7 +38,13 @@ class SensorReadings:
 class Sensors:
     """Reads `SensorReadings` from MuJoCo's sensor data of a composed scene."""
 
-    def __init__(self, model: mujoco.MjModel):
+    #: Standard deviations of the seeded measurement noise (the seed's use in an episode).
+    FORCE_NOISE_N = 2.0
+    TORQUE_NOISE_NM = 0.2
+    GYRO_NOISE_RADPS = 0.005
+
+    def __init__(self, model: mujoco.MjModel, rng: np.random.Generator | None = None):
+        self.rng = rng
         def adr(name: str) -> int:
             sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, ROBOT_PREFIX + name)
             if sid < 0:
@@ -92,6 +98,9 @@ class Sensors:
             t_site = -s[self._torque[k] : self._torque[k] + 3] + np.cross(
                 self._below_com_site[k], weight_site
             )
+            if self.rng is not None:
+                f_site = f_site + self.rng.normal(0.0, self.FORCE_NOISE_N, 3)
+                t_site = t_site + self.rng.normal(0.0, self.TORQUE_NOISE_NM, 3)
             h = self._ankle_height_m
             # moment about the sole point below the ankle: t_sole = t_site - r x f, r = (0,0,-h)
             t_sole = t_site - np.cross([0.0, 0.0, -h], f_site)
@@ -112,5 +121,7 @@ class Sensors:
         q = s[self._quat : self._quat + 4]
         mujoco.mju_quat2Mat(r.torso_rot.reshape(-1), q)
         r.gyro_radps[:] = s[self._gyro : self._gyro + 3]
+        if self.rng is not None:
+            r.gyro_radps += self.rng.normal(0.0, self.GYRO_NOISE_RADPS, 3)
         r.joints_rad[:] = data.qpos[self._qadr :]
         return r

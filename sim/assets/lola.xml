@@ -49,7 +49,7 @@
         <geom group="3" density="0" condim="3" friction="0.8 0.005 0.0001"
               solref="0.01 1" solimp="0.9 0.95 0.001" rgba="0.3 0.5 0.9 0.35"/>
         <default class="sole">
-          <geom type="box" condim="4" friction="1.0 0.01 0.0001" solref="0.015 1"
+          <geom type="box" condim="4" friction="1.0 0.05 0.0001" solref="0.015 1"
                 solimp="0.9 0.95 0.001" priority="1"/>
         </default>
       </default>

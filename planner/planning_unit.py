@@ -1,0 +1,86 @@
+"""The planning unit called before every step: footsteps, step time, walking pattern.
+
+Footholds come from a `FootstepPlanner` (the free-space generator, explicit scene footsteps,
+later the A* planner among obstacles), the step time from eq. (9), the initial movement
+parameters p_mv from the footholds (clearance dz, sagittal dy = 0, nominal H), and the
+pattern from `traj` (eq. 1) over the horizon.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from planner.footstep_plan import Foothold, FootstepPlan, FootstepPlanner, other_foot
+from planner.step_time import step_length_along, step_time_s
+from planner.walking_pattern import (
+    MassModel,
+    MovementParams,
+    PatternState,
+    StepParams,
+    StepPattern,
+    WalkingConfig,
+    stop_pattern,
+    traj,
+)
+from scenes import Pose2D
+
+
+@dataclass
+class StepPlan:
+    """What the planning unit decided for the next step."""
+
+    pattern: StepPattern
+    footsteps: FootstepPlan
+    params: tuple[StepParams, ...]  # p_wp of the horizon, params[0] is the next step
+    plan_time_s: float  # wall time of the planning [s]
+    is_stop: bool  # no step: the robot comes to rest between its feet
+
+
+class PlanningUnit:
+    """Plans the next step from the planned state at the end of the previous one."""
+
+    def __init__(
+        self,
+        footsteps: FootstepPlanner,
+        config: WalkingConfig,
+        masses: MassModel,
+        *,
+        step_time_min_s: float,
+        step_time_max_s: float,
+        velocity_mps: float,
+        control_period_s: float,
+    ) -> None:
+        self.footsteps = footsteps
+        self.config = config
+        self.masses = masses
+        self.t_min = step_time_min_s
+        self.t_max = step_time_max_s
+        self.velocity_mps = velocity_mps
+        self.dt = control_period_s
+
+    def step_params(self, stance: Foothold, foothold: Foothold) -> StepParams:
+        """p_wp of one step: eq. (9) step time (on the control grid) and the nominal p_mv."""
+        dl = step_length_along((stance.x, stance.y), (foothold.x, foothold.y), stance.yaw)
+        t = step_time_s(dl, self.velocity_mps, self.t_min, self.t_max)
+        t = max(self.dt, round(t / self.dt) * self.dt)
+        dz = foothold.clearance_m if foothold.clearance_m is not None else self.config.clearance_m
+        movement = MovementParams.from_reduced(dz, 0.0, self.config.com_height_m, self.config)
+        return StepParams(foothold, t, movement)
+
+    def plan(self, state: PatternState, swing_foot: str, goal: Pose2D) -> StepPlan:
+        t0 = time.perf_counter()
+        stance_foot = other_foot(swing_foot)
+        plan = self.footsteps.plan(
+            state.feet[stance_foot], state.feet[swing_foot], goal, self.config.horizon_steps
+        )
+        if not plan.footholds:
+            pattern = stop_pattern(state, self.config, self.masses)
+            return StepPlan(pattern, plan, (), time.perf_counter() - t0, True)
+        params = []
+        feet = dict(state.feet)
+        for f in plan.footholds[: self.config.horizon_steps]:
+            params.append(self.step_params(feet[other_foot(f.foot)], f))
+            feet[f.foot] = f
+        pattern = traj(state, params, self.config, self.masses, stop_at_end=True)
+        return StepPlan(pattern, plan, tuple(params), time.perf_counter() - t0, False)

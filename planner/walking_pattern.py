@@ -1,0 +1,519 @@
+"""Walking pattern generation: w_d(t) = traj(w_d,cur, p_wp), the paper's eq. (1).
+
+From the planned state at the start of a step (`PatternState`, w_d,cur) and a parameter set
+per step (`StepParams`, p_wp: foothold, step time, movement parameters p_mv), the task-space
+references of the step: CoM position, upper-body orientation, both feet's poses, and the
+reference CoP, with their time derivatives.
+
+Timing of a step (`StepParams.step_time_s` = T_step): a double-support phase (the CoP moves
+from where it was to the stance foot; `double_support_fraction` of T_step, longer for the
+first step from standing), then the single-support phase in which the swing foot moves from
+its lift-off pose to the foothold along cubic splines (`planner/swing_spline.py`). A step
+ends at touch-down, which is where the next step's plan starts.
+
+Horizontal CoM: three-mass model (trunk + one mass per leg) solved by collocation
+(`planner/com_collocation.py`) over the step and the next steps of the horizon, followed by
+a virtual stop (the CoP moves to the middle of the last two footholds and the robot stands
+still): the boundary condition at the end of the horizon. Leg masses move rigidly with the
+feet (a point fixed in the sole frame, taken from the robot model in `home`).
+
+CoM height: piecewise quintic per step (`planner/com_height.py`) from the height at the step
+start to the stance sole's height + H at the step's end.
+
+Upper body: yaw = the mean of the two feet's yaws, roll and pitch zero.
+
+Movement parameters p_mv of a step (`MovementParams`): the swing foot's three vertical and
+three sagittal control-point offsets (dz_j, dy_j; see `SwingFootTrajectory`) and H. The
+paper's reduced set (n_opt = 3) maps (dz, dy, H) to them with fixed factors
+(`MovementParams.from_reduced`): dz is the middle vertical offset (the clearance), dy the
+middle sagittal offset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.com_collocation import (
+    ThreeMassModel,
+    natural_end_state,
+    solve_three_mass,
+    trunk_from_com,
+)
+from planner.com_height import CoMHeightProfile
+from planner.footstep_plan import Foothold, other_foot
+from planner.swing_spline import SwingFootTrajectory
+
+FEET = ("left", "right")  # index 0 = left, 1 = right in every (..., 2, ...) array
+
+
+@dataclass(frozen=True)
+class WalkingConfig:
+    """Timing and shape constants of the walking pattern.
+
+    Attributes:
+        double_support_fraction: Share of T_step spent in double support, (0, 0.5).
+        first_double_support_s: Double support of the first step from standing [s] (the
+            CoM shifts from between the feet onto the stance foot).
+        stop_double_support_s: Double support of the stop at the end of a plan [s].
+        stop_hold_s: Standing still after the stop, part of the horizon [s].
+        knot_spacing_s: Largest spacing of the collocation knots [s].
+        support_point_forward_m: Reference CoP in single support, ahead of the sole frame
+            along the foot [m] (the middle of the main sole).
+        com_height_m: Nominal H [m] (CoM height above the stance sole).
+        clearance_m: Nominal dz [m] (middle vertical control point above the line).
+        vertical_factors: Vertical offsets of the three control points per unit dz.
+        sagittal_factors: Sagittal offsets of the three control points per unit dy.
+        horizon_steps: n_steps, the steps the CoM plan looks ahead (including this one).
+    """
+
+    double_support_fraction: float = 0.2
+    first_double_support_s: float = 0.7
+    stop_double_support_s: float = 0.7
+    stop_hold_s: float = 1.0
+    knot_spacing_s: float = 0.02
+    support_point_forward_m: float = 0.015
+    com_height_m: float = 0.88
+    clearance_m: float = 0.03
+    vertical_factors: tuple[float, float, float] = (0.8, 1.0, 0.8)
+    sagittal_factors: tuple[float, float, float] = (0.5, 1.0, 0.5)
+    horizon_steps: int = 3
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.double_support_fraction < 0.5:
+            raise ValueError(
+                f"double_support_fraction must be in (0, 0.5), got {self.double_support_fraction}"
+            )
+        for name in ("first_double_support_s", "stop_double_support_s", "knot_spacing_s"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.stop_hold_s < 0.0:
+            raise ValueError(f"stop_hold_s must be >= 0, got {self.stop_hold_s}")
+        if not 0.5 <= self.com_height_m <= 1.2:
+            raise ValueError(f"com_height_m must be in [0.5, 1.2], got {self.com_height_m}")
+        if self.horizon_steps < 1:
+            raise ValueError(f"horizon_steps must be >= 1, got {self.horizon_steps}")
+
+
+@dataclass(frozen=True)
+class MassModel:
+    """The three-mass model's numbers, from the robot model.
+
+    Attributes:
+        m_trunk_kg: Upper body + pelvis (+ hip links) [kg].
+        m_leg_kg: One leg below the hip joints (thigh to toe) [kg].
+        leg_point_sole_m: The leg mass's position in the sole frame in `home` [m], (3,).
+    """
+
+    m_trunk_kg: float
+    m_leg_kg: float
+    leg_point_sole_m: tuple[float, float, float]
+
+    @property
+    def total_kg(self) -> float:
+        return self.m_trunk_kg + 2.0 * self.m_leg_kg
+
+    def three_mass(self) -> ThreeMassModel:
+        return ThreeMassModel(m_trunk=self.m_trunk_kg, m_leg=self.m_leg_kg)
+
+    def single_mass(self) -> MassModel:
+        """All mass in the trunk (the comparison model of the tests)."""
+        return MassModel(self.total_kg, 0.0, self.leg_point_sole_m)
+
+
+@dataclass(frozen=True)
+class MovementParams:
+    """p_mv of one step: swing control-point offsets [m] and CoM height H [m]."""
+
+    vertical_m: tuple[float, float, float]
+    sagittal_m: tuple[float, float, float]
+    com_height_m: float
+
+    @classmethod
+    def from_reduced(
+        cls, dz_m: float, dy_m: float, com_height_m: float, config: WalkingConfig
+    ) -> MovementParams:
+        """The paper's n_opt = 3 set: offsets = dz, dy times the fixed factors."""
+        return cls(
+            tuple(float(f * dz_m) for f in config.vertical_factors),
+            tuple(float(f * dy_m) for f in config.sagittal_factors),
+            float(com_height_m),
+        )
+
+    @property
+    def dz_m(self) -> float:
+        return self.vertical_m[1]
+
+    @property
+    def dy_m(self) -> float:
+        return self.sagittal_m[1]
+
+
+@dataclass(frozen=True)
+class StepParams:
+    """p_wp of one step: the swing foot's target, the step time and the movement."""
+
+    foothold: Foothold
+    step_time_s: float
+    movement: MovementParams
+
+    def __post_init__(self) -> None:
+        if not self.step_time_s > 0.0:
+            raise ValueError(f"step_time_s must be > 0, got {self.step_time_s}")
+
+
+@dataclass(frozen=True)
+class PatternState:
+    """w_d,cur: the planned state at a step boundary (both feet on the ground).
+
+    Attributes:
+        time_s: Episode time of the boundary [s].
+        com_pos_m: Planned CoM position, world [m], (3,).
+        com_vel_mps: Planned CoM velocity, world [m/s], (3,).
+        feet: Current footholds, {"left": Foothold, "right": Foothold}.
+        support_point_m: Reference CoP at this moment, world (x, y) [m].
+        standing: True before the first step (CoM between the feet at rest).
+    """
+
+    time_s: float
+    com_pos_m: np.ndarray
+    com_vel_mps: np.ndarray
+    feet: dict[str, Foothold]
+    support_point_m: np.ndarray
+    standing: bool = False
+
+
+def support_point(foothold: Foothold, config: WalkingConfig) -> np.ndarray:
+    """The single-support reference CoP on a foot, world (x, y) [m]."""
+    c, s = np.cos(foothold.yaw), np.sin(foothold.yaw)
+    d = config.support_point_forward_m
+    return np.array([foothold.x + c * d, foothold.y + s * d])
+
+
+def standing_state(
+    time_s: float, com_pos_m: np.ndarray, feet: dict[str, Foothold], config: WalkingConfig
+) -> PatternState:
+    """The state of a robot standing still (CoP midway between the support points)."""
+    mid = 0.5 * (support_point(feet["left"], config) + support_point(feet["right"], config))
+    return PatternState(
+        time_s, np.asarray(com_pos_m, float).copy(), np.zeros(3), dict(feet), mid, standing=True
+    )
+
+
+@dataclass
+class TaskSamples:
+    """Task-space references sampled at times t (n samples), world frame.
+
+    Feet arrays are indexed [sample, foot] with foot 0 = left, 1 = right.
+    """
+
+    t_s: np.ndarray  # (n,) episode time [s]
+    com_pos_m: np.ndarray  # (n, 3)
+    com_vel_mps: np.ndarray  # (n, 3)
+    com_acc_mps2: np.ndarray  # (n, 3)
+    torso_yaw_rad: np.ndarray  # (n,)
+    torso_yaw_rate_radps: np.ndarray  # (n,)
+    foot_pos_m: np.ndarray  # (n, 2, 3)
+    foot_vel_mps: np.ndarray  # (n, 2, 3)
+    foot_yaw_rad: np.ndarray  # (n, 2)
+    foot_yaw_rate_radps: np.ndarray  # (n, 2)
+    cop_m: np.ndarray  # (n, 2) reference CoP
+    in_contact: np.ndarray  # (n, 2) bool: foot on the ground (planned)
+
+
+@dataclass
+class _Phase:
+    t0: float
+    t1: float
+    kind: str  # "double" | "single" | "hold"
+    cop0: np.ndarray
+    cop1: np.ndarray
+    swing: str | None = None
+    lift_off: Foothold | None = None
+    touch_down: Foothold | None = None
+    movement: MovementParams | None = None
+    swing_traj_cache: dict = field(default_factory=dict)
+
+
+def _pose4(f: Foothold) -> tuple[float, float, float, float]:
+    return (f.x, f.y, f.z, f.yaw)
+
+
+class StepPattern:
+    """The walking pattern of one step (plus the horizon it was planned over).
+
+    Built by :func:`traj`. `sample(t)` gives the references at episode times `t` in
+    [t_start, t_end] of this step (the controller samples the 1.5 ms grid, the prediction
+    the 9 ms grid); `horizon_samples` the whole horizon, for plots and recordings.
+    """
+
+    def __init__(
+        self,
+        state: PatternState,
+        steps: Sequence[StepParams],
+        config: WalkingConfig,
+        masses: MassModel,
+        *,
+        stop_at_end: bool = True,
+    ) -> None:
+        if not steps:
+            raise ValueError("traj needs at least one step")
+        self.config = config
+        self.masses = masses
+        self.state = state
+        self.steps = tuple(steps)
+        self._phases: list[_Phase] = []
+        feet = dict(state.feet)
+        t = state.time_s
+        cop = np.asarray(state.support_point_m, float)
+        heights_t = [t]
+        heights_h, heights_sole = [], []
+        for i, step in enumerate(self.steps):
+            swing = step.foothold.foot
+            stance = other_foot(swing)
+            t_ds = (
+                config.first_double_support_s
+                if (i == 0 and state.standing)
+                else config.double_support_fraction * step.step_time_s
+            )
+            t_ss = (1.0 - config.double_support_fraction) * step.step_time_s
+            cop_st = support_point(feet[stance], config)
+            self._phases.append(_Phase(t, t + t_ds, "double", cop, cop_st))
+            self._phases.append(
+                _Phase(
+                    t + t_ds, t + t_ds + t_ss, "single", cop_st, cop_st, swing=swing,
+                    lift_off=feet[swing], touch_down=step.foothold, movement=step.movement,
+                )
+            )
+            t += t_ds + t_ss
+            heights_t.append(t)
+            heights_h.append(step.movement.com_height_m)
+            heights_sole.append(feet[stance].z)
+            feet[swing] = step.foothold
+            cop = cop_st
+            if i == 0:
+                self.t_start_s = state.time_s
+                self.t_end_s = t
+                self.t_swing_start_s = state.time_s + t_ds
+                self.swing_foot = swing
+                self.end_feet = dict(feet)
+        mid = 0.5 * (support_point(feet["left"], config) + support_point(feet["right"], config))
+        if stop_at_end:
+            self._phases.append(_Phase(t, t + config.stop_double_support_s, "double", cop, mid))
+            t += config.stop_double_support_s
+            if config.stop_hold_s > 0:
+                self._phases.append(_Phase(t, t + config.stop_hold_s, "hold", mid, mid))
+                t += config.stop_hold_s
+        self.t_horizon_end_s = t
+        self.final_feet = feet
+        self._height = CoMHeightProfile(
+            np.array(heights_t),
+            float(state.com_pos_m[2]),
+            np.array(heights_h),
+            np.array(heights_sole),
+        )
+        self._solve_horizontal(state)
+
+    # ----------------------------------------------------------------------------------
+    def _knots(self) -> np.ndarray:
+        parts = []
+        for ph in self._phases:
+            n = max(2, int(np.ceil((ph.t1 - ph.t0) / self.config.knot_spacing_s - 1e-9)))
+            parts.append(np.linspace(ph.t0, ph.t1, n + 1)[:-1])
+        parts.append(np.array([self._phases[-1].t1]))
+        return np.concatenate(parts)
+
+    def _feet(self, t: np.ndarray):
+        """Feet pos, vel, acc (n, 2, 3), yaw, yaw rate, yaw acc (n, 2) and contact at t."""
+        n = t.size
+        pos = np.empty((n, 2, 3))
+        vel = np.zeros((n, 2, 3))
+        acc = np.zeros((n, 2, 3))
+        yaw = np.empty((n, 2))
+        yaw_rate = np.zeros((n, 2))
+        yaw_acc = np.zeros((n, 2))
+        contact = np.ones((n, 2), bool)
+        feet = dict(self.state.feet)
+        # Before/at each phase, feet hold their last foothold unless swinging.
+        assigned = np.zeros(n, bool)
+        for ph in self._phases:
+            in_ph = (t >= ph.t0) & (t < ph.t1) & ~assigned
+            if ph is self._phases[-1]:
+                in_ph |= (t >= ph.t1) & ~assigned
+            idx = np.nonzero(in_ph)[0]
+            if idx.size:
+                for k, foot in enumerate(FEET):
+                    f = feet[foot]
+                    pos[idx, k] = (f.x, f.y, f.z)
+                    yaw[idx, k] = f.yaw
+                if ph.kind == "single":
+                    k = FEET.index(ph.swing)
+                    tau = t[idx] - ph.t0
+                    traj = SwingFootTrajectory(
+                        _pose4(ph.lift_off), _pose4(ph.touch_down), ph.t1 - ph.t0, tau
+                    )
+                    st = traj.evaluate(ph.movement.vertical_m, ph.movement.sagittal_m)
+                    pos[idx, k] = st.pos_world_m
+                    vel[idx, k] = st.vel_world_mps
+                    acc[idx, k] = st.acc_world_mps2
+                    yaw[idx, k] = st.yaw_rad
+                    yaw_rate[idx, k] = st.yaw_rate_radps
+                    yaw_acc[idx, k] = st.yaw_acc_radps2
+                    contact[idx, k] = False
+                assigned[idx] = True
+            if ph.kind == "single":
+                feet[ph.swing] = ph.touch_down
+        # times before the first phase
+        early = ~assigned
+        if np.any(early):
+            for k, foot in enumerate(FEET):
+                f = self.state.feet[foot]
+                pos[early, k] = (f.x, f.y, f.z)
+                yaw[early, k] = f.yaw
+        return pos, vel, acc, yaw, yaw_rate, yaw_acc, contact
+
+    def _legs(self, t: np.ndarray):
+        """Leg mass positions, velocities, accelerations (n, 2, 3) from the feet."""
+        pos, vel, acc, yaw, yr, ya, _ = self._feet(t)
+        o = np.asarray(self.masses.leg_point_sole_m)
+        c, s = np.cos(yaw), np.sin(yaw)
+        off = np.stack([c * o[0] - s * o[1], s * o[0] + c * o[1], np.full_like(c, o[2])], -1)
+        # d/dt of Rz(yaw) o: yaw_rate * e_z x off
+        perp = np.stack([-off[..., 1], off[..., 0], np.zeros_like(c)], -1)
+        leg_pos = pos + off
+        leg_vel = vel + yr[..., None] * perp
+        leg_acc = acc + ya[..., None] * perp - (yr**2)[..., None] * off * np.array([1, 1, 0])
+        return leg_pos, leg_vel, leg_acc
+
+    def _cop(self, t: np.ndarray) -> np.ndarray:
+        out = np.empty((t.size, 2))
+        assigned = np.zeros(t.size, bool)
+        for ph in self._phases:
+            sel = (t < ph.t1) & ~assigned
+            if ph is self._phases[-1]:
+                sel = ~assigned
+            if np.any(sel):
+                u = np.clip((t[sel] - ph.t0) / (ph.t1 - ph.t0), 0.0, 1.0)[:, None]
+                out[sel] = ph.cop0 + u * (ph.cop1 - ph.cop0)
+                assigned |= sel
+        return out
+
+    def _solve_horizontal(self, state: PatternState) -> None:
+        knots = self._knots()
+        self.knots_s = knots
+        model = self.masses.three_mass()
+        leg_pos, leg_vel, leg_acc = self._legs(knots)
+        z = self._height.evaluate(knots)
+        cop = np.zeros((knots.size, 3))
+        cop[:, :2] = self._cop(knots)
+        cop[:, 2] = self._support_height(knots)
+        start_pos = trunk_from_com(model, state.com_pos_m[:2], leg_pos[0, :, :2])
+        start_vel = trunk_from_com(model, state.com_vel_mps[:2], leg_vel[0, :, :2])
+        end_pos, end_vel = natural_end_state(model, cop[-1], leg_pos[-1], leg_vel[-1])
+        self._solution = solve_three_mass(
+            model, knots, cop, z.z_m, z.zdd_mps2, leg_pos, leg_acc,
+            start_pos=start_pos, start_vel=start_vel, end_pos=end_pos, end_vel=end_vel,
+        )
+
+    def _support_height(self, t: np.ndarray) -> np.ndarray:
+        """Height of the reference CoP's plane: the lower of the supporting soles [m]."""
+        pos, *_, contact = self._feet(t)
+        z = np.where(contact, pos[..., 2], np.inf)
+        return np.min(z, axis=1)
+
+    # ----------------------------------------------------------------------------------
+    def sample(self, t_s: np.ndarray) -> TaskSamples:
+        """References at episode times `t_s` (n,) [s]."""
+        t = np.atleast_1d(np.asarray(t_s, float))
+        t = np.clip(t, self.state.time_s, self.t_horizon_end_s)
+        pos, vel, acc, yaw, yr, _ya, contact = self._feet(t)
+        leg_pos, leg_vel, leg_acc = self._legs(t)
+        com = self._solution.com(t, leg_pos=leg_pos[..., :2], leg_vel=leg_vel[..., :2],
+                                 leg_acc=leg_acc[..., :2])
+        h = self._height.evaluate(t)
+        com_pos = np.column_stack([com.pos, h.z_m])
+        com_vel = np.column_stack([com.vel, h.zd_mps])
+        com_acc = np.column_stack([com.acc, h.zdd_mps2])
+        dyaw = np.mod(yaw[:, 1] - yaw[:, 0] + np.pi, 2.0 * np.pi) - np.pi
+        torso_yaw = yaw[:, 0] + 0.5 * dyaw
+        torso_rate = 0.5 * (yr[:, 0] + yr[:, 1])
+        return TaskSamples(
+            t_s=t, com_pos_m=com_pos, com_vel_mps=com_vel, com_acc_mps2=com_acc,
+            torso_yaw_rad=torso_yaw, torso_yaw_rate_radps=torso_rate, foot_pos_m=pos,
+            foot_vel_mps=vel, foot_yaw_rad=yaw, foot_yaw_rate_radps=yr, cop_m=self._cop(t),
+            in_contact=contact,
+        )
+
+    def control_times(self, dt_s: float) -> np.ndarray:
+        """The tick times of this step on a grid of period `dt_s` [s], t_start <= t < t_end."""
+        n = int(round((self.t_end_s - self.t_start_s) / dt_s))
+        return self.t_start_s + dt_s * np.arange(n)
+
+    def end_state(self) -> PatternState:
+        """w_d,cur of the next step: the planned state at this step's touch-down."""
+        s = self.sample(np.array([self.t_end_s]))
+        return PatternState(
+            time_s=self.t_end_s,
+            com_pos_m=s.com_pos_m[0].copy(),
+            com_vel_mps=s.com_vel_mps[0].copy(),
+            feet=dict(self.end_feet),
+            support_point_m=s.cop_m[0].copy(),
+            standing=False,
+        )
+
+    def horizon_samples(self, dt_s: float = 0.02) -> TaskSamples:
+        return self.sample(np.arange(self.state.time_s, self.t_horizon_end_s + 1e-9, dt_s))
+
+
+def traj(
+    state: PatternState,
+    steps: Sequence[StepParams],
+    config: WalkingConfig,
+    masses: MassModel,
+    *,
+    stop_at_end: bool = True,
+) -> StepPattern:
+    """Eq. (1): the pattern of the step `steps[0]` from the planned state `state`.
+
+    `steps[1:]` are the following steps of the horizon (the CoM plan looks ahead over them);
+    with `stop_at_end` the horizon ends in a stop over the last two footholds.
+    """
+    return StepPattern(state, steps, config, masses, stop_at_end=stop_at_end)
+
+
+def stop_pattern(state: PatternState, config: WalkingConfig, masses: MassModel) -> StepPattern:
+    """A pattern that brings the CoM to rest over the middle of the feet (no step)."""
+    return _StopPattern(state, config, masses)
+
+
+class _StopPattern(StepPattern):
+    def __init__(self, state: PatternState, config: WalkingConfig, masses: MassModel) -> None:
+        self.config = config
+        self.masses = masses
+        self.state = state
+        self.steps = ()
+        feet = dict(state.feet)
+        mid = 0.5 * (support_point(feet["left"], config) + support_point(feet["right"], config))
+        t = state.time_s
+        self._phases = [
+            _Phase(t, t + config.stop_double_support_s, "double",
+                   np.asarray(state.support_point_m, float), mid),
+            _Phase(t + config.stop_double_support_s,
+                   t + config.stop_double_support_s + max(config.stop_hold_s, 0.2), "hold",
+                   mid, mid),
+        ]
+        self.t_start_s = t
+        self.t_end_s = self._phases[-1].t1
+        self.t_swing_start_s = self.t_end_s
+        self.swing_foot = None
+        self.end_feet = feet
+        self.final_feet = feet
+        self.t_horizon_end_s = self.t_end_s
+        h = config.com_height_m + min(feet["left"].z, feet["right"].z)
+        self._height = CoMHeightProfile(
+            np.array([t, self.t_end_s]), float(state.com_pos_m[2]), np.array([h - 0.0]),
+            None,
+        )
+        self._solve_horizontal(state)

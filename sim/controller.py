@@ -1,0 +1,62 @@
+"""The whole-body controller at 1.5 ms: eq. (10) integrated on the robot's ideal model.
+
+As on the real robot, the controller keeps its own kinematic model state q (the ideal
+configuration, floating base included) and integrates the control law with forward Euler at
+the control period; the joint angles of q are the position targets of the servos. Task
+drift of the integration is corrected inside the law (closed-loop term K (w_d - w(q))); what
+the real (simulated) robot does differently from its ideal model is the stabiliser's
+business (`sim/stabilizer.py`), which modifies the references w_d before the law sees them.
+
+Servo feed-forward: a position servo with damping kv and stiffness kp lags a moving target
+by kv/kp * qd, and the motor dynamics by their time constant; the joint controllers add
+qd * (kv/kp + T_motor) to the target, as a joint controller with velocity feed-forward does.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from optimizer.control_law import ControlLaw, TaskReference, rot_z
+from planner.walking_pattern import TaskSamples
+
+CONTROL_PERIOD_S = 0.0015
+
+
+def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskReference:
+    """Copy sample `i` of a walking pattern into a TaskReference (in place)."""
+    ref.com_pos_m[:] = samples.com_pos_m[i]
+    ref.com_vel_mps[:] = samples.com_vel_mps[i]
+    ref.torso_rot[:] = rot_z(samples.torso_yaw_rad[i])
+    ref.torso_omega_radps[:] = (0.0, 0.0, samples.torso_yaw_rate_radps[i])
+    ref.foot_pos_m[:] = samples.foot_pos_m[i]
+    ref.foot_vel_mps[:] = samples.foot_vel_mps[i]
+    for k in range(2):
+        ref.foot_rot[k] = rot_z(samples.foot_yaw_rad[i, k])
+        ref.foot_omega_radps[k] = (0.0, 0.0, samples.foot_yaw_rate_radps[i, k])
+    return ref
+
+
+class WholeBodyController:
+    """Integrates the control law and produces the servos' position targets."""
+
+    def __init__(self, law: ControlLaw, mj_model: mujoco.MjModel, q0: np.ndarray,
+                 dt_s: float = CONTROL_PERIOD_S):
+        self.law = law
+        self.dt_s = dt_s
+        self.q = np.array(q0, dtype=float)  # pinocchio configuration of the ideal model
+        self.v = np.zeros(law.model.nv)
+        kp = mj_model.actuator_gainprm[:, 0]
+        kv = -mj_model.actuator_biasprm[:, 2]
+        tau_m = mj_model.actuator_dynprm[:, 0]
+        self._feedforward_s = kv / kp + tau_m  # (24,)
+        self.ctrl = np.zeros(mj_model.nu)
+
+    def tick(self, ref: TaskReference) -> np.ndarray:
+        """One control period: qd from eq. (10), Euler step of q, servo targets (24,)."""
+        self.v[:] = self.law.velocity(self.q, ref)
+        self.q = pin.integrate(self.law.model, self.q, self.v * self.dt_s)
+        np.multiply(self.v[6:], self._feedforward_s, out=self.ctrl)
+        self.ctrl += self.q[7:]
+        return self.ctrl

@@ -1,0 +1,319 @@
+"""One episode: plan before every step, execute it in MuJoCo, record, summarise.
+
+Data flow: scene -> planning unit (footsteps, eq. 9, pattern) -> controller (eq. 10 at
+1.5 ms, stabiliser on the simulated sensors) -> MuJoCo (3 physics steps of 0.5 ms per
+tick) -> collision monitor, recording, summary.
+
+The episode ends
+- with `goal` when the footstep plan has reached the goal, the robot has come to rest and
+  has stood still (CoM speed below 2 cm/s) for 1 s;
+- with `fell` when the upper body drops below 60 % of its nominal height, tilts more than
+  45 degrees, or a robot geom other than the soles and toes touches the floor;
+- with `time_limit` at the sim-time limit: 30 s + 3 x (straight distance to the goal) / v_des
+  + 5 s per radian of goal yaw change, unless `--time-limit` says otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from tqdm import tqdm
+
+from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
+from planner.explicit_footsteps import ExplicitFootsteps
+from planner.footstep_generator import FreeSpaceFootsteps
+from planner.footstep_plan import Foothold, goal_reached, other_foot
+from planner.mass_model import mass_model_from_robot
+from planner.planning_unit import PlanningUnit
+from planner.walking_pattern import WalkingConfig, standing_state
+from scenes import Scene
+from sim.collision_monitor import CollisionMonitor
+from sim.controller import CONTROL_PERIOD_S, WholeBodyController, fill_reference
+from sim.kinematics import mj_to_pin_q
+from sim.robot_model import UPPER_BODY_BODIES
+from sim.scene_builder import compile_scene, reset
+from sim.sensors import Sensors
+from sim.stabilizer import Stabilizer, StabilizerConfig
+
+FALL_HEIGHT_FRACTION = 0.6
+FALL_TILT_RAD = math.radians(45.0)
+STILL_SPEED_MPS = 0.02
+STILL_TIME_S = 1.0
+VIDEO_FPS = 30
+VIDEO_SIZE = (640, 480)
+
+
+@dataclass(frozen=True)
+class EpisodeOptions:
+    """Options of `lola run` (see the README)."""
+
+    out_dir: Path
+    seed: int | None = None  # None: the scene's seed
+    video: bool = False
+    stabilizer: bool = True
+    record: bool = True
+    time_limit_s: float | None = None
+    progress: bool = True
+    walking: WalkingConfig = field(default_factory=WalkingConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    stabilizer_config: StabilizerConfig = field(default_factory=StabilizerConfig)
+
+
+@dataclass
+class EpisodeResult:
+    summary: dict
+    out_dir: Path
+    files: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        s = self.summary
+        return bool(s["reached_goal"] and not s["fell"] and not s["collisions"])
+
+
+def default_time_limit_s(scene: Scene) -> float:
+    dist = math.hypot(scene.goal.x - scene.start.x, scene.goal.y - scene.start.y)
+    dyaw = abs(math.remainder(scene.goal.yaw - scene.start.yaw, 2 * math.pi))
+    return 30.0 + 3.0 * dist / scene.velocity_mps + 5.0 * dyaw
+
+
+def _first_swing_foot(scene: Scene) -> str:
+    """Lead with the foot on the side the robot goes to (left when straight ahead)."""
+    c, s = math.cos(scene.start.yaw), math.sin(scene.start.yaw)
+    dx, dy = scene.goal.x - scene.start.x, scene.goal.y - scene.start.y
+    lateral = -s * dx + c * dy
+    dyaw = math.remainder(scene.goal.yaw - scene.start.yaw, 2 * math.pi)
+    if abs(lateral) > 0.05:
+        return "left" if lateral > 0 else "right"
+    if abs(dyaw) > 0.05:
+        return "left" if dyaw > 0 else "right"
+    return "left"
+
+
+def _apply_model_error(model: mujoco.MjModel, scene: Scene) -> None:
+    scale = scene.model_error.upper_body_mass_scale
+    if scale == 1.0:
+        return
+    for name in UPPER_BODY_BODIES:
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "lola/" + name)
+        model.body_mass[b] *= scale
+        model.body_inertia[b] *= scale
+
+
+def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
+    """Run one episode of `scene` and write summary.json (and recording, video)."""
+    wall0 = time.perf_counter()
+    seed = scene.seed if options.seed is None else options.seed
+    rng = np.random.default_rng(seed)
+    out = Path(options.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sm = compile_scene(scene)
+    model = sm.model
+    _apply_model_error(model, scene)
+    data = mujoco.MjData(model)
+    reset(sm, data)
+    n_sub = int(round(CONTROL_PERIOD_S / model.opt.timestep))
+
+    # --- the robot's software: ideal model, planner, controller, stabiliser -------------
+    law = ControlLaw(options.control)
+    q0 = mj_to_pin_q(data.qpos)
+    law.kinematics(q0)
+    feet = {}
+    for k, foot in enumerate(("left", "right")):
+        M = law.data.oMf[law.sole_frames[k]]
+        yaw = math.atan2(M.rotation[1, 0], M.rotation[0, 0])
+        feet[foot] = Foothold(foot, *M.translation, yaw)
+    config = options.walking
+    masses = mass_model_from_robot(law.model)
+    if scene.footsteps:
+        footsteps = ExplicitFootsteps(scene.footsteps, floor_z=0.0)
+    else:
+        footsteps = FreeSpaceFootsteps()
+    unit = PlanningUnit(
+        footsteps, config, masses,
+        step_time_min_s=scene.step_time_min_s, step_time_max_s=scene.step_time_max_s,
+        velocity_mps=scene.velocity_mps, control_period_s=CONTROL_PERIOD_S,
+    )
+    controller = WholeBodyController(law, model, q0, CONTROL_PERIOD_S)
+    sensors = Sensors(model, rng)
+    stabilizer = Stabilizer(options.stabilizer_config, masses, enabled=options.stabilizer)
+    monitor = CollisionMonitor(sm)
+    recorder = None
+    if options.record:
+        from sim.recording import EpisodeRecorder
+
+        recorder = EpisodeRecorder(out / "recording.rrd", sm)
+        recorder.log_static()
+    renderer, frames = None, []
+    if options.video:
+        from sim.render import SceneRenderer
+
+        renderer = SceneRenderer(model, *VIDEO_SIZE)
+
+    torso = sm.robot_id(mujoco.mjtObj.mjOBJ_BODY, "torso")
+    torso_z0 = float(data.xpos[torso][2])
+    pushes = [
+        (p.time_s, p.time_s + p.duration_s, np.asarray(p.force_n, float)) for p in scene.pushes
+    ]
+    time_limit = options.time_limit_s or default_time_limit_s(scene)
+    ref = TaskReference.zeros()
+    state = standing_state(0.0, law.com_m.copy(), feet, config)
+    swing_foot = _first_swing_foot(scene)
+    goal = scene.goal
+
+    steps_out: list[dict] = []
+    tick_times: list[float] = []
+    com_err2: list[float] = []
+    foothold_err: list[float] = []
+    stop_reason, fell = None, False
+    still_since = None
+    next_frame_t = 0.0
+    bar = tqdm(total=round(time_limit, 1), unit="sim s", disable=not options.progress,
+               desc=scene.name, leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s")
+    step_index = 0
+    while stop_reason is None:
+        plan = unit.plan(state, swing_foot, goal)
+        pattern = plan.pattern
+        if not plan.is_stop:
+            f = plan.params[0].foothold
+            steps_out.append({
+                "index": step_index, "swing_foot": f.foot,
+                "target": [f.x, f.y, f.z, f.yaw],
+                "step_time_s": plan.params[0].step_time_s,
+                "plan_time_s": plan.plan_time_s,
+                "params_ref": {"dz": plan.params[0].movement.dz_m,
+                               "dy": plan.params[0].movement.dy_m,
+                               "H": plan.params[0].movement.com_height_m},
+            })
+        if recorder is not None:
+            hs = pattern.horizon_samples()
+            recorder.log_plan(pattern.t_start_s, step_index, hs.t_s, hs.com_pos_m,
+                              hs.foot_pos_m[:, 0], hs.foot_pos_m[:, 1], hs.cop_m)
+            recorder.log_footsteps(pattern.t_start_s, list(plan.footsteps.footholds))
+        times = pattern.control_times(CONTROL_PERIOD_S)
+        samples = pattern.sample(times)
+        stabilizer.start_step(pattern)
+        for i in range(times.size):
+            t = float(times[i])
+            fill_reference(samples, i, ref)
+            readings = sensors.read(data)
+            stabilizer.update(t, ref, samples, i, readings)
+            w0 = time.perf_counter()
+            ctrl = controller.tick(ref)
+            tick_times.append(time.perf_counter() - w0)
+            data.ctrl[:] = ctrl
+            force = np.zeros(3)
+            for t0, t1, fvec in pushes:
+                if t0 <= data.time < t1:
+                    force += fvec
+            data.xfrc_applied[torso, :3] = force
+            for _ in range(n_sub):
+                mujoco.mj_step(model, data)
+            monitor.update(data.time, data)
+            com = data.subtree_com[torso]
+            com_err2.append(float(np.sum((com - samples.com_pos_m[i]) ** 2)))
+            if recorder is not None:
+                recorder.log_robot(data.time, data)
+                recorder.log_tick(
+                    data.time, com=com, com_ref=samples.com_pos_m[i], cop=readings.cop_m,
+                    cop_ref=samples.cop_m[i], left_force=readings.force_n[0],
+                    right_force=readings.force_n[1],
+                    left_sole=data.site("lola/left_sole").xpos,
+                    right_sole=data.site("lola/right_sole").xpos,
+                )
+            if renderer is not None and data.time >= next_frame_t:
+                frames.append(renderer.render(data, camera="track"))
+                next_frame_t += 1.0 / VIDEO_FPS
+            # --- end conditions -----------------------------------------------------------
+            R = data.xmat[torso].reshape(3, 3)
+            tilt = math.acos(max(-1.0, min(1.0, R[2, 2])))
+            if (data.xpos[torso][2] < FALL_HEIGHT_FRACTION * torso_z0 or tilt > FALL_TILT_RAD
+                    or monitor.floor_touch(data)):
+                stop_reason, fell = "fell", True
+                break
+            if data.time >= time_limit:
+                stop_reason = "time_limit"
+                break
+            if plan.is_stop and plan.footsteps.reached_goal:
+                speed = float(np.linalg.norm(data.subtree_linvel[torso][:2]))
+                if speed < STILL_SPEED_MPS:
+                    still_since = data.time if still_since is None else still_since
+                    if data.time - still_since >= STILL_TIME_S:
+                        stop_reason = "goal"
+                        break
+                else:
+                    still_since = None
+        bar.update(round(data.time - bar.n, 2))
+        if stop_reason is not None:
+            break
+        if not plan.is_stop:
+            # touch-down: where did the swing foot land?
+            f = plan.params[0].foothold
+            sole = data.site(f"lola/{f.foot}_sole").xpos
+            foothold_err.append(float(np.hypot(sole[0] - f.x, sole[1] - f.y)))
+            if isinstance(footsteps, ExplicitFootsteps):
+                footsteps.consume()
+            state = pattern.end_state()
+            swing_foot = other_foot(f.foot)
+            step_index += 1
+        else:
+            state = pattern.end_state()
+            if not plan.footsteps.reached_goal:
+                stop_reason = "unreachable"
+    bar.close()
+
+    # --- results -------------------------------------------------------------------------
+    final = {
+        foot: data.site(f"lola/{foot}_sole") for foot in ("left", "right")
+    }
+    feet_now = {
+        foot: Foothold(foot, *final[foot].xpos,
+                       math.atan2(final[foot].xmat[3], final[foot].xmat[0]))
+        for foot in final
+    }
+    reached = (not fell) and goal_reached(feet_now["left"], feet_now["right"], goal)
+    wall = time.perf_counter() - wall0
+    collisions = [
+        {"time_s": round(c.time_s, 4), "robot_geom": c.robot_geom, "other_geom": c.other_geom,
+         "depth_m": round(c.depth_m, 5)}
+        for c in monitor.collisions
+    ]
+    summary = {
+        "scene": scene.name,
+        "seed": seed,
+        "reached_goal": bool(reached),
+        "fell": fell,
+        "stop_reason": stop_reason,
+        "collisions": collisions,
+        "steps": steps_out,
+        "sim_time_s": round(float(data.time), 4),
+        "wall_time_s": round(wall, 3),
+        "stabilizer": options.stabilizer,
+        "metrics": {
+            "real_time_factor": round(float(data.time) / wall, 3),
+            "tick_us_median": round(float(np.median(tick_times)) * 1e6, 1) if tick_times else None,
+            "com_rms_error_m": round(float(np.sqrt(np.mean(com_err2))), 5) if com_err2 else None,
+            "foothold_error_m_mean": round(float(np.mean(foothold_err)), 5) if foothold_err else None,
+            "foothold_error_m_max": round(float(np.max(foothold_err)), 5) if foothold_err else None,
+            "min_clearance_m": {k: round(v, 4) for k, v in monitor.min_clearance_m.items()},
+        },
+    }
+    files = {"summary": out / "summary.json"}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if recorder is not None:
+        for c in monitor.collisions:
+            recorder.log_collision(c.time_s, c.robot_geom, c.other_geom, c.depth_m, c.point_world)
+        files["recording"] = recorder.close()
+    if renderer is not None:
+        import imageio.v3 as iio
+
+        renderer.close()
+        iio.imwrite(out / "video.mp4", np.stack(frames), fps=VIDEO_FPS, codec="libx264")
+        files["video"] = out / "video.mp4"
+    return EpisodeResult(summary, out, files)
