@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv
 
 from sim.kinematics import load_pin_model, mj_to_pin_q
 from sim.robot_model import JOINT_NAMES, home_qpos
@@ -66,25 +67,37 @@ class ControlConfig:
             raise ValueError(f"k_task_per_s must be >= 0, got {self.k_task_per_s}")
 
 
-@dataclass
 class TaskReference:
-    """w_d and wd_d at one instant (world frame); arrays are overwritten in place."""
+    """w_d and wd_d at one instant (world frame), in flat arrays that are overwritten in place.
 
-    com_pos_m: np.ndarray  # (3,)
-    com_vel_mps: np.ndarray  # (3,)
-    torso_rot: np.ndarray  # (3, 3) R_world_torso
-    torso_omega_radps: np.ndarray  # (3,)
-    foot_pos_m: np.ndarray  # (2, 3) left, right sole frames
-    foot_rot: np.ndarray  # (2, 3, 3)
-    foot_vel_mps: np.ndarray  # (2, 3)
-    foot_omega_radps: np.ndarray  # (2, 3)
+    Storage: `pos` holds the CoM (3) and both soles' positions (2 x 3); `rot` the rotations
+    R_world_torso, R_world_left_sole, R_world_right_sole (3, 3, 3); `vel` the task velocity
+    wd_d in the row order of the task Jacobian (18,). The named attributes are views.
+    """
+
+    def __init__(self) -> None:
+        self.pos = np.zeros(9)
+        self.rot = np.tile(np.eye(3), (3, 1, 1))
+        self.vel = np.zeros(N_TASK)
+        self.com_pos_m = self.pos[0:3]  # (3,)
+        self.foot_pos_m = self.pos[3:9].reshape(2, 3)  # (2, 3) left, right sole origins
+        self.torso_rot = self.rot[0]  # (3, 3)
+        self.foot_rot = self.rot[1:3]  # (2, 3, 3)
+        self.com_vel_mps = self.vel[0:3]
+        self.torso_omega_radps = self.vel[3:6]
+        self.foot_vel_mps = self.vel[6:18].reshape(2, 6)[:, 0:3]  # (2, 3)
+        self.foot_omega_radps = self.vel[6:18].reshape(2, 6)[:, 3:6]  # (2, 3)
 
     @classmethod
     def zeros(cls) -> TaskReference:
-        return cls(
-            np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), np.zeros((2, 3)),
-            np.tile(np.eye(3), (2, 1, 1)), np.zeros((2, 3)), np.zeros((2, 3)),
-        )
+        return cls()
+
+    def copy(self) -> TaskReference:
+        other = TaskReference()
+        other.pos[:] = self.pos
+        other.rot[:] = self.rot
+        other.vel[:] = self.vel
+        return other
 
 
 def rot_z(yaw: float) -> np.ndarray:
@@ -110,17 +123,19 @@ class ControlLaw:
         hi = m.upperPositionLimit[7:]
         self._q_mid = mj_to_pin_q(home_qpos())[7:]  # nominal posture q_c
         self._inv_range2 = 1.0 / (hi - lo) ** 2
-        self._active_joint_mask = self.active_dofs >= 6
-        self._active_joint_idx = self.active_dofs[self._active_joint_mask] - 6
+        self._jl_gain = 2.0 * config.k_joint_limit * self._inv_range2 + config.k_posture_per_s
         # preallocated work arrays
         self.J = np.zeros((N_TASK, m.nv))  # full task Jacobian (world frame)
         self.error = np.zeros(N_TASK)  # w_d - w(q)
         self.xd = np.zeros(N_TASK)
-        self.grad_h = np.zeros(self.n_active)
-        self._eye = np.eye(N_TASK)
+        self.grad_h = np.zeros(m.nv)  # zero on the base and the held joints
+        self._held_dofs = np.array(sorted(held))
+        self._lam2_eye = self.config.damping**2 * np.eye(N_TASK)
         self.v = np.zeros(m.nv)
         self.v_prev = np.zeros(m.nv)
         self.com_m = np.zeros(3)
+        self._R = np.zeros((3, 3, 3))
+        self._rot_err = np.zeros((3, 3))
 
     # ------------------------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> None:
@@ -137,27 +152,45 @@ class ControlLaw:
             )
 
     def task_error(self, ref: TaskReference) -> np.ndarray:
-        """w_d - w(q) (18,) after :meth:`kinematics`: positions and rotation vectors."""
+        """w_d - w(q) (18,) after :meth:`kinematics`.
+
+        Positions: differences. Orientations: e_o = 1/2 vee(R_e - R_e^T) with
+        R_e = R_d R^T, i.e. sin(angle) * axis of the rotation from the current to the desired
+        frame (Luh, Walker and Paul's orientation error): equal to the rotation vector to
+        first order, and cheap; the errors the law corrects are small.
+        """
         d, e = self.data, self.error
-        e[0:3] = ref.com_pos_m - self.com_m
-        e[3:6] = pin.log3(ref.torso_rot @ d.oMf[self.torso_frame].rotation.T)
-        for k, fid in enumerate(self.sole_frames):
-            oMf = d.oMf[fid]
-            e[6 + 6 * k : 9 + 6 * k] = ref.foot_pos_m[k] - oMf.translation
-            e[9 + 6 * k : 12 + 6 * k] = pin.log3(ref.foot_rot[k] @ oMf.rotation.T)
+        oMf = d.oMf
+        torso, left, right = (
+            oMf[self.torso_frame],
+            oMf[self.sole_frames[0]],
+            oMf[self.sole_frames[1]],
+        )
+        R = self._R
+        R[0], R[1], R[2] = torso.rotation, left.rotation, right.rotation
+        np.subtract(ref.com_pos_m, self.com_m, out=e[0:3])
+        np.subtract(ref.foot_pos_m[0], left.translation, out=e[6:9])
+        np.subtract(ref.foot_pos_m[1], right.translation, out=e[12:15])
+        Re = np.matmul(ref.rot, R.transpose(0, 2, 1))  # (3, 3, 3)
+        rot_err = self._rot_err
+        rot_err[:, 0] = Re[:, 2, 1] - Re[:, 1, 2]
+        rot_err[:, 1] = Re[:, 0, 2] - Re[:, 2, 0]
+        rot_err[:, 2] = Re[:, 1, 0] - Re[:, 0, 1]
+        rot_err *= 0.5
+        e[3:6] = rot_err[0]
+        e[9:12] = rot_err[1]
+        e[15:18] = rot_err[2]
         return e
 
     def nullspace_gradient(self, q: np.ndarray) -> np.ndarray:
-        """grad H_y over the active dofs (26,) at q (uses the previous call's qd)."""
+        """grad H_y (nv,) at q: zero on the base and the held joints (uses the last qd)."""
         cfg, g = self.config, self.grad_h
-        g[:] = 0.0
-        dq = q[7:][self._active_joint_idx] - self._q_mid[self._active_joint_idx]
-        g[self._active_joint_mask] = (
-            2.0 * cfg.k_joint_limit * self._inv_range2[self._active_joint_idx] + cfg.k_posture_per_s
-        ) * dq
+        np.multiply(self._jl_gain, q[7:] - self._q_mid, out=g[6:])
         if cfg.k_angular_momentum > 0.0:
             A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
-            g += cfg.k_angular_momentum * A_z[self.active_dofs] * (A_z @ self.v_prev)
+            g += (cfg.k_angular_momentum * float(A_z @ self.v_prev)) * A_z
+        g[:6] = 0.0
+        g[self._held_dofs] = 0.0
         return g
 
     def velocity(self, q: np.ndarray, ref: TaskReference) -> np.ndarray:
@@ -165,19 +198,15 @@ class ControlLaw:
         self.kinematics(q)
         e = self.task_error(ref)
         xd = self.xd
-        xd[0:3] = ref.com_vel_mps
-        xd[3:6] = ref.torso_omega_radps
-        xd[6:9] = ref.foot_vel_mps[0]
-        xd[9:12] = ref.foot_omega_radps[0]
-        xd[12:15] = ref.foot_vel_mps[1]
-        xd[15:18] = ref.foot_omega_radps[1]
-        xd += self.config.k_task_per_s * e
+        np.multiply(e, self.config.k_task_per_s, out=xd)
+        xd += ref.vel
         g = self.nullspace_gradient(q)
-        Ja = self.J[:, self.active_dofs]  # (18, 26)
-        lam2 = self.config.damping**2
-        y = np.linalg.solve(Ja @ Ja.T + lam2 * self._eye, xd + Ja @ g)
-        self.v[:] = 0.0
-        self.v[self.active_dofs] = Ja.T @ y - g
+        J = self.J  # (18, nv), the held joints' columns are zero
+        J[:, self._held_dofs] = 0.0
+        _, y, info = dposv(J @ J.T + self._lam2_eye, xd + J @ g)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"task-space system not positive definite (info {info})")
+        np.subtract(J.T @ y, g, out=self.v)
         self.v_prev[:] = self.v
         return self.v
 

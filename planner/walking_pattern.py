@@ -185,6 +185,29 @@ class PatternState:
     standing: bool = False
 
 
+def transform_state(state: PatternState, yaw_rad: float, t_xy_m: np.ndarray) -> PatternState:
+    """The state moved by the planar rigid motion p -> Rz(yaw) p + t (world frame)."""
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    R = np.array([[c, -s], [s, c]])
+
+    def move(f: Foothold) -> Foothold:
+        x, y = R @ np.array([f.x, f.y]) + t_xy_m
+        return Foothold(f.foot, float(x), float(y), f.z, f.yaw + yaw_rad, f.clearance_m)
+
+    com = state.com_pos_m.copy()
+    com[:2] = R @ com[:2] + t_xy_m
+    vel = state.com_vel_mps.copy()
+    vel[:2] = R @ vel[:2]
+    return PatternState(
+        state.time_s,
+        com,
+        vel,
+        {k: move(f) for k, f in state.feet.items()},
+        R @ np.asarray(state.support_point_m) + t_xy_m,
+        state.standing,
+    )
+
+
 def support_point(foothold: Foothold, config: WalkingConfig) -> np.ndarray:
     """The single-support reference CoP on a foot, world (x, y) [m]."""
     c, s = np.cos(foothold.yaw), np.sin(foothold.yaw)
@@ -283,8 +306,15 @@ class StepPattern:
             self._phases.append(_Phase(t, t + t_ds, "double", cop, cop_st))
             self._phases.append(
                 _Phase(
-                    t + t_ds, t + t_ds + t_ss, "single", cop_st, cop_st, swing=swing,
-                    lift_off=feet[swing], touch_down=step.foothold, movement=step.movement,
+                    t + t_ds,
+                    t + t_ds + t_ss,
+                    "single",
+                    cop_st,
+                    cop_st,
+                    swing=swing,
+                    lift_off=feet[swing],
+                    touch_down=step.foothold,
+                    movement=step.movement,
                 )
             )
             t += t_ds + t_ss
@@ -413,8 +443,17 @@ class StepPattern:
         start_vel = trunk_from_com(model, state.com_vel_mps[:2], leg_vel[0, :, :2])
         end_pos, end_vel = natural_end_state(model, cop[-1], leg_pos[-1], leg_vel[-1])
         self._solution = solve_three_mass(
-            model, knots, cop, z.z_m, z.zdd_mps2, leg_pos, leg_acc,
-            start_pos=start_pos, start_vel=start_vel, end_pos=end_pos, end_vel=end_vel,
+            model,
+            knots,
+            cop,
+            z.z_m,
+            z.zdd_mps2,
+            leg_pos,
+            leg_acc,
+            start_pos=start_pos,
+            start_vel=start_vel,
+            end_pos=end_pos,
+            end_vel=end_vel,
         )
 
     def _support_height(self, t: np.ndarray) -> np.ndarray:
@@ -430,8 +469,9 @@ class StepPattern:
         t = np.clip(t, self.state.time_s, self.t_horizon_end_s)
         pos, vel, acc, yaw, yr, _ya, contact = self._feet(t)
         leg_pos, leg_vel, leg_acc = self._legs(t)
-        com = self._solution.com(t, leg_pos=leg_pos[..., :2], leg_vel=leg_vel[..., :2],
-                                 leg_acc=leg_acc[..., :2])
+        com = self._solution.com(
+            t, leg_pos=leg_pos[..., :2], leg_vel=leg_vel[..., :2], leg_acc=leg_acc[..., :2]
+        )
         h = self._height.evaluate(t)
         com_pos = np.column_stack([com.pos, h.z_m])
         com_vel = np.column_stack([com.vel, h.zd_mps])
@@ -440,9 +480,17 @@ class StepPattern:
         torso_yaw = yaw[:, 0] + 0.5 * dyaw
         torso_rate = 0.5 * (yr[:, 0] + yr[:, 1])
         return TaskSamples(
-            t_s=t, com_pos_m=com_pos, com_vel_mps=com_vel, com_acc_mps2=com_acc,
-            torso_yaw_rad=torso_yaw, torso_yaw_rate_radps=torso_rate, foot_pos_m=pos,
-            foot_vel_mps=vel, foot_yaw_rad=yaw, foot_yaw_rate_radps=yr, cop_m=self._cop(t),
+            t_s=t,
+            com_pos_m=com_pos,
+            com_vel_mps=com_vel,
+            com_acc_mps2=com_acc,
+            torso_yaw_rad=torso_yaw,
+            torso_yaw_rate_radps=torso_rate,
+            foot_pos_m=pos,
+            foot_vel_mps=vel,
+            foot_yaw_rad=yaw,
+            foot_yaw_rate_radps=yr,
+            cop_m=self._cop(t),
             in_contact=contact,
         )
 
@@ -498,11 +546,20 @@ class _StopPattern(StepPattern):
         mid = 0.5 * (support_point(feet["left"], config) + support_point(feet["right"], config))
         t = state.time_s
         self._phases = [
-            _Phase(t, t + config.stop_double_support_s, "double",
-                   np.asarray(state.support_point_m, float), mid),
-            _Phase(t + config.stop_double_support_s,
-                   t + config.stop_double_support_s + max(config.stop_hold_s, 0.2), "hold",
-                   mid, mid),
+            _Phase(
+                t,
+                t + config.stop_double_support_s,
+                "double",
+                np.asarray(state.support_point_m, float),
+                mid,
+            ),
+            _Phase(
+                t + config.stop_double_support_s,
+                t + config.stop_double_support_s + max(config.stop_hold_s, 0.2),
+                "hold",
+                mid,
+                mid,
+            ),
         ]
         self.t_start_s = t
         self.t_end_s = self._phases[-1].t1
@@ -513,7 +570,9 @@ class _StopPattern(StepPattern):
         self.t_horizon_end_s = self.t_end_s
         h = config.com_height_m + min(feet["left"].z, feet["right"].z)
         self._height = CoMHeightProfile(
-            np.array([t, self.t_end_s]), float(state.com_pos_m[2]), np.array([h - 0.0]),
+            np.array([t, self.t_end_s]),
+            float(state.com_pos_m[2]),
+            np.array([h - 0.0]),
             None,
         )
         self._solve_horizontal(state)

@@ -84,8 +84,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         scene = replace(scene, seed=args.seed)
     out = Path(args.out) if args.out else Path("outputs") / scene.name
     options = EpisodeOptions(
-        out_dir=out, seed=args.seed, video=args.video, stabilizer=not args.no_stabilizer,
-        time_limit_s=args.time_limit, progress=not args.quiet,
+        out_dir=out,
+        seed=args.seed,
+        video=args.video,
+        stabilizer=not args.no_stabilizer,
+        time_limit_s=args.time_limit,
+        progress=not args.quiet,
     )
     result = run_episode(scene, options)
     s = result.summary
@@ -154,11 +158,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default: outputs/<scene name>/)")
     p.add_argument("--seed", type=_non_negative_int, help="overrides the scene's seed")
     p.add_argument("--video", action="store_true", help="write video.mp4 (tracking camera)")
-    p.add_argument("--check", action="store_true",
-                   help="exit 1 if the robot fell, collided or missed the goal")
+    p.add_argument(
+        "--check", action="store_true", help="exit 1 if the robot fell, collided or missed the goal"
+    )
     p.add_argument("--no-stabilizer", action="store_true", help="switch the stabiliser off")
-    p.add_argument("--time-limit", type=_positive_float, metavar="SECONDS",
-                   help="sim-time limit [s] (default: from the distance to the goal)")
+    p.add_argument(
+        "--time-limit",
+        type=_positive_float,
+        metavar="SECONDS",
+        help="sim-time limit [s] (default: from the distance to the goal)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
     return parser

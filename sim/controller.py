@@ -41,8 +41,13 @@ def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskRefe
 class WholeBodyController:
     """Integrates the control law and produces the servos' position targets."""
 
-    def __init__(self, law: ControlLaw, mj_model: mujoco.MjModel, q0: np.ndarray,
-                 dt_s: float = CONTROL_PERIOD_S):
+    def __init__(
+        self,
+        law: ControlLaw,
+        mj_model: mujoco.MjModel,
+        q0: np.ndarray,
+        dt_s: float = CONTROL_PERIOD_S,
+    ):
         self.law = law
         self.dt_s = dt_s
         self.q = np.array(q0, dtype=float)  # pinocchio configuration of the ideal model
@@ -52,6 +57,23 @@ class WholeBodyController:
         tau_m = mj_model.actuator_dynprm[:, 0]
         self._feedforward_s = kv / kp + tau_m  # (24,)
         self.ctrl = np.zeros(mj_model.nu)
+
+    def re_anchor(self, yaw_rad: float, t_xy_m: np.ndarray) -> None:
+        """Move the ideal model by the planar rigid motion p -> Rz(yaw) p + t.
+
+        Called at a step boundary with the motion that takes the ideal stance foot onto the
+        localised real one, so that the next step is planned where the robot really is.
+        Joint angles do not change, so neither do the servo targets.
+        """
+        c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+        Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        p = self.q[:3].copy()
+        self.q[0] = c * p[0] - s * p[1] + t_xy_m[0]
+        self.q[1] = s * p[0] + c * p[1] + t_xy_m[1]
+        quat = pin.Quaternion(self.q[6], self.q[3], self.q[4], self.q[5])
+        new = pin.Quaternion(Rz @ quat.toRotationMatrix())
+        self.q[3:7] = (new.x, new.y, new.z, new.w)
+        # the base twist is in the base frame: unchanged
 
     def tick(self, ref: TaskReference) -> np.ndarray:
         """One control period: qd from eq. (10), Euler step of q, servo targets (24,)."""

@@ -31,7 +31,7 @@ from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import Foothold, goal_reached, other_foot
 from planner.mass_model import mass_model_from_robot
 from planner.planning_unit import PlanningUnit
-from planner.walking_pattern import WalkingConfig, standing_state
+from planner.walking_pattern import WalkingConfig, standing_state, transform_state
 from scenes import Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.controller import CONTROL_PERIOD_S, WholeBodyController, fill_reference
@@ -136,9 +136,13 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     else:
         footsteps = FreeSpaceFootsteps()
     unit = PlanningUnit(
-        footsteps, config, masses,
-        step_time_min_s=scene.step_time_min_s, step_time_max_s=scene.step_time_max_s,
-        velocity_mps=scene.velocity_mps, control_period_s=CONTROL_PERIOD_S,
+        footsteps,
+        config,
+        masses,
+        step_time_min_s=scene.step_time_min_s,
+        step_time_max_s=scene.step_time_max_s,
+        velocity_mps=scene.velocity_mps,
+        control_period_s=CONTROL_PERIOD_S,
     )
     controller = WholeBodyController(law, model, q0, CONTROL_PERIOD_S)
     sensors = Sensors(model, rng)
@@ -174,27 +178,45 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     stop_reason, fell = None, False
     still_since = None
     next_frame_t = 0.0
-    bar = tqdm(total=round(time_limit, 1), unit="sim s", disable=not options.progress,
-               desc=scene.name, leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s")
+    bar = tqdm(
+        total=round(time_limit, 1),
+        unit="sim s",
+        disable=not options.progress,
+        desc=scene.name,
+        leave=False,
+        bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s",
+    )
     step_index = 0
     while stop_reason is None:
         plan = unit.plan(state, swing_foot, goal)
         pattern = plan.pattern
         if not plan.is_stop:
             f = plan.params[0].foothold
-            steps_out.append({
-                "index": step_index, "swing_foot": f.foot,
-                "target": [f.x, f.y, f.z, f.yaw],
-                "step_time_s": plan.params[0].step_time_s,
-                "plan_time_s": plan.plan_time_s,
-                "params_ref": {"dz": plan.params[0].movement.dz_m,
-                               "dy": plan.params[0].movement.dy_m,
-                               "H": plan.params[0].movement.com_height_m},
-            })
+            steps_out.append(
+                {
+                    "index": step_index,
+                    "swing_foot": f.foot,
+                    "target": [f.x, f.y, f.z, f.yaw],
+                    "step_time_s": plan.params[0].step_time_s,
+                    "plan_time_s": plan.plan_time_s,
+                    "params_ref": {
+                        "dz": plan.params[0].movement.dz_m,
+                        "dy": plan.params[0].movement.dy_m,
+                        "H": plan.params[0].movement.com_height_m,
+                    },
+                }
+            )
         if recorder is not None:
             hs = pattern.horizon_samples()
-            recorder.log_plan(pattern.t_start_s, step_index, hs.t_s, hs.com_pos_m,
-                              hs.foot_pos_m[:, 0], hs.foot_pos_m[:, 1], hs.cop_m)
+            recorder.log_plan(
+                pattern.t_start_s,
+                step_index,
+                hs.t_s,
+                hs.com_pos_m,
+                hs.foot_pos_m[:, 0],
+                hs.foot_pos_m[:, 1],
+                hs.cop_m,
+            )
             recorder.log_footsteps(pattern.t_start_s, list(plan.footsteps.footholds))
         times = pattern.control_times(CONTROL_PERIOD_S)
         samples = pattern.sample(times)
@@ -221,8 +243,12 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             if recorder is not None:
                 recorder.log_robot(data.time, data)
                 recorder.log_tick(
-                    data.time, com=com, com_ref=samples.com_pos_m[i], cop=readings.cop_m,
-                    cop_ref=samples.cop_m[i], left_force=readings.force_n[0],
+                    data.time,
+                    com=com,
+                    com_ref=samples.com_pos_m[i],
+                    cop=readings.cop_m,
+                    cop_ref=samples.cop_m[i],
+                    left_force=readings.force_n[0],
                     right_force=readings.force_n[1],
                     left_sole=data.site("lola/left_sole").xpos,
                     right_sole=data.site("lola/right_sole").xpos,
@@ -233,8 +259,11 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             # --- end conditions -----------------------------------------------------------
             R = data.xmat[torso].reshape(3, 3)
             tilt = math.acos(max(-1.0, min(1.0, R[2, 2])))
-            if (data.xpos[torso][2] < FALL_HEIGHT_FRACTION * torso_z0 or tilt > FALL_TILT_RAD
-                    or monitor.floor_touch(data)):
+            if (
+                data.xpos[torso][2] < FALL_HEIGHT_FRACTION * torso_z0
+                or tilt > FALL_TILT_RAD
+                or monitor.floor_touch(data)
+            ):
                 stop_reason, fell = "fell", True
                 break
             if data.time >= time_limit:
@@ -260,6 +289,20 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             if isinstance(footsteps, ExplicitFootsteps):
                 footsteps.consume()
             state = pattern.end_state()
+            # localisation: move the plan onto where the landed (next stance) foot really is
+            site = data.site(f"lola/{f.foot}_sole")
+            real_yaw = math.atan2(site.xmat[3], site.xmat[0])
+            ideal = state.feet[f.foot]
+            dyaw = math.remainder(real_yaw - ideal.yaw, 2 * math.pi)
+            c, s_ = math.cos(dyaw), math.sin(dyaw)
+            t_xy = np.array(
+                [
+                    site.xpos[0] - (c * ideal.x - s_ * ideal.y),
+                    site.xpos[1] - (s_ * ideal.x + c * ideal.y),
+                ]
+            )
+            state = transform_state(state, dyaw, t_xy)
+            controller.re_anchor(dyaw, t_xy)
             swing_foot = other_foot(f.foot)
             step_index += 1
         else:
@@ -269,19 +312,22 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     bar.close()
 
     # --- results -------------------------------------------------------------------------
-    final = {
-        foot: data.site(f"lola/{foot}_sole") for foot in ("left", "right")
-    }
+    final = {foot: data.site(f"lola/{foot}_sole") for foot in ("left", "right")}
     feet_now = {
-        foot: Foothold(foot, *final[foot].xpos,
-                       math.atan2(final[foot].xmat[3], final[foot].xmat[0]))
+        foot: Foothold(
+            foot, *final[foot].xpos, math.atan2(final[foot].xmat[3], final[foot].xmat[0])
+        )
         for foot in final
     }
     reached = (not fell) and goal_reached(feet_now["left"], feet_now["right"], goal)
     wall = time.perf_counter() - wall0
     collisions = [
-        {"time_s": round(c.time_s, 4), "robot_geom": c.robot_geom, "other_geom": c.other_geom,
-         "depth_m": round(c.depth_m, 5)}
+        {
+            "time_s": round(c.time_s, 4),
+            "robot_geom": c.robot_geom,
+            "other_geom": c.other_geom,
+            "depth_m": round(c.depth_m, 5),
+        }
         for c in monitor.collisions
     ]
     summary = {
@@ -299,7 +345,9 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             "real_time_factor": round(float(data.time) / wall, 3),
             "tick_us_median": round(float(np.median(tick_times)) * 1e6, 1) if tick_times else None,
             "com_rms_error_m": round(float(np.sqrt(np.mean(com_err2))), 5) if com_err2 else None,
-            "foothold_error_m_mean": round(float(np.mean(foothold_err)), 5) if foothold_err else None,
+            "foothold_error_m_mean": round(float(np.mean(foothold_err)), 5)
+            if foothold_err
+            else None,
             "foothold_error_m_max": round(float(np.max(foothold_err)), 5) if foothold_err else None,
             "min_clearance_m": {k: round(v, 4) for k, v in monitor.min_clearance_m.items()},
         },

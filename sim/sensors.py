@@ -25,14 +25,27 @@ CONTACT_FORCE_N = 30.0
 class SensorReadings:
     """One sample of the sensors (world frame unless stated)."""
 
-    force_n: np.ndarray = field(default_factory=lambda: np.zeros((2, 3)))  # ground force on each foot, world
-    torque_nm: np.ndarray = field(default_factory=lambda: np.zeros((2, 3)))  # about the sole point, world
-    cop_foot_m: np.ndarray = field(default_factory=lambda: np.zeros((2, 3)))  # each foot's CoP, world
+    force_n: np.ndarray = field(
+        default_factory=lambda: np.zeros((2, 3))
+    )  # ground force on each foot, world
+    torque_nm: np.ndarray = field(
+        default_factory=lambda: np.zeros((2, 3))
+    )  # about the sole point, world
+    cop_foot_m: np.ndarray = field(
+        default_factory=lambda: np.zeros((2, 3))
+    )  # each foot's CoP, world
     loaded: np.ndarray = field(default_factory=lambda: np.zeros(2, bool))
     cop_m: np.ndarray = field(default_factory=lambda: np.zeros(3))  # whole-robot CoP (ZMP), world
     torso_rot: np.ndarray = field(default_factory=lambda: np.eye(3))  # R_world_torso from the IMU
     gyro_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))  # in the IMU frame
     joints_rad: np.ndarray = field(default_factory=lambda: np.zeros(24))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors (np.cross costs ~100 us a call in numpy 2)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 class Sensors:
@@ -45,6 +58,7 @@ class Sensors:
 
     def __init__(self, model: mujoco.MjModel, rng: np.random.Generator | None = None):
         self.rng = rng
+
         def adr(name: str) -> int:
             sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, ROBOT_PREFIX + name)
             if sid < 0:
@@ -76,7 +90,10 @@ class Sensors:
             com = model.body_ipos[body] * model.body_mass[body]
             for child in range(model.nbody):
                 if model.body_parentid[child] == body and child != body:
-                    com = com + (model.body_pos[child] + model.body_ipos[child]) * model.body_mass[child]
+                    com = (
+                        com
+                        + (model.body_pos[child] + model.body_ipos[child]) * model.body_mass[child]
+                    )
             self._below_mass_kg.append(mass)
             self._below_com_site.append(com / mass - model.site_pos[site])
         self._gravity = float(-model.opt.gravity[2])
@@ -95,7 +112,7 @@ class Sensors:
             # of foot and toe (quasi-static).
             weight_site = R.T @ np.array([0.0, 0.0, self._below_mass_kg[k] * self._gravity])
             f_site = -s[self._force[k] : self._force[k] + 3] + weight_site
-            t_site = -s[self._torque[k] : self._torque[k] + 3] + np.cross(
+            t_site = -s[self._torque[k] : self._torque[k] + 3] + _cross(
                 self._below_com_site[k], weight_site
             )
             if self.rng is not None:
@@ -103,7 +120,7 @@ class Sensors:
                 t_site = t_site + self.rng.normal(0.0, self.TORQUE_NOISE_NM, 3)
             h = self._ankle_height_m
             # moment about the sole point below the ankle: t_sole = t_site - r x f, r = (0,0,-h)
-            t_sole = t_site - np.cross([0.0, 0.0, -h], f_site)
+            t_sole = t_site - _cross(np.array([0.0, 0.0, -h]), f_site)
             r.force_n[k] = R @ f_site
             r.torque_nm[k] = R @ t_sole
             fz = f_site[2]

@@ -88,7 +88,11 @@ class Stabilizer:
     """Modifies the references of each control tick from the sensor readings."""
 
     def __init__(
-        self, config: StabilizerConfig, masses: MassModel, *, enabled: bool = True,
+        self,
+        config: StabilizerConfig,
+        masses: MassModel,
+        *,
+        enabled: bool = True,
         dt_s: float = 0.0015,
     ):
         self.config = config
@@ -104,62 +108,72 @@ class Stabilizer:
         self.pattern = pattern
 
     def update(
-        self, t_s: float, ref: TaskReference, samples: TaskSamples, i: int,
+        self,
+        t_s: float,
+        ref: TaskReference,
+        samples: TaskSamples,
+        i: int,
         readings: SensorReadings,
     ) -> None:
-        """Modify `ref` (the pattern's sample `i`) in place."""
+        """Modify `ref` (the pattern's sample `i`) in place (scalar math: it runs every tick)."""
         if not self.enabled:
             return
         cfg, dt = self.config, self.dt_s
         # 1. inclination -> ZMP shift (in the upper body's heading frame)
         R = readings.torso_rot
-        roll = math.atan2(R[2, 1], R[2, 2])
-        pitch = math.atan2(-R[2, 0], math.hypot(R[2, 1], R[2, 2]))
-        w = readings.gyro_radps  # torso frame: x roll rate, y pitch rate
-        fwd = cfg.incline_kp_m_per_rad * pitch + cfg.incline_kd_m_s_per_rad * w[1]
-        left = -(cfg.incline_kp_m_per_rad * roll + cfg.incline_kd_m_s_per_rad * w[0])
-        yaw = math.atan2(R[1, 0], R[0, 0])
+        r20, r21, r22 = float(R[2, 0]), float(R[2, 1]), float(R[2, 2])
+        roll = math.atan2(r21, r22)
+        pitch = math.atan2(-r20, math.hypot(r21, r22))
+        wx, wy = float(readings.gyro_radps[0]), float(readings.gyro_radps[1])
+        fwd = cfg.incline_kp_m_per_rad * pitch + cfg.incline_kd_m_s_per_rad * wy
+        left = -(cfg.incline_kp_m_per_rad * roll + cfg.incline_kd_m_s_per_rad * wx)
+        yaw = math.atan2(float(R[1, 0]), float(R[0, 0]))
         c, s = math.cos(yaw), math.sin(yaw)
-        dp = np.array([c * fwd - s * left, s * fwd + c * left])
-        n = float(np.linalg.norm(dp))
+        dpx, dpy = c * fwd - s * left, s * fwd + c * left
+        n = math.hypot(dpx, dpy)
         if n > cfg.max_zmp_shift_m:
-            dp *= cfg.max_zmp_shift_m / n
-        self.zmp_shift_m[:] = dp
-        p_d = samples.cop_m[i] + dp
-        self.cop_desired_m[:] = p_d
-        contact = samples.in_contact[i]
-        f_total = float(readings.force_n[:, 2].sum())
-        share = np.array([0.5, 0.5])
-        if contact[0] and contact[1]:
-            a, b = ref.foot_pos_m[0, :2], ref.foot_pos_m[1, :2]
-            ab = b - a
-            alpha = float(np.clip(np.dot(p_d - a, ab) / max(np.dot(ab, ab), 1e-9), 0.0, 1.0))
-            share = np.array([1.0 - alpha, alpha])
+            dpx, dpy = dpx * cfg.max_zmp_shift_m / n, dpy * cfg.max_zmp_shift_m / n
+        self.zmp_shift_m[0], self.zmp_shift_m[1] = dpx, dpy
+        px, py = float(samples.cop_m[i, 0]) + dpx, float(samples.cop_m[i, 1]) + dpy
+        self.cop_desired_m[0], self.cop_desired_m[1] = px, py
+        contact_l, contact_r = bool(samples.in_contact[i, 0]), bool(samples.in_contact[i, 1])
         # 2. ankle strategy: each loaded support foot turns with the body's inclination
-        target = np.array([
-            cfg.ankle_kp * roll + cfg.ankle_kd_s * w[0],
-            cfg.ankle_kp * pitch + cfg.ankle_kd_s * w[1],
-        ])
-        for k in range(2):
-            loaded = contact[k] and readings.loaded[k]
-            goal = np.clip(target, -cfg.max_foot_rot_rad, cfg.max_foot_rot_rad) if loaded else 0.0
-            tc = cfg.ankle_filter_s if loaded else cfg.swing_leak_s
-            rate = (goal - self.foot_rot[k]) / tc
-            self.foot_rot[k] += rate * dt
-            Rf = ref.foot_rot[k]
-            ref.foot_rot[k] = Rf @ _rot_x(self.foot_rot[k, 0]) @ _rot_y(self.foot_rot[k, 1])
-            ref.foot_omega_radps[k] += Rf @ np.array([rate[0], rate[1], 0.0])
-        if contact[0] and contact[1] and readings.loaded.any():
-            fd = share * f_total
-            err = (fd[0] - fd[1]) - (readings.force_n[0, 2] - readings.force_n[1, 2])
+        lim = cfg.max_foot_rot_rad
+        t_roll = min(lim, max(-lim, cfg.ankle_kp * roll + cfg.ankle_kd_s * wx))
+        t_pitch = min(lim, max(-lim, cfg.ankle_kp * pitch + cfg.ankle_kd_s * wy))
+        for k, contact in ((0, contact_l), (1, contact_r)):
+            loaded = contact and bool(readings.loaded[k])
+            if loaded:
+                g_roll, g_pitch, tc = t_roll, t_pitch, cfg.ankle_filter_s
+            else:
+                g_roll, g_pitch, tc = 0.0, 0.0, cfg.swing_leak_s
+            fr = self.foot_rot[k]
+            rate_roll = (g_roll - fr[0]) / tc
+            rate_pitch = (g_pitch - fr[1]) / tc
+            fr[0] += rate_roll * dt
+            fr[1] += rate_pitch * dt
+            if fr[0] != 0.0 or fr[1] != 0.0:
+                Rf = ref.foot_rot[k].copy()
+                ref.foot_rot[k] = Rf @ _rot_x(fr[0]) @ _rot_y(fr[1])
+                ref.foot_omega_radps[k] += Rf[:, 0] * rate_roll + Rf[:, 1] * rate_pitch
+        # 3. force difference in double support
+        if contact_l and contact_r and (readings.loaded[0] or readings.loaded[1]):
+            ax, ay = float(ref.foot_pos_m[0, 0]), float(ref.foot_pos_m[0, 1])
+            bx, by = float(ref.foot_pos_m[1, 0]) - ax, float(ref.foot_pos_m[1, 1]) - ay
+            alpha = ((px - ax) * bx + (py - ay) * by) / max(bx * bx + by * by, 1e-9)
+            alpha = min(1.0, max(0.0, alpha))
+            fl, frt = float(readings.force_n[0, 2]), float(readings.force_n[1, 2])
+            f_total = fl + frt
+            err = f_total * (1.0 - 2.0 * alpha) - (fl - frt)
             rate_z = cfg.force_gain_m_per_n_s * err - self.height_diff_m / cfg.force_leak_s
         else:
             rate_z = -self.height_diff_m / cfg.swing_leak_s
-        new_z = float(np.clip(self.height_diff_m + rate_z * dt, -cfg.max_height_diff_m,
-                              cfg.max_height_diff_m))
+        lim_z = cfg.max_height_diff_m
+        new_z = min(lim_z, max(-lim_z, self.height_diff_m + rate_z * dt))
         rate_z = (new_z - self.height_diff_m) / dt
         self.height_diff_m = new_z
-        ref.foot_pos_m[0, 2] -= 0.5 * new_z
-        ref.foot_pos_m[1, 2] += 0.5 * new_z
-        ref.foot_vel_mps[0, 2] -= 0.5 * rate_z
-        ref.foot_vel_mps[1, 2] += 0.5 * rate_z
+        if new_z != 0.0:
+            ref.foot_pos_m[0, 2] -= 0.5 * new_z
+            ref.foot_pos_m[1, 2] += 0.5 * new_z
+            ref.foot_vel_mps[0, 2] -= 0.5 * rate_z
+            ref.foot_vel_mps[1, 2] += 0.5 * rate_z

@@ -12,7 +12,10 @@ from scenes import list_scenes
 
 def lola(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "scripts.cli", *args], capture_output=True, text=True, cwd=cwd,
+        [sys.executable, "-m", "scripts.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
         timeout=300,
     )
 
@@ -34,8 +37,16 @@ def test_list_prints_one_line_per_scene():
 
 def test_show_renders_robot_and_obstacles(tmp_path):
     out = tmp_path / "x.png"
-    r = lola("show", "scenes/paper_experiment.toml", "--out", str(out), "--width", "320",
-             "--height", "240")
+    r = lola(
+        "show",
+        "scenes/paper_experiment.toml",
+        "--out",
+        str(out),
+        "--width",
+        "320",
+        "--height",
+        "240",
+    )
     assert r.returncode == 0, r.stderr
     img = np.asarray(Image.open(out))
     assert img.shape == (240, 320, 3)
@@ -66,7 +77,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, needle):
 
 def test_malformed_scene_file_exit_2(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text('[start]\npose = [0, 0]\n[goal]\npose = [1, 0, 0]\nvelocity = 0.3\n')
+    bad.write_text("[start]\npose = [0, 0]\n[goal]\npose = [1, 0, 0]\nvelocity = 0.3\n")
     r = lola("show", str(bad), "--out", str(tmp_path / "x.png"))
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "start.pose" in r.stderr
