@@ -18,24 +18,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from optimizer.control_law import ControlLaw, TaskReference, rot_z
-from planner.walking_pattern import TaskSamples
+from optimizer.control_law import ControlLaw, TaskReference
 
 CONTROL_PERIOD_S = 0.0015
-
-
-def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskReference:
-    """Copy sample `i` of a walking pattern into a TaskReference (in place)."""
-    ref.com_pos_m[:] = samples.com_pos_m[i]
-    ref.com_vel_mps[:] = samples.com_vel_mps[i]
-    ref.torso_rot[:] = rot_z(samples.torso_yaw_rad[i])
-    ref.torso_omega_radps[:] = (0.0, 0.0, samples.torso_yaw_rate_radps[i])
-    ref.foot_pos_m[:] = samples.foot_pos_m[i]
-    ref.foot_vel_mps[:] = samples.foot_vel_mps[i]
-    for k in range(2):
-        ref.foot_rot[k] = rot_z(samples.foot_yaw_rad[i, k])
-        ref.foot_omega_radps[k] = (0.0, 0.0, samples.foot_yaw_rate_radps[i, k])
-    return ref
 
 
 class WholeBodyController:

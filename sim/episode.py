@@ -26,6 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
+from optimizer.rollout import fill_reference
 from planner.explicit_footsteps import ExplicitFootsteps
 from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import Foothold, goal_reached, other_foot
@@ -34,7 +35,7 @@ from planner.planning_unit import PlanningUnit
 from planner.walking_pattern import WalkingConfig, standing_state, transform_state
 from scenes import Scene
 from sim.collision_monitor import CollisionMonitor
-from sim.controller import CONTROL_PERIOD_S, WholeBodyController, fill_reference
+from sim.controller import CONTROL_PERIOD_S, WholeBodyController
 from sim.kinematics import mj_to_pin_q
 from sim.robot_model import UPPER_BODY_BODIES
 from sim.scene_builder import compile_scene, reset

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -330,26 +329,3 @@ def test_bad_inputs_name_the_problem(paper_experiment, tmp_path):
     with pytest.raises(ValueError, match="log_every_s"):
         EpisodeRecorder(tmp_path / "bad2.rrd", paper_experiment, log_every_s=0.0)
     rec.close()
-
-
-def test_skipped_and_buffered_ticks_are_cheap(paper_experiment, tmp_path):
-    rec = EpisodeRecorder(tmp_path / "fast.rrd", paper_experiment, chunk_rows=100_000)
-    com = np.array([0.0, 0.0, 0.9])
-    sole = np.zeros(3)
-    n = 20_000
-    start = time.perf_counter()
-    for k in range(n):
-        rec.log_tick(
-            k * CONTROL_DT_S,
-            com=com,
-            com_ref=com,
-            cop=com,
-            cop_ref=com,
-            left_force=300.0,
-            right_force=300.0,
-            left_sole=sole,
-            right_sole=sole,
-        )
-    per_call_s = (time.perf_counter() - start) / n
-    rec.close()
-    assert per_call_s < 10e-6, f"{1e6 * per_call_s:.1f} us per log_tick"

@@ -1,0 +1,74 @@
+"""Headless MuJoCo episodes: the robot walks, reaches the goal, survives a push."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from scenes import load_scene, resolve_scene
+from sim.episode import EpisodeOptions, run_episode
+
+SUMMARY_KEYS = {
+    "scene",
+    "seed",
+    "reached_goal",
+    "fell",
+    "stop_reason",
+    "collisions",
+    "steps",
+    "sim_time_s",
+    "wall_time_s",
+}
+STEP_KEYS = {"index", "swing_foot", "target", "step_time_s", "plan_time_s"}
+
+
+def run(name, tmp_path, **kw):
+    options = EpisodeOptions(out_dir=tmp_path / name, progress=False, **kw)
+    return run_episode(load_scene(resolve_scene(name)), options)
+
+
+@pytest.mark.episode
+def test_flat_reaches_goal_without_fall_or_collision(tmp_path):
+    result = run("flat", tmp_path)
+    s = json.loads((tmp_path / "flat" / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(s)
+    assert s["stop_reason"] == "goal" and s["reached_goal"] and not s["fell"]
+    assert s["collisions"] == []
+    assert all(STEP_KEYS <= set(step) for step in s["steps"])
+    # about 0.3 m steps: eq. (9) with v = 0.375 m/s puts them between 0.7 and 0.8 s
+    assert all(0.7 <= step["step_time_s"] <= 0.8 + 1e-9 for step in s["steps"])
+    assert (tmp_path / "flat" / "recording.rrd").stat().st_size > 10_000
+    assert result.summary["metrics"]["foothold_error_m_mean"] < 0.03
+
+
+@pytest.mark.episode
+def test_push_survived_with_stabilizer_not_without(tmp_path):
+    scene = load_scene(resolve_scene("push"))
+    impulse = sum(abs(p.force_n[1]) * p.duration_s for p in scene.pushes)
+    assert impulse >= 5.0
+    with_stab = run("push", tmp_path, record=False)
+    assert not with_stab.summary["fell"] and with_stab.summary["reached_goal"]
+    without = run_episode(
+        scene,
+        EpisodeOptions(out_dir=tmp_path / "nostab", progress=False, record=False, stabilizer=False),
+    )
+    assert without.summary["fell"] and without.summary["stop_reason"] == "fell"
+
+
+def test_run_check_exit_codes(tmp_path):
+    def lola(*args):
+        return subprocess.run(
+            [sys.executable, "-m", "scripts.cli", *args],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+
+    r = lola("run", "push", "--no-stabilizer", "--check", "--quiet", "--out", str(tmp_path / "a"))
+    assert r.returncode == 1, r.stderr
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["fell"]
+    r = lola("run", "nowhere", "--check")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    r = lola("run", "flat", "--seed", "-1")
+    assert r.returncode == 2 and "seed" in r.stderr
