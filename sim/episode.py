@@ -105,6 +105,7 @@ def _apply_model_error(model: mujoco.MjModel, scene: Scene) -> None:
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "lola/" + name)
         model.body_mass[b] *= scale
         model.body_inertia[b] *= scale
+    mujoco.mj_setConst(model, mujoco.MjData(model))  # derived masses (subtree, armature)
 
 
 def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:

@@ -72,3 +72,10 @@ def test_run_check_exit_codes(tmp_path):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     r = lola("run", "flat", "--seed", "-1")
     assert r.returncode == 2 and "seed" in r.stderr
+
+
+@pytest.mark.episode
+@pytest.mark.parametrize("name", ["curve", "turn_in_place", "heavy_upper_body"])
+def test_curve_turn_and_model_error_reach_goal(tmp_path, name):
+    s = run(name, tmp_path, record=False).summary
+    assert not s["fell"] and s["reached_goal"] and s["stop_reason"] == "goal", s["stop_reason"]
