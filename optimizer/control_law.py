@@ -52,6 +52,16 @@ class ControlConfig:
         k_joint_limit: Weight of the joint-limit criterion [rad^2/s per unit H].
         k_angular_momentum: Weight of the vertical angular momentum criterion.
         k_posture_per_s: Weight of the nominal-posture criterion [1/s].
+        avoidance: Environment collision avoidance of the swing leg, eqs. (11)-(12).
+        self_collision: Self-collision criterion in H_y.
+        activation_distance_m: d_a: pairs closer than this enter the potentials [m].
+        k_avoid_m2_per_s: Gain of xd_coll: the swing reference moves by
+            k * xd_coll per second, xd_coll = [(S* J_w)^#]^T grad H_RCA [1/m].
+        k_self_collision: Weight of the self-collision criterion in H_y.
+        offset_return_s: Time constant with which the swing reference returns to w_d
+            when nothing pushes it [s].
+        pull_back_phase: From this fraction of the swing on, the reference's offset is
+            blended out (smoothstep), so that the foot lands on its foothold.
     """
 
     damping: float = 1e-3
@@ -59,6 +69,13 @@ class ControlConfig:
     k_joint_limit: float = 0.2
     k_angular_momentum: float = 0.05
     k_posture_per_s: float = 2.0
+    avoidance: bool = True
+    self_collision: bool = True
+    activation_distance_m: float = 0.05
+    k_avoid_m2_per_s: float = 0.01
+    k_self_collision: float = 0.002
+    offset_return_s: float = 0.3
+    pull_back_phase: float = 0.8
 
     def __post_init__(self) -> None:
         if self.damping < 0:
@@ -87,6 +104,9 @@ class TaskReference:
         self.torso_omega_radps = self.vel[3:6]
         self.foot_vel_mps = self.vel[6:18].reshape(2, 6)[:, 0:3]  # (2, 3)
         self.foot_omega_radps = self.vel[6:18].reshape(2, 6)[:, 3:6]  # (2, 3)
+        self.swing = -1  # index of the swinging foot (0 left, 1 right), -1: none
+        self.swing_phase = 0.0  # progress of the swing in [0, 1]
+        self.swing_duration_s = 1.0  # duration of the swing [s]
 
     @classmethod
     def zeros(cls) -> TaskReference:
@@ -97,6 +117,8 @@ class TaskReference:
         other.pos[:] = self.pos
         other.rot[:] = self.rot
         other.vel[:] = self.vel
+        other.swing, other.swing_phase = self.swing, self.swing_phase
+        other.swing_duration_s = self.swing_duration_s
         return other
 
 
@@ -108,9 +130,16 @@ def rot_z(yaw: float) -> np.ndarray:
 class ControlLaw:
     """Eq. (10) on Lola's pinocchio model; one instance per thread of integration."""
 
-    def __init__(self, config: ControlConfig = ControlConfig(), model: pin.Model | None = None):
+    def __init__(
+        self,
+        config: ControlConfig = ControlConfig(),
+        model: pin.Model | None = None,
+        collision=None,
+    ):
+        """`collision`: an `optimizer.collision_model.CollisionModel` (or None: no distances)."""
         self.config = config
         self.model = model if model is not None else load_pin_model()
+        self.collision = collision
         self.data = self.model.createData()
         m = self.model
         self.torso_frame = m.getFrameId("torso", pin.BODY)
@@ -136,6 +165,17 @@ class ControlLaw:
         self.com_m = np.zeros(3)
         self._R = np.zeros((3, 3, 3))
         self._rot_err = np.zeros((3, 3))
+        # eq. (11)-(13): the swing foot's reference offset w - w_d is part of the state
+        self.offset = np.zeros(6)  # (position 3, rotation vector 3) [m, rad]
+        self.offset_rate = np.zeros(6)
+        self._offset_swing = -1
+        self._offset_phase = 0.0
+        self._ref = TaskReference()  # the reference with the offset applied
+        self.env_distances = None  # last DistanceResult of the environment pairs
+        self.self_distances = None
+        self.min_env_distance_m = np.inf
+        self.min_self_distance_m = np.inf
+        self.h_coll = 0.0  # collision potential (environment + self) at the last call
 
     # ------------------------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> None:
@@ -193,16 +233,86 @@ class ControlLaw:
         g[self._held_dofs] = 0.0
         return g
 
+    def _apply_offset(self, ref: TaskReference) -> TaskReference:
+        """w = w_d + beta(phase) * offset on the swing foot's rows (eq. 11's state)."""
+        out = self._ref
+        out.pos[:] = ref.pos
+        out.rot[:] = ref.rot
+        out.vel[:] = ref.vel
+        out.swing, out.swing_phase = ref.swing, ref.swing_phase
+        k = ref.swing
+        if k < 0 or not self.offset.any():
+            return out
+        beta, dbeta = self._blend(ref.swing_phase, ref.swing_duration_s)
+        off = self.offset
+        out.foot_pos_m[k] += beta * off[:3]
+        out.rot[1 + k] = pin.exp3(beta * off[3:]) @ ref.rot[1 + k]
+        rows = slice(6 + 6 * k, 12 + 6 * k)
+        out.vel[rows] += beta * self.offset_rate + dbeta * off
+        return out
+
+    def _blend(self, phase: float, swing_s: float) -> tuple[float, float]:
+        """beta and d(beta)/dt [1/s]: 1 until pull_back_phase, smoothstep to 0 at touch-down."""
+        p0 = self.config.pull_back_phase
+        if phase <= p0:
+            return 1.0, 0.0
+        u = min(1.0, (phase - p0) / (1.0 - p0))
+        return 1.0 - u * u * (3.0 - 2.0 * u), -6.0 * u * (1.0 - u) / ((1.0 - p0) * swing_s)
+
+    def _collision_terms(self, q: np.ndarray, ref: TaskReference) -> None:
+        """Distances, the self-collision gradient (into grad_h) and xd_coll (offset_rate)."""
+        cfg, col = self.config, self.collision
+        d_a = cfg.activation_distance_m
+        self.h_coll = 0.0
+        self.min_env_distance_m = np.inf
+        self.min_self_distance_m = np.inf
+        if cfg.self_collision:
+            res = col.compute(q, self.data, active_distance_m=d_a, pairs="self")
+            self.self_distances = res
+            if res.distance.size:
+                self.min_self_distance_m = float(res.distance.min())
+                w = (d_a - res.distance) / d_a**2  # (k,)
+                self.h_coll += float(np.sum((d_a - res.distance) ** 2) / d_a**2)
+                self.grad_h -= (2.0 * cfg.k_self_collision) * (w @ res.jacobian)
+        k = ref.swing
+        rate = self.offset_rate
+        rate[:] = 0.0
+        if k >= 0 and cfg.avoidance:
+            res = col.compute(q, self.data, active_distance_m=d_a, pairs="env", foot=k)
+            self.env_distances = res
+            if res.distance.size:
+                self.min_env_distance_m = float(res.distance.min())
+                w = (d_a - res.distance) / d_a**2
+                self.h_coll += float(np.sum((d_a - res.distance) ** 2) / d_a**2)
+                grad = -2.0 * (w @ res.jacobian)  # grad H_RCA over v (nv,)
+                J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
+                _, x_coll, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad)
+                if info == 0:
+                    rate -= cfg.k_avoid_m2_per_s * x_coll
+        if k >= 0:
+            rate -= self.offset / cfg.offset_return_s
+
     def velocity(self, q: np.ndarray, ref: TaskReference) -> np.ndarray:
-        """Eq. (10): qd (nv,) in pinocchio's tangent space at q for the reference `ref`."""
+        """Eq. (10)-(12): qd (nv,) at q; also sets `offset_rate`, the swing reference's rate.
+
+        The reference actually tracked is w = w_d + offset on the swing foot's rows.
+        """
+        if ref.swing != self._offset_swing or ref.swing_phase < self._offset_phase:
+            self.offset[:] = 0.0  # a new swing starts on its planned path
+        self._offset_swing, self._offset_phase = ref.swing, ref.swing_phase
         self.kinematics(q)
-        e = self.task_error(ref)
+        wref = self._apply_offset(ref)
+        e = self.task_error(wref)
         xd = self.xd
         np.multiply(e, self.config.k_task_per_s, out=xd)
-        xd += ref.vel
+        xd += wref.vel
         g = self.nullspace_gradient(q)
         J = self.J  # (18, nv), the held joints' columns are zero
         J[:, self._held_dofs] = 0.0
+        if self.collision is not None:
+            self._collision_terms(q, ref)
+            g[:6] = 0.0
+            g[self._held_dofs] = 0.0
         _, y, info = dposv(J @ J.T + self._lam2_eye, xd + J @ g)
         if info != 0:
             raise np.linalg.LinAlgError(f"task-space system not positive definite (info {info})")
@@ -210,5 +320,16 @@ class ControlLaw:
         self.v_prev[:] = self.v
         return self.v
 
+    def step(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:
+        """One forward-Euler step of eq. (13) for (q, w): returns q_next, advances w."""
+        v = self.velocity(q, ref)
+        if ref.swing >= 0:
+            self.offset += dt_s * self.offset_rate
+        else:
+            self.offset[:] = 0.0
+        return pin.integrate(self.model, q, v * dt_s)
+
     def reset(self) -> None:
         self.v_prev[:] = 0.0
+        self.offset[:] = 0.0
+        self._offset_swing, self._offset_phase = -1, 0.0

@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from optimizer.control_law import ControlLaw, TaskReference, rot_z
 from planner.walking_pattern import StepPattern, TaskSamples
@@ -30,6 +29,9 @@ def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskRefe
     for k in range(2):
         ref.foot_rot[k] = rot_z(samples.foot_yaw_rad[i, k])
         ref.foot_omega_radps[k] = (0.0, 0.0, samples.foot_yaw_rate_radps[i, k])
+    ref.swing = int(samples.swing_foot[i])
+    ref.swing_phase = float(samples.swing_phase[i])
+    ref.swing_duration_s = float(samples.swing_duration_s[i])
     return ref
 
 
@@ -67,7 +69,7 @@ def rollout(
     ref = TaskReference()
     for i in range(n):
         fill_reference(samples, i, ref)
-        v[i] = law.velocity(q[i], ref)
+        q[i + 1] = law.step(q[i], ref, t[i + 1] - t[i])
+        v[i] = law.v
         err[i] = law.error
-        q[i + 1] = pin.integrate(law.model, q[i], v[i] * (t[i + 1] - t[i]))
     return Rollout(t, q, v, err)

@@ -244,6 +244,9 @@ class TaskSamples:
     foot_yaw_rate_radps: np.ndarray  # (n, 2)
     cop_m: np.ndarray  # (n, 2) reference CoP
     in_contact: np.ndarray  # (n, 2) bool: foot on the ground (planned)
+    swing_foot: np.ndarray  # (n,) int: 0 left, 1 right swinging, -1 none
+    swing_phase: np.ndarray  # (n,) progress of the swing in [0, 1] (0 when none)
+    swing_duration_s: np.ndarray  # (n,) duration of the current swing [s] (1 when none)
 
 
 @dataclass
@@ -492,7 +495,21 @@ class StepPattern:
             foot_yaw_rate_radps=yr,
             cop_m=self._cop(t),
             in_contact=contact,
+            **self._swing_info(t),
         )
+
+    def _swing_info(self, t: np.ndarray) -> dict:
+        foot = np.full(t.size, -1, dtype=int)
+        phase = np.zeros(t.size)
+        duration = np.ones(t.size)
+        for ph in self._phases:
+            if ph.kind != "single":
+                continue
+            sel = (t >= ph.t0) & (t < ph.t1)
+            foot[sel] = FEET.index(ph.swing)
+            phase[sel] = (t[sel] - ph.t0) / (ph.t1 - ph.t0)
+            duration[sel] = ph.t1 - ph.t0
+        return {"swing_foot": foot, "swing_phase": phase, "swing_duration_s": duration}
 
     def control_times(self, dt_s: float) -> np.ndarray:
         """The tick times of this step on a grid of period `dt_s` [s], t_start <= t < t_end."""

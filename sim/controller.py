@@ -62,8 +62,8 @@ class WholeBodyController:
 
     def tick(self, ref: TaskReference) -> np.ndarray:
         """One control period: qd from eq. (10), Euler step of q, servo targets (24,)."""
-        self.v[:] = self.law.velocity(self.q, ref)
-        self.q = pin.integrate(self.law.model, self.q, self.v * self.dt_s)
+        self.q = self.law.step(self.q, ref, self.dt_s)
+        self.v[:] = self.law.v
         np.multiply(self.v[6:], self._feedforward_s, out=self.ctrl)
         self.ctrl += self.q[7:]
         return self.ctrl
