@@ -19,7 +19,11 @@ GRAVITY = 9.81
 
 
 def multibody_zmp(
-    model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, p_z: float = 0.0,
+    model: pin.Model,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    p_z: float = 0.0,
     data: pin.Data | None = None,
 ) -> np.ndarray:
     """ZMP (x, y) [m] on the plane z = p_z of the motion state (q, v, a) (pinocchio)."""

@@ -55,7 +55,10 @@ class Rollout:
 
 
 def rollout(
-    law: ControlLaw, q0: np.ndarray, pattern: StepPattern, dt_s: float,
+    law: ControlLaw,
+    q0: np.ndarray,
+    pattern: StepPattern,
+    dt_s: float,
     t_end_s: float | None = None,
 ) -> Rollout:
     """Integrate the control law over the step of `pattern` from the configuration q0."""

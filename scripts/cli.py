@@ -168,6 +168,29 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECONDS",
         help="sim-time limit [s] (default: from the distance to the goal)",
     )
+    p.add_argument(
+        "--no-optimize",
+        action="store_true",
+        help="heuristic baseline: predict the planner's parameters, do not repair or optimise them",
+    )
+    p.add_argument(
+        "--params",
+        choices=["n3", "n7"],
+        default="n3",
+        help="optimised parameter set (default n3: dz, dy, H)",
+    )
+    p.add_argument(
+        "--budget",
+        type=_positive_float,
+        metavar="SECONDS",
+        help="planning budget per step [s] (default: the step's time)",
+    )
+    p.add_argument(
+        "--deterministic",
+        action="store_true",
+        help="budgets counted in integrations/expansions, not time: the same "
+        "input gives the same result on any machine",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
     return parser

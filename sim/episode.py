@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from optimizer.rollout import fill_reference
+from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
 from planner.explicit_footsteps import ExplicitFootsteps
 from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import Foothold, goal_reached, other_foot
@@ -64,6 +65,8 @@ class EpisodeOptions:
     walking: WalkingConfig = field(default_factory=WalkingConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     stabilizer_config: StabilizerConfig = field(default_factory=StabilizerConfig)
+    #: Prediction and optimisation before every step; None: neither (pattern as planned).
+    optimizer: StepOptimizerConfig | None = field(default_factory=StepOptimizerConfig)
 
 
 @dataclass
@@ -147,6 +150,10 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         control_period_s=CONTROL_PERIOD_S,
     )
     controller = WholeBodyController(law, model, q0, CONTROL_PERIOD_S)
+    step_optimizer = None
+    if options.optimizer is not None:
+        predict_law = ControlLaw(options.control, law.model)
+        step_optimizer = StepOptimizer(predict_law, config, masses, options.optimizer)
     sensors = Sensors(model, rng)
     stabilizer = Stabilizer(options.stabilizer_config, masses, enabled=options.stabilizer)
     monitor = CollisionMonitor(sm)
@@ -194,20 +201,41 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         pattern = plan.pattern
         if not plan.is_stop:
             f = plan.params[0].foothold
-            steps_out.append(
-                {
-                    "index": step_index,
-                    "swing_foot": f.foot,
-                    "target": [f.x, f.y, f.z, f.yaw],
-                    "step_time_s": plan.params[0].step_time_s,
-                    "plan_time_s": plan.plan_time_s,
-                    "params_ref": {
-                        "dz": plan.params[0].movement.dz_m,
-                        "dy": plan.params[0].movement.dy_m,
-                        "H": plan.params[0].movement.com_height_m,
-                    },
-                }
-            )
+            record = {
+                "index": step_index,
+                "swing_foot": f.foot,
+                "target": [f.x, f.y, f.z, f.yaw],
+                "step_time_s": plan.params[0].step_time_s,
+                "plan_time_s": plan.plan_time_s,
+                "params_ref": {
+                    "dz": plan.params[0].movement.dz_m,
+                    "dy": plan.params[0].movement.dy_m,
+                    "H": plan.params[0].movement.com_height_m,
+                },
+            }
+            if step_optimizer is not None:
+                opt = step_optimizer.run(controller.q, state, plan)
+                pattern = opt.pattern
+                r = opt.result
+                record.update(
+                    {
+                        "plan_time_s": plan.plan_time_s + opt.wall_time_s,
+                        "params_ref": opt.params_ref,
+                        "params_opt": opt.params_opt,
+                        "cost_ref": r.cost_ref,
+                        "cost_opt": r.cost_opt,
+                        "iterations": r.iterations,
+                        "accepted_steps": r.accepted_steps,
+                        "feasible_ref": r.feasible_ref,
+                        "reason_ref": r.reason_ref,
+                        "feasible_opt": r.feasible_opt,
+                        "reinit": r.reinit,
+                        "predict_time_s": r.predict_time_s,
+                        "integrations": r.integrations,
+                        "cost_history": r.cost_history,
+                    }
+                )
+            steps_out.append(record)
         if recorder is not None:
             hs = pattern.horizon_samples()
             recorder.log_plan(

@@ -24,6 +24,8 @@ STEP_KEYS = {"index", "swing_foot", "target", "step_time_s", "plan_time_s"}
 
 
 def run(name, tmp_path, **kw):
+    """An episode of the walking alone (no prediction/optimisation: tested elsewhere)."""
+    kw.setdefault("optimizer", None)
     options = EpisodeOptions(out_dir=tmp_path / name, progress=False, **kw)
     return run_episode(load_scene(resolve_scene(name)), options)
 

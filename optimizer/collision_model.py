@@ -1,0 +1,576 @@
+"""Swept-sphere-volume (SSV) collision model of Lola and the scene, with distance Jacobians.
+
+The paper's controller pushes the swing leg away from obstacles along distance gradients
+(eqs. 11-12), keeps links apart in the nullspace (H_y) and the prediction checks each step for
+collisions; all of them ask this module for signed distances d and dd/dq.
+
+Geometry (a pinocchio `GeometryModel` of coal shapes):
+- Robot: the collision geoms of `sim/assets/lola.xml` as MuJoCo compiles them (same bodies,
+  sizes and poses as the simulation's contacts), named as in the MJCF: capsules as
+  `coal.Capsule(radius, 2 * half_length)` (MuJoCo's capsule frame has its axis along z, as
+  coal's), the head as a `coal.Sphere`, the soles (`left_foot`, `left_toe`, ...) as `coal.Box`.
+  Soles: `CollisionConfig.sole_rounding_m` (default 0) turns a sole into a rounded box of the
+  same outer extents (core box shrunk by r, swept-sphere radius r). The default keeps the sharp
+  box, so that distances equal MuJoCo's and the collision monitor's exactly; the gradient of a
+  box distance jumps where the closest feature changes (face to edge), which the controller's
+  small steps tolerate.
+- Environment (world-fixed, parent joint 0): box -> `coal.Box` (yawed), cylinder ->
+  `coal.Cylinder`, sphere -> `coal.Sphere`, capsule -> `coal.Capsule`, oriented by the axis and
+  then the yaw as `sim/scene_builder.py` does; a mesh -> `coal.Convex` of the convex hull of its
+  vertices (trimesh), which never under-approximates the mesh (MuJoCo collides meshes by their
+  convex hull too). Obstacles can be moved with :meth:`CollisionModel.set_obstacle_pose`.
+
+Pairs (indices into `geom_model.collisionPairs`, env pairs first):
+- "env": every leg geom of both legs (foot, toe, ankle, shank, thigh) against every obstacle;
+  the controller selects the swing leg's with :meth:`CollisionModel.pair_mask`.
+- "self": each left leg geom against each right leg geom (swing against stance leg), and the
+  arms (upper arm, forearm) against the trunk (torso, shoulders, pelvis) and both thighs,
+  without pairs of adjacent bodies (`sim.collision_monitor.adjacent_bodies`: the upper arms
+  against the torso's geoms).
+
+Signs and frames (world): the robot geom is object 1 (for self pairs, the first named geom),
+`p1`/`p2` are the witness points on objects 1/2 and `normal` is coal's unit normal from object
+1 to object 2. For separated shapes normal = (p2 - p1) / |p2 - p1|; for penetrating ones
+(d < 0) p2 - p1 = d * normal still holds, i.e. the normal keeps pointing in the direction in
+which object 2 must move (relative to object 1) to separate, so d grows along +normal in both
+cases and
+
+    dd/dq = normal^T (J_p2 - J_p1)                                     # (k, nv)
+
+with J_p the translational Jacobian of a witness point held fixed on its link (pinocchio's v;
+obstacles have J = 0). J_p = J_lin - skew(p - o_j) J_ang for `pin.getJointJacobian(...,
+LOCAL_WORLD_ALIGNED)` of the link's joint j; it is evaluated here from the WORLD joint
+Jacobians `data.J` that `computeJointJacobians` leaves, restricted to each joint's supporting
+columns: n^T J_p = [n; p x n]^T data.J[:, support(j)], one matrix product for all pairs.
+
+Cost: reading results back from the bindings is what costs (see `/work/shared/notes/stack.md`);
+so geometry centres are read only for the robot geoms of the requested pairs, far pairs are
+culled with bounding spheres in numpy, and narrowphase calls (`pin.computeDistance` on the
+pair; measured faster than `coal.distance` with transforms built in Python, ~1.7 us against
+~10 us per pair) and reads happen only for the candidates. `scripts/bench_distances.py` times it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import coal
+import mujoco
+import numpy as np
+import pinocchio as pin
+import trimesh
+
+from scenes import Obstacle, Scene
+from sim.collision_monitor import adjacent_bodies
+from sim.robot_model import SIDES, load_model
+from sim.scene_builder import obstacle_quat_wxyz
+
+ENV = "env"
+SELF = "self"
+ALL = "all"
+GROUPS = (ENV, SELF)
+#: Leg geoms (per side, `{side}_{part}`) that meet obstacles and the other leg.
+LEG_PARTS = ("foot", "toe", "ankle", "shank", "thigh")
+#: Arm geoms (per side) checked against the trunk and the thighs.
+ARM_PARTS = ("upper_arm", "forearm")
+TRUNK_GEOMS = ("torso", "shoulders", "pelvis", "left_thigh", "right_thigh")
+
+_GEOM = mujoco.mjtGeom
+_SIDE_SIGN = np.array([[-1.0], [1.0]])  # (2, 1): J_d = J_p2 - J_p1
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
+_ONES3 = np.ones(3)
+_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
+
+
+@dataclass(frozen=True)
+class CollisionConfig:
+    """Settings of the collision model.
+
+    Attributes:
+        active_distance_m: Default activation distance d_a [m] (> 0): pairs closer than this
+            are returned with their Jacobians.
+        cull_margin_m: Slack added to the bounding-sphere test [m] (>= 0); the spheres bound
+            the shapes, so any margin keeps every pair inside d_a; it covers rounding only.
+        sole_rounding_m: Swept-sphere radius of the sole boxes [m] (>= 0, below the boxes'
+            half-thickness); 0 keeps MuJoCo's sharp boxes.
+        gjk_tolerance: Convergence tolerance of coal's GJK/EPA for the shape pairs without
+            closed-form distances (box, cylinder, convex) [m].
+    """
+
+    active_distance_m: float = 0.05
+    cull_margin_m: float = 0.01
+    sole_rounding_m: float = 0.0
+    gjk_tolerance: float = 1e-9
+
+    def __post_init__(self) -> None:
+        if not self.active_distance_m > 0.0:
+            raise ValueError(f"active_distance_m must be > 0, got {self.active_distance_m}")
+        if not self.cull_margin_m >= 0.0:
+            raise ValueError(f"cull_margin_m must be >= 0, got {self.cull_margin_m}")
+        if not self.sole_rounding_m >= 0.0:
+            raise ValueError(f"sole_rounding_m must be >= 0, got {self.sole_rounding_m}")
+        if not self.gjk_tolerance > 0.0:
+            raise ValueError(f"gjk_tolerance must be > 0, got {self.gjk_tolerance}")
+
+
+class DistanceResult(NamedTuple):
+    """The pairs inside the activation distance after one :meth:`CollisionModel.compute`.
+
+    The arrays are views into the model's buffers: valid until the next `compute` call on the
+    same model; copy what must be kept. k is the number of active pairs, in pair order.
+
+    Attributes:
+        pair_index: Index of each pair in `CollisionModel.pair_names` (k,).
+        names: (object 1, object 2) geometry names; object 1 is the robot geom.
+        distance_m: Signed distance d [m] (k,), negative when penetrating.
+        p1: Witness point on object 1, world [m] (k, 3).
+        p2: Witness point on object 2, world [m] (k, 3).
+        normal: Unit normal from object 1 to object 2, world (k, 3); d grows along it.
+        J_d: dd/dq w.r.t. pinocchio's v (k, nv): normal^T (J_p2 - J_p1).
+        min_distance_m: Per group ("env", "self"), the smallest distance over the requested
+            pairs of that group [m], clamped at the cull distance d_a + cull margin: exact
+            below it; equal to it means "no pair closer" (a lower bound). inf when no pair
+            of the group was requested.
+        n_candidates: Pairs that passed the bounding-sphere cull (narrowphase calls).
+    """
+
+    pair_index: np.ndarray
+    names: tuple[tuple[str, str], ...]
+    distance_m: np.ndarray
+    p1: np.ndarray
+    p2: np.ndarray
+    normal: np.ndarray
+    J_d: np.ndarray
+    min_distance_m: dict[str, float]
+    n_candidates: int
+
+    @property
+    def n_active(self) -> int:
+        """k, the number of pairs closer than the activation distance."""
+        return int(self.pair_index.size)
+
+
+def _se3_from_wxyz(quat_wxyz: np.ndarray, pos: np.ndarray) -> pin.SE3:
+    w, x, y, z = (float(c) for c in quat_wxyz)
+    R = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+    return pin.SE3(R, np.asarray(pos, dtype=float).copy())
+
+
+def _convex(vertices: np.ndarray) -> tuple[coal.Convex, np.ndarray, float]:
+    """Convex hull of points as a coal shape, its bounding-sphere centre and radius [m]."""
+    hull = trimesh.convex.convex_hull(np.asarray(vertices, dtype=float))
+    verts = np.asarray(hull.vertices, dtype=float)  # (n, 3)
+    faces = np.asarray(hull.faces, dtype=int)  # (m, 3)
+    points = coal.StdVec_Vec3s()
+    points.extend([v for v in verts])
+    triangles = coal.StdVec_Triangle()
+    triangles.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in faces])
+    centre = 0.5 * (verts.min(axis=0) + verts.max(axis=0))
+    radius = float(np.max(np.linalg.norm(verts - centre, axis=1)))
+    return coal.Convex(points, triangles), centre, radius
+
+
+def _obstacle_shape(obstacle: Obstacle) -> tuple[coal.CollisionGeometry, np.ndarray, float]:
+    """coal shape of an obstacle in its own frame, bounding-sphere centre (local) and radius."""
+    zero = np.zeros(3)
+    if obstacle.shape == "box":
+        size = np.asarray(obstacle.size, dtype=float)
+        return coal.Box(*size), zero, 0.5 * float(np.linalg.norm(size))
+    if obstacle.shape == "sphere":
+        return coal.Sphere(obstacle.radius), zero, float(obstacle.radius)
+    if obstacle.shape == "cylinder":
+        r, h = obstacle.radius, obstacle.length
+        return coal.Cylinder(r, h), zero, float(np.hypot(r, 0.5 * h))
+    if obstacle.shape == "capsule":
+        r, h = obstacle.radius, obstacle.length
+        return coal.Capsule(r, h), zero, float(r + 0.5 * h)
+    # mesh: back into the obstacle's frame, pos + Rz(yaw) @ v_local = v_world
+    R = _obstacle_rotation(obstacle, obstacle.yaw)
+    local = (obstacle.vertices_world() - np.asarray(obstacle.pos)) @ R
+    return _convex(local)
+
+
+def _obstacle_rotation(obstacle: Obstacle, yaw: float) -> np.ndarray:
+    """R_world_obstacle (3, 3) for the obstacle turned to `yaw` [rad]: axis, then yaw."""
+    if yaw != obstacle.yaw:
+        obstacle = dataclasses.replace(obstacle, yaw=yaw)
+    return _se3_from_wxyz(obstacle_quat_wxyz(obstacle), np.zeros(3)).rotation
+
+
+class CollisionModel:
+    """Signed distances and distance Jacobians between Lola's SSVs and the scene.
+
+    One instance per thread of integration (it owns the `GeometryData` and the buffers).
+
+    Args:
+        pin_model: Lola's pinocchio model (`sim.kinematics.load_pin_model()`).
+        scene: The obstacle course; None for the robot alone (self pairs only).
+        config: Settings, see :class:`CollisionConfig`.
+    """
+
+    def __init__(
+        self,
+        pin_model: pin.Model,
+        scene: Scene | None = None,
+        config: CollisionConfig = CollisionConfig(),
+    ) -> None:
+        self.config = config
+        self.model = pin_model
+        self.geom_model = gm = pin.GeometryModel()
+        centres_local: list[np.ndarray] = []
+        radii: list[float] = []
+
+        # ---- robot geoms, as MuJoCo compiles lola.xml
+        mj = load_model()
+        collision_geoms = [
+            g for g in range(mj.ngeom) if mj.geom_contype[g] | mj.geom_conaffinity[g]
+        ]
+        self._robot_body: dict[str, str] = {}
+        rounding = float(config.sole_rounding_m)
+        for g in collision_geoms:
+            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_GEOM, g)
+            body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, int(mj.geom_bodyid[g]))
+            size = mj.geom_size[g]
+            kind = mj.geom_type[g]
+            if kind == _GEOM.mjGEOM_CAPSULE:
+                shape = coal.Capsule(float(size[0]), 2.0 * float(size[1]))
+                radius = float(size[0] + size[1])
+            elif kind == _GEOM.mjGEOM_SPHERE:
+                shape, radius = coal.Sphere(float(size[0])), float(size[0])
+            elif kind == _GEOM.mjGEOM_BOX:
+                half = np.asarray(size, dtype=float)
+                if rounding >= float(half.min()):
+                    raise ValueError(
+                        f"sole_rounding_m = {rounding} must be below the smallest half-size "
+                        f"{half.min()} of box geom '{name}'"
+                    )
+                shape = coal.Box(*(2.0 * (half - rounding)))
+                if rounding > 0.0:
+                    shape.setSweptSphereRadius(rounding)
+                radius = float(np.linalg.norm(half - rounding)) + rounding
+            else:
+                raise ValueError(
+                    f"robot collision geom '{name}' has type {_GEOM(kind).name}; supported: "
+                    "capsule, sphere, box"
+                )
+            frame_id = pin_model.getFrameId(body, pin.BODY)
+            if frame_id >= pin_model.nframes:
+                raise ValueError(f"pinocchio model has no body frame '{body}' (geom '{name}')")
+            frame = pin_model.frames[frame_id]
+            placement = frame.placement * _se3_from_wxyz(mj.geom_quat[g], mj.geom_pos[g])
+            gm.addGeometryObject(
+                pin.GeometryObject(name, frame.parentJoint, frame_id, placement, shape)
+            )
+            self._robot_body[name] = body
+            centres_local.append(np.zeros(3))
+            radii.append(radius)
+        self.robot_geometry_names: tuple[str, ...] = tuple(self._robot_body)
+        self._n_robot = len(self.robot_geometry_names)
+
+        # ---- obstacles, world-fixed
+        self._obstacles: dict[str, Obstacle] = {}
+        for obstacle in scene.obstacles if scene is not None else ():
+            if obstacle.name in self._robot_body:
+                raise ValueError(
+                    f"obstacle name '{obstacle.name}' is taken by a robot geom; robot geom "
+                    f"names: {sorted(self._robot_body)}"
+                )
+            shape, centre, radius = _obstacle_shape(obstacle)
+            R = _obstacle_rotation(obstacle, obstacle.yaw)
+            placement = pin.SE3(R, np.asarray(obstacle.pos, dtype=float))
+            gm.addGeometryObject(pin.GeometryObject(obstacle.name, 0, 0, placement, shape))
+            self._obstacles[obstacle.name] = obstacle
+            centres_local.append(centre)
+            radii.append(radius)
+        self.obstacle_names: tuple[str, ...] = tuple(self._obstacles)
+
+        # ---- pairs
+        names = [g.name for g in gm.geometryObjects]
+        gid = {n: i for i, n in enumerate(names)}
+        legs = {side: [f"{side}_{p}" for p in LEG_PARTS] for side in SIDES}
+        pairs: list[tuple[int, int, int]] = []  # (geom 1, geom 2, group)
+        for leg_geom in legs["left"] + legs["right"]:
+            for obstacle in self.obstacle_names:
+                pairs.append((gid[leg_geom], gid[obstacle], 0))
+        adjacent = self._adjacent_body_names(mj, collision_geoms)
+        self_candidates = [(a, b) for a in legs["left"] for b in legs["right"]]
+        self_candidates += [
+            (f"{side}_{arm}", other) for side in SIDES for arm in ARM_PARTS for other in TRUNK_GEOMS
+        ]
+        for a, b in self_candidates:
+            ba, bb = self._robot_body[a], self._robot_body[b]
+            if ba != bb and frozenset((ba, bb)) not in adjacent:
+                pairs.append((gid[a], gid[b], 1))
+        for g1, g2, _ in pairs:
+            gm.addCollisionPair(pin.CollisionPair(g1, g2))
+        self.geom_data = gd = gm.createData()
+        for request in gd.distanceRequests:
+            request.gjk_tolerance = config.gjk_tolerance
+            request.epa_tolerance = config.gjk_tolerance
+            request.enable_signed_distance = True
+            request.enable_nearest_points = True
+
+        n_pairs = len(pairs)
+        self.n_pairs = n_pairs
+        self.pair_names: tuple[tuple[str, str], ...] = tuple(
+            (names[g1], names[g2]) for g1, g2, _ in pairs
+        )
+        self._g1 = np.array([p[0] for p in pairs], dtype=np.intp)
+        self._g2 = np.array([p[1] for p in pairs], dtype=np.intp)
+        self._group = np.array([p[2] for p in pairs], dtype=np.intp)
+        self._group_masks = {
+            ENV: self._group == 0,
+            SELF: self._group == 1,
+            ALL: np.ones(n_pairs, dtype=bool),
+        }
+        parent_joint = np.array([g.parentJoint for g in gm.geometryObjects], dtype=np.intp)
+        self._j1 = parent_joint[self._g1]
+        self._j2 = parent_joint[self._g2]
+        radii_arr = np.array(radii)
+        self._rsum = radii_arr[self._g1] + radii_arr[self._g2]  # (n_pairs,)
+        # Columns of v that move each joint (supports), as 0/1 floats: (njoints, nv).
+        self._support = np.zeros((pin_model.njoints, pin_model.nv))
+        for j in range(1, pin_model.njoints):
+            for s in pin_model.supports[j]:
+                if s > 0:
+                    iv, nv_s = pin_model.joints[s].idx_v, pin_model.joints[s].nv
+                    self._support[j, iv : iv + nv_s] = 1.0
+        # Geometry centres in the world (obstacles: kept; robot: read per call).
+        self._centre_local = np.array(centres_local).reshape(-1, 3)
+        self._centres = np.zeros((gm.ngeoms, 3))
+        for name in self.obstacle_names:
+            self._update_obstacle_centre(gid[name])
+        self._gid = gid
+        self._selections: dict[object, _Selection] = {}  # per pair group / mask
+
+        # ---- preallocated buffers (k <= n_pairs rows are used per call)
+        nv = pin_model.nv
+        self._g1_list = self._g1.tolist()
+        self._j12 = np.stack([self._j1, self._j2], axis=1)  # (n_pairs, 2)
+        self._group_list = self._group.tolist()
+        self._idx = np.empty(n_pairs, dtype=np.intp)
+        self._dist = np.empty(n_pairs)
+        self._pts = np.empty((n_pairs, 2, 3))  # witness points p1, p2 [m]
+        self._n = np.empty((n_pairs, 3))
+        self._w = np.empty((n_pairs, 2, 6))  # -[n; p1 x n], [n; p2 x n]
+        self._a = np.empty((n_pairs, 2, nv))
+        self._s = np.empty((n_pairs, 2, nv))
+        self._jd = np.empty((n_pairs, nv))
+
+    # ------------------------------------------------------------------ construction helpers
+
+    @staticmethod
+    def _adjacent_body_names(mj: mujoco.MjModel, geoms: list[int]) -> set[frozenset[str]]:
+        def body(b: int) -> str:
+            return mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b)
+
+        pairs = adjacent_bodies(mj, np.array(geoms, dtype=int))
+        return {frozenset((body(a), body(b))) for a, b in pairs}
+
+    def _selection(self, pairs: str | np.ndarray) -> _Selection:
+        """The cached cull data of a pair group or mask (built on first use)."""
+        if isinstance(pairs, str):
+            key: object = pairs
+            if key not in self._group_masks:
+                raise ValueError(
+                    f"unknown pairs {pairs!r}; valid: {(ENV, SELF, ALL)} or a boolean mask"
+                )
+        else:
+            if pairs.dtype != bool or pairs.shape != (self.n_pairs,):
+                raise ValueError(
+                    f"pair mask must be boolean of shape ({self.n_pairs},), got "
+                    f"{pairs.dtype} {pairs.shape}"
+                )
+            key = pairs.tobytes()
+        sel = self._selections.get(key)
+        if sel is None:
+            if len(self._selections) > 64:
+                self._selections.clear()
+            mask = self._group_masks[pairs] if isinstance(pairs, str) else pairs.copy()
+            sel = _Selection(self, mask)
+            self._selections[key] = sel
+        return sel
+
+    def _update_obstacle_centre(self, g: int) -> None:
+        placement = self.geom_model.geometryObjects[g].placement
+        self._centres[g] = placement.rotation @ self._centre_local[g] + placement.translation
+
+    # ------------------------------------------------------------------ public queries
+
+    def pair_mask(self, group: str = ENV, side: str | None = None) -> np.ndarray:
+        """Boolean mask (n_pairs,) of a pair group, optionally only one leg's env pairs.
+
+        Args:
+            group: "env", "self" or "all".
+            side: With group "env": "left" or "right" keeps that leg's pairs (the swing leg).
+        """
+        if group not in self._group_masks:
+            raise ValueError(f"unknown pair group {group!r}; valid groups: {(ENV, SELF, ALL)}")
+        mask = self._group_masks[group].copy()
+        if side is not None:
+            if group != ENV:
+                raise ValueError(f"side selects env pairs only, got group {group!r}")
+            if side not in SIDES:
+                raise ValueError(f"unknown side {side!r}; valid sides: {SIDES}")
+            on_side = np.array([a.startswith(f"{side}_") for a, _ in self.pair_names])
+            mask &= on_side
+        return mask
+
+    def set_obstacle_pose(self, name: str, pos: np.ndarray, yaw: float) -> None:
+        """Move an obstacle to centre `pos` [m] (world) and `yaw` [rad] about world z.
+
+        The pose means what it means in the scene file (`Obstacle.pos`, `Obstacle.yaw`; a
+        cylinder's or capsule's axis keeps its scene value before the yaw).
+        """
+        if name not in self._obstacles:
+            raise KeyError(f"no obstacle named '{name}'; obstacles: {list(self.obstacle_names)}")
+        g = self._gid[name]
+        R = _obstacle_rotation(self._obstacles[name], float(yaw))
+        self.geom_model.geometryObjects[g].placement = pin.SE3(R, np.asarray(pos, dtype=float))
+        self._update_obstacle_centre(g)
+
+    def compute(
+        self,
+        q: np.ndarray,
+        data_pin: pin.Data,
+        *,
+        active_distance_m: float | None = None,
+        pairs: str | np.ndarray = ENV,
+        cull: bool = True,
+    ) -> DistanceResult:
+        """Signed distances and Jacobians of the requested pairs closer than d_a.
+
+        Assumes forward kinematics and `pin.computeJointJacobians(model, data_pin, q)` have
+        run on `data_pin` at `q` (the control law's `kinematics(q)` does both); neither is
+        redone here, and `q` itself is not read.
+
+        Args:
+            q: Configuration (nq,) the kinematics were computed at (documentation only).
+            data_pin: pinocchio data with `oMi` and the WORLD joint Jacobians `J` at q.
+            active_distance_m: Activation distance d_a [m]; default `config.active_distance_m`.
+            pairs: "env", "self", "all" or a boolean mask (n_pairs,) (see :meth:`pair_mask`).
+            cull: False skips the bounding-sphere cull (every requested pair is computed).
+
+        Returns:
+            The pairs with d < d_a, see :class:`DistanceResult`.
+        """
+        del q
+        d_a = self.config.active_distance_m if active_distance_m is None else active_distance_m
+        d_cull = float(d_a) + self.config.cull_margin_m
+        sel = self._selection(pairs)
+        gm, gd = self.geom_model, self.geom_data
+        pin.updateGeometryPlacements(self.model, data_pin, gm, gd)
+
+        # ---- broadphase: bounding spheres, one numpy pass over preallocated arrays
+        if cull:
+            placements = gd.oMg.tolist()
+            centres = self._centres
+            centres[sel.robot_geoms] = np.concatenate(
+                [placements[g].translation for g in sel.robot_geoms_list]
+            ).reshape(-1, 3)  # robot primitives are centred on their placement
+            ends = sel.ends
+            np.take(centres, sel.geoms, axis=0, out=ends)
+            c = ends[0]
+            np.subtract(c, ends[1], out=c)
+            np.multiply(c, c, out=c)
+            np.matmul(c, _ONES3, out=sel.d2)
+            np.less(sel.d2, sel.threshold(d_cull), out=sel.close)
+            candidates = sel.pairs[sel.close].tolist()
+        else:
+            candidates = sel.pairs_list
+
+        # ---- narrowphase on the candidates; read back only the active ones
+        group_of = self._group_list
+        min_distance = [d_cull, d_cull]
+        active: list[int] = []
+        dists: list[float] = []
+        p1s: list[np.ndarray] = []
+        p2s: list[np.ndarray] = []
+        normals: list[np.ndarray] = []
+        compute_distance = pin.computeDistance
+        for p in candidates:
+            res = compute_distance(gm, gd, p)
+            d = res.min_distance
+            g = group_of[p]
+            if d < min_distance[g]:
+                min_distance[g] = d
+            if d < d_a:
+                active.append(p)
+                dists.append(d)
+                p1s.append(res.getNearestPoint1())
+                p2s.append(res.getNearestPoint2())
+                normals.append(res.normal)
+        k = len(active)
+        idx, dist, pts, n = self._idx, self._dist, self._pts, self._n
+        if k:
+            idx[:k] = active
+            dist[:k] = dists
+            pts[:k, 0] = p1s
+            pts[:k, 1] = p2s
+            n[:k] = normals
+
+        # ---- Jacobians: n^T (J_p2 - J_p1) = sum over sides of (s [n; p x n])^T J[:, supp(j)]
+        J_d = self._jd[:k]
+        if k:
+            nk, w, a, s = n[:k], self._w[:k], self._a[:k], self._s[:k]
+            nk /= np.linalg.norm(nk, axis=1, keepdims=True)
+            np.multiply(nk[:, None, :], _SIDE_SIGN, out=w[:, :, :3])
+            np.einsum("ijk,abj,abk->abi", _LEVI_CIVITA, pts[:k], w[:, :, :3], out=w[:, :, 3:])
+            np.matmul(w, data_pin.J, out=a)  # data.J: (6, nv) WORLD joint Jacobians
+            np.take(self._support, self._j12[idx[:k]], axis=0, out=s)
+            np.multiply(a, s, out=a)
+            np.add(a[:, 0], a[:, 1], out=J_d)
+
+        pair_index = idx[:k]
+        return DistanceResult(
+            pair_index=pair_index,
+            names=tuple([self.pair_names[p] for p in active]),
+            distance_m=dist[:k],
+            p1=pts[:k, 0],
+            p2=pts[:k, 1],
+            normal=n[:k],
+            J_d=J_d,
+            min_distance_m={
+                ENV: min_distance[0] if sel.asked[0] else np.inf,
+                SELF: min_distance[1] if sel.asked[1] else np.inf,
+            },
+            n_candidates=len(candidates),
+        )
+
+
+class _Selection:
+    """Cull data of one pair selection: its pairs, the robot geoms whose centres it reads."""
+
+    def __init__(self, cm: CollisionModel, mask: np.ndarray) -> None:
+        self.pairs = np.flatnonzero(mask)  # (ns,) pair indices
+        self.pairs_list = self.pairs.tolist()
+        used = np.zeros(cm.geom_model.ngeoms, dtype=bool)
+        used[cm._g1[mask]] = True
+        used[cm._g2[mask]] = True
+        used[cm._n_robot :] = False
+        self.robot_geoms = np.flatnonzero(used)
+        self.robot_geoms_list = self.robot_geoms.tolist()
+        self.geoms = np.stack([cm._g1[mask], cm._g2[mask]])  # (2, ns)
+        self.ends = np.empty((2, self.pairs.size, 3))  # centres of both ends [m]
+        self.d2 = np.empty(self.pairs.size)  # squared centre distances [m^2]
+        self.close = np.empty(self.pairs.size, dtype=bool)
+        self.asked = (
+            bool(mask[cm._group_masks[ENV]].any()),
+            bool(mask[cm._group_masks[SELF]].any()),
+        )
+        self._rsum = cm._rsum[mask]
+        self._thresholds: dict[float, np.ndarray] = {}
+
+    def threshold(self, d_cull: float) -> np.ndarray:
+        """Squared centre distance below which a pair is a candidate [m^2] (-1: never)."""
+        t = self._thresholds.get(d_cull)
+        if t is None:
+            if len(self._thresholds) > 16:
+                self._thresholds.clear()
+            reach = self._rsum + d_cull  # [m]; <= 0: the pair cannot be that close
+            t = np.where(reach > 0.0, reach * reach, -1.0)
+            self._thresholds[d_cull] = t
+        return t

@@ -1,0 +1,183 @@
+"""Evaluation, re-initialisation and optimisation of one step's parameters (Sec. III).
+
+    1. predict the heuristic set p_ref (the planner's) -> cost_ref, feasible_ref;
+    2. re-initialisation, eq. (2): while the set is infeasible, adapt it (raise the swing:
+       dz, then dy, as the paper does for its step 8) and predict again; if no adapted
+       set is feasible, report it (the caller asks the planner again without that step);
+    3. gradient descent, eq. (4), with Armijo backtracking, eqs. (5)-(6), within the
+       bounds, from the (checked) initial set; convergence stop on a small relative
+       improvement or step; anytime: a budget (wall clock or integration count) stops it
+       and the best feasible set found so far is returned, never one costlier than the
+       initial set.
+Gradients: forward finite differences (`optimizer/gradient.py`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from optimizer.line_search import ArmijoConfig, armijo
+from optimizer.prediction import Prediction
+
+
+@dataclass(frozen=True)
+class OptimizerConfig:
+    """Settings of the descent.
+
+    Attributes:
+        max_iterations: Upper bound on gradient iterations.
+        rel_tol: Stop when an iteration improves the cost by less than this fraction.
+        step_tol: Stop when the accepted step is shorter than this (parameter units).
+        fd_step: Forward-difference step of the gradient (parameter units, m).
+        reinit_dz_m: Increments of dz tried by the re-initialisation [m].
+        reinit_dy_m: Increments of dy tried after that [m].
+        armijo: Line-search constants c and rho.
+    """
+
+    max_iterations: int = 20
+    rel_tol: float = 1e-3
+    step_tol: float = 1e-5
+    fd_step: float = 1e-4
+    reinit_dz_m: tuple[float, ...] = (0.02, 0.04, 0.06, 0.09, 0.12)
+    reinit_dy_m: tuple[float, ...] = (0.02, 0.04, 0.06)
+    armijo: ArmijoConfig = field(default_factory=ArmijoConfig)
+
+
+@dataclass
+class StepOptimization:
+    """What the optimiser did for one step."""
+
+    p_ref: np.ndarray
+    p_opt: np.ndarray
+    cost_ref: float
+    cost_opt: float
+    feasible_ref: bool
+    reason_ref: str
+    feasible_opt: bool
+    reason_opt: str
+    iterations: int
+    accepted_steps: int
+    reinit: int
+    integrations: int
+    cost_history: list[float]
+    prediction_ref: Prediction
+    prediction_opt: Prediction
+    integration_times_s: list[float]
+
+    @property
+    def predict_time_s(self) -> float:
+        return float(np.median(self.integration_times_s)) if self.integration_times_s else 0.0
+
+
+def reinit_candidates(p: np.ndarray, labels: tuple[str, ...], config: OptimizerConfig):
+    """Adapted sets of eq. (2): the swing raised (dz), then moved (dy) on top of it."""
+    vertical = [i for i, name in enumerate(labels) if name in ("dz", "v1", "v2", "v3")]
+    sagittal = [i for i, name in enumerate(labels) if name in ("dy", "s1", "s2", "s3")]
+    for dz in config.reinit_dz_m:
+        cand = p.copy()
+        cand[vertical] += dz
+        yield cand
+    for dy in config.reinit_dy_m:
+        for sign in (1.0, -1.0):
+            cand = p.copy()
+            cand[vertical] += config.reinit_dz_m[-1]
+            cand[sagittal] += sign * dy
+            yield cand
+
+
+def optimize(
+    predict: Callable[[np.ndarray], Prediction],
+    p0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    labels: tuple[str, ...],
+    budget,
+    config: OptimizerConfig = OptimizerConfig(),
+    *,
+    descend: bool = True,
+    reinitialise: bool = True,
+) -> StepOptimization:
+    """Evaluate, repair and improve p0; see the module docstring."""
+    times: list[float] = []
+    history: list[float] = []
+
+    def run(p: np.ndarray) -> Prediction:
+        pred = predict(p)
+        times.append(pred.wall_time_s)
+        budget.charge(1, pred.wall_time_s)
+        return pred
+
+    p_ref = np.clip(np.asarray(p0, float), lo, hi)
+    pred_ref = run(p_ref)
+    p, pred = p_ref, pred_ref
+    reinit = 0
+    if not pred.feasible and reinitialise:
+        for cand in reinit_candidates(p_ref, labels, config):
+            cand = np.clip(cand, lo, hi)
+            if not budget.allows(1):
+                break
+            reinit += 1
+            trial = run(cand)
+            if trial.feasible:
+                p, pred = cand, trial
+                break
+    best_p, best = p, pred
+    history.append(pred.cost)
+    iterations = accepted = 0
+    h_next = config.armijo.h0
+    n = p.size
+    if descend and pred.feasible:
+        for _ in range(config.max_iterations):
+            if not budget.allows(n + 1):  # a gradient and at least one line-search step
+                break
+            grad = np.empty(n)
+            for j in range(n):
+                e = np.zeros(n)
+                step = config.fd_step if p[j] + config.fd_step <= hi[j] else -config.fd_step
+                e[j] = step
+                grad[j] = (run(np.clip(p + e, lo, hi)).cost - pred.cost) / step
+            iterations += 1
+
+            def evaluate(trial: np.ndarray):
+                if not budget.allows(1):
+                    return None
+                out = run(trial)
+                # an infeasible set is never accepted: it counts as infinitely costly
+                return (out.cost if out.feasible else np.inf), out
+
+            ls = armijo(evaluate, p, pred.cost, grad, lo, hi, config.armijo, h0=h_next)
+            if not ls.accepted:
+                history.append(pred.cost)
+                break
+            accepted += 1
+            improvement = (pred.cost - ls.cost) / max(abs(pred.cost), 1e-12)
+            step_len = float(np.linalg.norm(ls.p - p))
+            p, pred = ls.p, ls.payload
+            history.append(pred.cost)
+            # next line search starts a little larger than the accepted step
+            h_next = min(config.armijo.h0 * 4.0, ls.step_size / config.armijo.rho)
+            if pred.cost < best.cost:
+                best_p, best = p, pred
+            if improvement < config.rel_tol or step_len < config.step_tol:
+                break
+    return StepOptimization(
+        p_ref=p_ref,
+        p_opt=best_p,
+        cost_ref=pred_ref.cost,
+        cost_opt=best.cost,
+        feasible_ref=pred_ref.feasible,
+        reason_ref=pred_ref.reason,
+        feasible_opt=best.feasible,
+        reason_opt=best.reason,
+        iterations=iterations,
+        accepted_steps=accepted,
+        reinit=reinit,
+        integrations=budget.integrations,
+        cost_history=history,
+        prediction_ref=pred_ref,
+        prediction_opt=best,
+        integration_times_s=times,
+    )

@@ -1,0 +1,199 @@
+"""Parameter sets p_opt of the optimisation (paper Sec. III-C and IV).
+
+A parameterisation maps a vector p_opt to the walking pattern's inputs of the step (its
+`StepParams`) and gives the bounds of p_opt. Two ship:
+- `n7` (`ControlPointParameterization`): the swing foot's three vertical and three sagittal
+  control-point offsets and the CoM height H, n_opt = 2 n_F,opt + 1 = 7;
+- `n3` (`ReducedParameterization`): dz, dy and H; the outer control points move with the
+  middle ones by the fixed factors of `WalkingConfig` (the paper's reduced set).
+A third one only has to implement the `Parameterization` protocol and be registered in
+`PARAMETERIZATIONS`; the optimiser never looks inside.
+
+Bounds from the kinematics (`KinematicBounds.from_robot`), for a step of length L:
+- H in [H_min(L), H_max(L)]: the CoM height at which, in double support with the feet L
+  apart, both knees stay between `knee_min_deg` (away from the stretched-knee singularity
+  where the damped inverse loses accuracy) and `knee_max_deg`;
+- vertical offsets in [dz_min, dz_max]: dz_min = 0.02 m is not kinematic but a margin
+  (the swing sole must stay clear of the floor it is not checked against, with room for
+  the real robot's tracking error); dz_max is the sole height the swing foot reaches at
+  mid-swing with the stance leg at the nominal H, the swing knee at `knee_max_deg` and the
+  thigh horizontal at most;
+- sagittal offsets within +-`dy_fraction` x L (the control points stay between lift-off and
+  touch-down, so the foot never moves backwards).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
+
+
+@dataclass(frozen=True)
+class KinematicBounds:
+    """Leg geometry behind the parameter bounds [m]."""
+
+    thigh_m: float
+    shank_m: float
+    ankle_height_m: float
+    com_above_hip_m: float  # CoM height above the hip joints in `home`
+    knee_min_deg: float = 45.0
+    knee_max_deg: float = 100.0
+    dy_fraction: float = 0.4
+    min_clearance_m: float = 0.02
+
+    @classmethod
+    def from_robot(cls, model: pin.Model | None = None) -> KinematicBounds:
+        from sim.kinematics import load_pin_model, mj_to_pin_q
+        from sim.robot_model import home_qpos
+
+        model = model if model is not None else load_pin_model()
+        data = model.createData()
+        q = mj_to_pin_q(home_qpos())
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        com = pin.centerOfMass(model, data, q)
+
+        def joint_pos(name: str) -> np.ndarray:
+            return data.oMi[model.getJointId(name)].translation
+
+        hip, knee, ankle = (
+            joint_pos(f"left_{j}") for j in ("hip_flexion", "knee", "ankle_flexion")
+        )
+        sole = data.oMf[model.getFrameId("left_sole")].translation
+        return cls(
+            thigh_m=float(np.linalg.norm(knee - hip)),
+            shank_m=float(np.linalg.norm(ankle - knee)),
+            ankle_height_m=float(ankle[2] - sole[2]),
+            com_above_hip_m=float(com[2] - hip[2]),
+        )
+
+    def _leg_length(self, knee_deg: float) -> float:
+        """Hip-to-ankle distance at a knee angle (law of cosines)."""
+        a, b = self.thigh_m, self.shank_m
+        k = math.radians(knee_deg)
+        return math.sqrt(a * a + b * b + 2 * a * b * math.cos(k))
+
+    def com_height_range(self, step_length_m: float) -> tuple[float, float]:
+        half = 0.5 * abs(step_length_m)
+        top = self.com_above_hip_m + self.ankle_height_m
+
+        def height(knee_deg: float) -> float:
+            leg = self._leg_length(knee_deg)
+            return top + math.sqrt(max(leg * leg - half * half, 0.0))
+
+        return height(self.knee_max_deg), height(self.knee_min_deg)
+
+    def max_clearance_m(self, com_height_m: float) -> float:
+        hip_z = com_height_m - self.com_above_hip_m
+        # thigh at most horizontal, the shank bent knee_max from it: it hangs
+        # (knee_max - 90 deg) behind the vertical
+        k = math.radians(self.knee_max_deg)
+        shank_drop = self.shank_m * math.cos(k - math.pi / 2)
+        return hip_z - shank_drop - self.ankle_height_m
+
+
+class Parameterization(Protocol):
+    """Maps p_opt to the pattern's inputs of one step."""
+
+    name: str
+    n: int
+    labels: tuple[str, ...]
+
+    def initial(self, step: StepParams) -> np.ndarray: ...
+
+    def apply(self, p: np.ndarray, step: StepParams) -> StepParams: ...
+
+    def bounds(self, step: StepParams) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def as_dict(self, p: np.ndarray) -> dict: ...
+
+
+def _step_length(step: StepParams, lift_off) -> float:
+    return math.hypot(step.foothold.x - lift_off.x, step.foothold.y - lift_off.y)
+
+
+@dataclass(frozen=True)
+class ReducedParameterization:
+    """n_opt = 3: (dz, dy, H); outer control points move by the config's fixed factors."""
+
+    config: WalkingConfig
+    limits: KinematicBounds
+    name: str = "n3"
+    n: int = 3
+    labels: tuple[str, ...] = ("dz", "dy", "H")
+
+    def initial(self, step: StepParams) -> np.ndarray:
+        m = step.movement
+        return np.array([m.dz_m, m.dy_m, m.com_height_m])
+
+    def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
+        movement = MovementParams.from_reduced(float(p[0]), float(p[1]), float(p[2]), self.config)
+        return replace(step, movement=movement)
+
+    def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+        h_lo, h_hi = self.limits.com_height_range(step_length_m)
+        dz_hi = self.limits.max_clearance_m(self.config.com_height_m)
+        dy = self.limits.dy_fraction * max(step_length_m, 0.05)
+        dz_lo = self.limits.min_clearance_m
+        return np.array([dz_lo, -dy, h_lo]), np.array([dz_hi, dy, h_hi])
+
+    def as_dict(self, p: np.ndarray) -> dict:
+        return {"dz": float(p[0]), "dy": float(p[1]), "H": float(p[2])}
+
+
+@dataclass(frozen=True)
+class ControlPointParameterization:
+    """n_opt = 7: three vertical, three sagittal control-point offsets, and H."""
+
+    config: WalkingConfig
+    limits: KinematicBounds
+    name: str = "n7"
+    n: int = 7
+    labels: tuple[str, ...] = ("v1", "v2", "v3", "s1", "s2", "s3", "H")
+
+    def initial(self, step: StepParams) -> np.ndarray:
+        m = step.movement
+        return np.array([*m.vertical_m, *m.sagittal_m, m.com_height_m])
+
+    def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
+        movement = MovementParams(
+            tuple(float(v) for v in p[0:3]), tuple(float(v) for v in p[3:6]), float(p[6])
+        )
+        return replace(step, movement=movement)
+
+    def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+        h_lo, h_hi = self.limits.com_height_range(step_length_m)
+        dz_hi = self.limits.max_clearance_m(self.config.com_height_m)
+        dy = self.limits.dy_fraction * max(step_length_m, 0.05)
+        dz_lo = self.limits.min_clearance_m
+        lo = np.array([dz_lo, dz_lo, dz_lo, -dy, -dy, -dy, h_lo])
+        hi = np.array([dz_hi, dz_hi, dz_hi, dy, dy, dy, h_hi])
+        return lo, hi
+
+    def as_dict(self, p: np.ndarray) -> dict:
+        return {
+            "vertical": [float(v) for v in p[0:3]],
+            "sagittal": [float(v) for v in p[3:6]],
+            "H": float(p[6]),
+        }
+
+
+PARAMETERIZATIONS = {"n3": ReducedParameterization, "n7": ControlPointParameterization}
+
+
+def make_parameterization(
+    name: str, config: WalkingConfig, limits: KinematicBounds
+) -> Parameterization:
+    try:
+        cls = PARAMETERIZATIONS[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown parameterisation '{name}'; available: {sorted(PARAMETERIZATIONS)}"
+        ) from None
+    return cls(config, limits)

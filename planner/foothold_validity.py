@@ -1,0 +1,447 @@
+"""Is a foothold on free floor, and does the swing leg clear the obstacles? Fast, batched.
+
+The step planner (:mod:`planner.astar_footsteps`) asks these questions for every candidate
+step, so the obstacles are preprocessed once into :class:`ObstacleMap`:
+
+* Each obstacle becomes a horizontal *shape*: a convex polygon (1 vertex: a point, 2: a
+  segment) swept by a radius, plus its z-extent (:meth:`scenes.Obstacle.z_extent`): a box
+  is its yawed rectangle, a sphere or vertical cylinder a point with its radius, a capsule
+  its axis segment projected on the floor with its radius, a tilted cylinder the hull of
+  its end discs, a mesh the hull of its vertices. Exactly the footprints of
+  :meth:`scenes.Obstacle.footprint_overlaps`.
+* A sole (the rectangle from :data:`~planner.step_over.SOLE_BACK_M` behind to
+  :data:`~planner.step_over.SOLE_FRONT_M` ahead of the sole frame,
+  :data:`~planner.step_over.SOLE_WIDTH_M` wide) is tested against a shape by an exact,
+  vectorised rectangle-polygon distance (separating axes, then vertex-edge distances):
+  they collide when the distance is below the shape's radius plus a margin. A bounding-box
+  test per shape skips the far ones.
+* A 2-D distance field (``scipy.ndimage.distance_transform_edt`` on a conservative raster
+  of the obstacles, :data:`DEFAULT_CELL_M` cells) gives the clearance of a foothold for the
+  planner's cost, and a raster of where a foot centre can never be gives a quick
+  connectivity test (:meth:`ObstacleMap.connected`).
+
+Foothold: the sole with :data:`~planner.step_over.SOLE_MARGIN_M` around it lies on free
+floor when no obstacle whose z-extent starts below :data:`FOOTHOLD_COLUMN_HEIGHT_M` (the
+stance leg's ankle and shank stand on the foothold up to the knee, 0.085 + 0.42 m above
+the sole) overlaps it; an obstacle entirely above (a high bar) does not block the foothold.
+
+Swing (:meth:`ObstacleMap.swing_collisions`): the foot and lower leg are approximated by
+the sole rectangle (with a smaller margin) extruded from the sole up to
+:data:`LOWER_LEG_HEIGHT_M` above it (the shank, radius 0.05 m, stays above the sole's
+outline in a nominal swing), sampled at a few points of the nominal swing path; an obstacle
+collides when its footprint overlaps and its z-extent meets that column. The thigh and
+upper body are left to the whole-body collision avoidance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from planner.step_over import (
+    MAX_SWING_SOLE_HEIGHT_M,
+    SOLE_BACK_M,
+    SOLE_FRONT_M,
+    SOLE_MARGIN_M,
+    SOLE_WIDTH_M,
+)
+from scenes import Obstacle
+from scenes import footprint as fp
+
+FOOTHOLD_COLUMN_HEIGHT_M = 0.505  # ankle 0.085 m + shank 0.42 m above the sole [m]
+LOWER_LEG_HEIGHT_M = 0.505  # top of the swept lower-leg column above the sole [m]
+SWING_MARGIN_M = 0.01  # margin of the swept sole [m]
+DEFAULT_CELL_M = 0.02  # distance field resolution [m]
+GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
+
+SOLE_HALF_LENGTH_M = 0.5 * (SOLE_BACK_M + SOLE_FRONT_M)
+SOLE_HALF_WIDTH_M = 0.5 * SOLE_WIDTH_M
+SOLE_CENTRE_FORWARD_M = 0.5 * (SOLE_FRONT_M - SOLE_BACK_M)  # sole centre ahead of its frame
+SOLE_CIRCUMRADIUS_M = math.hypot(SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M)
+_CIRCLE_SEGMENTS = 64
+
+
+@dataclass(frozen=True)
+class ObstacleShape:
+    """An obstacle's footprint as a convex polygon swept by a radius, and its heights.
+
+    Attributes:
+        name: The obstacle's name.
+        vertices: Counter-clockwise polygon (k, 2) in [m], world; k = 1 a point, 2 a segment.
+        radius: Sweep radius in [m], >= 0.
+        z_low: Lowest z of the obstacle in [m].
+        z_high: Highest z of the obstacle in [m].
+        bbox: (x_min, y_min, x_max, y_max) of the swept polygon in [m].
+        normals: Unit edge normals (m, 2) of the polygon (empty for a point).
+        extent: (min, max) of the polygon along each normal, (m, 2) in [m].
+    """
+
+    name: str
+    vertices: np.ndarray
+    radius: float
+    z_low: float
+    z_high: float
+    bbox: tuple[float, float, float, float]
+    normals: np.ndarray
+    extent: np.ndarray
+
+
+def obstacle_shape(obstacle: Obstacle) -> ObstacleShape:
+    """The horizontal footprint of ``obstacle`` (see the module docstring)."""
+    pos = np.array(obstacle.pos[:2])
+    radius = 0.0
+    if obstacle.shape == "box":
+        vertices = fp.rectangle_corners(pos, obstacle.yaw, *obstacle.size[:2])
+    elif obstacle.shape in ("sphere", "capsule"):
+        radius = float(obstacle.radius)
+        half = 0.0 if obstacle.shape == "sphere" else 0.5 * float(obstacle.length)
+        a = obstacle.axis_world()[:2] * half
+        vertices = fp.convex_hull_2d(np.array([pos - a, pos + a]))
+    elif obstacle.shape == "cylinder":
+        axis = obstacle.axis_world()
+        if math.hypot(axis[0], axis[1]) < 1e-12:
+            vertices, radius = pos[None, :], float(obstacle.radius)
+        else:
+            u = np.cross(axis, [0.0, 0.0, 1.0])
+            u /= np.linalg.norm(u)
+            v = np.cross(axis, u)
+            theta = np.linspace(0.0, 2.0 * np.pi, _CIRCLE_SEGMENTS, endpoint=False)
+            r = float(obstacle.radius) / math.cos(math.pi / _CIRCLE_SEGMENTS)
+            ring = r * (np.outer(np.cos(theta), u) + np.outer(np.sin(theta), v))  # (N, 3)
+            centre = np.array(obstacle.pos)
+            ends = [centre + s * 0.5 * float(obstacle.length) * axis for s in (-1.0, 1.0)]
+            vertices = fp.convex_hull_2d(np.vstack([end + ring for end in ends])[:, :2])
+    else:
+        vertices = fp.convex_hull_2d(obstacle.vertices_world()[:, :2])
+    vertices = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    low, high = obstacle.z_extent()
+    normals = _edge_normals(vertices)
+    extent = np.stack([(vertices @ normals.T).min(axis=0), (vertices @ normals.T).max(axis=0)], 1)
+    lo_xy, hi_xy = vertices.min(axis=0) - radius, vertices.max(axis=0) + radius
+    return ObstacleShape(
+        name=obstacle.name,
+        vertices=vertices,
+        radius=radius,
+        z_low=float(low),
+        z_high=float(high),
+        bbox=(float(lo_xy[0]), float(lo_xy[1]), float(hi_xy[0]), float(hi_xy[1])),
+        normals=normals,
+        extent=extent.reshape(-1, 2),
+    )
+
+
+def _edge_normals(vertices: np.ndarray) -> np.ndarray:
+    """Unit outward normals of a CCW polygon's edges, (m, 2); one for a segment."""
+    k = len(vertices)
+    if k < 2:
+        return np.zeros((0, 2))
+    edges = (np.roll(vertices, -1, axis=0) - vertices) if k > 2 else (vertices[1:] - vertices[:1])
+    length = np.hypot(edges[:, 0], edges[:, 1])
+    keep = length > 0.0
+    edges, length = edges[keep], length[keep]
+    return np.stack([edges[:, 1], -edges[:, 0]], axis=1) / length[:, None]
+
+
+def _point_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances from points ``p`` (..., 2) to segments ``a``-``b`` (..., 2), broadcast."""
+    ab = b - a
+    denom = np.maximum(np.sum(ab * ab, axis=-1), 1e-300)
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / denom, 0.0, 1.0)
+    d = p - (a + t[..., None] * ab)
+    return np.hypot(d[..., 0], d[..., 1])
+
+
+def rectangles_shape_distance(
+    cx: np.ndarray,
+    cy: np.ndarray,
+    yaw: np.ndarray,
+    half_length: float,
+    half_width: float,
+    shape: ObstacleShape,
+) -> np.ndarray:
+    """Distance in [m] from each rectangle to the shape's polygon (radius not subtracted).
+
+    Args:
+        cx, cy, yaw: Rectangle centres [m] and headings [rad], each (n,).
+        half_length, half_width: Half extents along and across the heading [m].
+        shape: The obstacle shape.
+
+    Returns:
+        (n,) distances, 0 where rectangle and polygon overlap.
+    """
+    c, s = np.cos(yaw), np.sin(yaw)
+    verts = shape.vertices  # (k, 2)
+    # Polygon vertices in each rectangle's frame, (n, k, 2).
+    dx = verts[None, :, 0] - cx[:, None]
+    dy = verts[None, :, 1] - cy[:, None]
+    lx = c[:, None] * dx + s[:, None] * dy
+    ly = -s[:, None] * dx + c[:, None] * dy
+    # Separating axes: the rectangle's own axes ...
+    separated = (lx.min(axis=1) >= half_length) | (lx.max(axis=1) <= -half_length)
+    separated |= (ly.min(axis=1) >= half_width) | (ly.max(axis=1) <= -half_width)
+    # ... and the polygon's edge normals.
+    if len(shape.normals):
+        n = shape.normals  # (m, 2)
+        centre = cx[:, None] * n[None, :, 0] + cy[:, None] * n[None, :, 1]  # (n, m)
+        reach = half_length * np.abs(c[:, None] * n[None, :, 0] + s[:, None] * n[None, :, 1])
+        reach += half_width * np.abs(-s[:, None] * n[None, :, 0] + c[:, None] * n[None, :, 1])
+        gap = np.maximum(
+            shape.extent[None, :, 0] - (centre + reach), (centre - reach) - shape.extent[None, :, 1]
+        )
+        separated |= np.any(gap >= 0.0, axis=1)
+    # Distances of disjoint convex polygons: polygon vertices to the rectangle ...
+    ox = np.maximum(np.abs(lx) - half_length, 0.0)
+    oy = np.maximum(np.abs(ly) - half_width, 0.0)
+    dist = np.hypot(ox, oy).min(axis=1)
+    # ... and rectangle corners to the polygon's edges.
+    if len(verts) >= 2:
+        corners_local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float) * (
+            half_length,
+            half_width,
+        )  # (4, 2)
+        wx = (
+            cx[:, None]
+            + c[:, None] * corners_local[None, :, 0]
+            - s[:, None] * corners_local[None, :, 1]
+        )
+        wy = (
+            cy[:, None]
+            + s[:, None] * corners_local[None, :, 0]
+            + c[:, None] * corners_local[None, :, 1]
+        )
+        corners = np.stack([wx, wy], axis=-1)  # (n, 4, 2)
+        a = verts if len(verts) > 2 else verts[:1]
+        b = np.roll(verts, -1, axis=0) if len(verts) > 2 else verts[1:]
+        d = _point_segments_distance(corners[:, :, None, :], a[None, None], b[None, None])
+        dist = np.minimum(dist, d.min(axis=(1, 2)))
+    return np.where(separated, dist, 0.0)
+
+
+def points_shape_distance(points: np.ndarray, shape: ObstacleShape) -> np.ndarray:
+    """Distance in [m] from points (n, 2) to the shape (radius subtracted; <= 0 inside)."""
+    verts = shape.vertices
+    if len(verts) == 1:
+        d = np.hypot(points[:, 0] - verts[0, 0], points[:, 1] - verts[0, 1])
+    elif len(verts) == 2:
+        d = _point_segments_distance(points, verts[0], verts[1])
+    else:
+        a, b = verts, np.roll(verts, -1, axis=0)
+        d = _point_segments_distance(points[:, None, :], a[None], b[None]).min(axis=1)
+        inside = np.all(points @ shape.normals.T <= shape.extent[:, 1][None, :], axis=1)
+        d = np.where(inside, 0.0, d)
+    return d - shape.radius
+
+
+def sole_centres(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centres of the sole rectangles of sole frames at (x, y, yaw), world [m]."""
+    return (
+        x + SOLE_CENTRE_FORWARD_M * np.cos(yaw),
+        y + SOLE_CENTRE_FORWARD_M * np.sin(yaw),
+    )
+
+
+def sole_polygon(x: float, y: float, yaw: float) -> np.ndarray:
+    """The sole rectangle of a sole frame at (x, y, yaw), CCW corners (4, 2) in [m]."""
+    cx, cy = sole_centres(np.array([x]), np.array([y]), np.array([yaw]))
+    return fp.rectangle_corners(
+        (float(cx[0]), float(cy[0])), yaw, SOLE_BACK_M + SOLE_FRONT_M, SOLE_WIDTH_M
+    )
+
+
+class ObstacleMap:
+    """Obstacles preprocessed for batched foothold and swing checks.
+
+    Args:
+        obstacles: The obstacles (world frame).
+        sole_margin_m: Free floor required around a foothold's sole [m].
+        swing_margin_m: Margin of the swept sole in the swing check [m].
+        cell_m: Resolution of the distance field and the connectivity raster [m].
+        region: (x_min, y_min, x_max, y_max) that the grids must cover [m]; they also cover
+            every obstacle, all padded by :data:`GRID_PADDING_M`.
+    """
+
+    def __init__(
+        self,
+        obstacles: tuple[Obstacle, ...] | list[Obstacle],
+        *,
+        sole_margin_m: float = SOLE_MARGIN_M,
+        swing_margin_m: float = SWING_MARGIN_M,
+        cell_m: float = DEFAULT_CELL_M,
+        region: tuple[float, float, float, float] | None = None,
+    ) -> None:
+        if not (math.isfinite(cell_m) and cell_m > 0.0):
+            raise ValueError(f"cell_m must be finite and > 0 m, got {cell_m!r}")
+        self.obstacles = tuple(obstacles)
+        self.shapes = tuple(obstacle_shape(o) for o in self.obstacles)
+        self.sole_margin_m = float(sole_margin_m)
+        self.swing_margin_m = float(swing_margin_m)
+        self.cell_m = float(cell_m)
+        n = len(self.shapes)
+        self._bbox = np.array([s.bbox for s in self.shapes]).reshape(n, 4)
+        self._z = np.array([(s.z_low, s.z_high) for s in self.shapes]).reshape(n, 2)
+        self._blocks_foothold = self._z[:, 0] < FOOTHOLD_COLUMN_HEIGHT_M
+        boxes = [self._bbox[:, :2].min(axis=0), self._bbox[:, 2:].max(axis=0)] if n else []
+        if region is not None:
+            boxes = (
+                [np.minimum(boxes[0], region[:2]), np.maximum(boxes[1], region[2:])]
+                if n
+                else [
+                    np.array(region[:2], float),
+                    np.array(region[2:], float),
+                ]
+            )
+        if not boxes:
+            boxes = [np.zeros(2), np.zeros(2)]
+        self.origin = np.asarray(boxes[0], float) - GRID_PADDING_M  # (2,) cell (0, 0) corner
+        top = np.asarray(boxes[1], float) + GRID_PADDING_M
+        self.shape_cells = tuple(int(v) for v in np.ceil((top - self.origin) / self.cell_m))
+        self._build_grids()
+
+    # ----------------------------------------------------------------------------------
+    # Grids
+
+    def _build_grids(self) -> None:
+        h = self.cell_m
+        nx, ny = self.shape_cells
+        occupied = np.zeros((nx, ny), dtype=bool)  # foothold-blocking obstacles, conservative
+        wall = np.zeros((nx, ny), dtype=bool)  # where a foot centre can never be
+        half_diag = 0.5 * math.sqrt(2.0) * h
+        foot_reach = SOLE_HALF_WIDTH_M - half_diag
+        for shape, blocks in zip(self.shapes, self._blocks_foothold, strict=True):
+            if not blocks:
+                continue
+            lo = np.floor((np.array(shape.bbox[:2]) - h - self.origin) / h).astype(int)
+            hi = np.ceil((np.array(shape.bbox[2:]) + h - self.origin) / h).astype(int)
+            lo, hi = np.maximum(lo, 0), np.minimum(hi, (nx, ny))
+            if np.any(hi <= lo):
+                continue
+            ix, iy = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+            centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], 1) + 0.5) * h
+            d = points_shape_distance(centres, shape).reshape(ix.shape)
+            occupied[ix, iy] |= d < half_diag
+            # A foot centre within half a sole width of an obstacle that neither the
+            # foothold nor the swing can pass (its top above the highest swing sole):
+            # the whole cell is such a place.
+            if shape.z_high > MAX_SWING_SOLE_HEIGHT_M:
+                wall[ix, iy] |= d < foot_reach
+        self._occupied = occupied
+        if occupied.any():
+            self._distance = ndimage.distance_transform_edt(~occupied, sampling=h)
+        else:
+            self._distance = np.full((nx, ny), np.inf)
+        self._wall = wall
+
+    def _cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ix = np.floor((np.asarray(x) - self.origin[0]) / self.cell_m).astype(int)
+        iy = np.floor((np.asarray(y) - self.origin[1]) / self.cell_m).astype(int)
+        inside = (ix >= 0) & (iy >= 0) & (ix < self.shape_cells[0]) & (iy < self.shape_cells[1])
+        return (
+            np.clip(ix, 0, self.shape_cells[0] - 1),
+            np.clip(iy, 0, self.shape_cells[1] - 1),
+            inside,
+        )
+
+    def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Approximate distance [m] from points to the nearest foothold-blocking obstacle
+        (distance field, about one cell accurate; large outside the grid)."""
+        ix, iy, inside = self._cells(x, y)
+        return np.where(inside, self._distance[ix, iy], 10.0)
+
+    def connected(
+        self, starts_xy: np.ndarray, goal_xy: tuple[float, float], radius_m: float
+    ) -> bool:
+        """Whether a foot centre could get from ``starts_xy`` (n, 2) to within ``radius_m``
+        [m] of ``goal_xy``. Conservative: False only when every cell near the goal is cut
+        off from the starts by cells that a sole (half width 0.06 m) can never touch."""
+        free = ~self._wall
+        labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=int))
+        ix, iy, _ = self._cells(starts_xy[:, 0], starts_xy[:, 1])
+        start_labels = {int(v) for v in labels[ix, iy] if v > 0}
+        if not start_labels:
+            return True  # a start inside the raster of a wall: let the search decide
+        h = self.cell_m
+        r = int(math.ceil(radius_m / h)) + 1
+        gx, gy, inside = self._cells(np.array([goal_xy[0]]), np.array([goal_xy[1]]))
+        if not inside[0]:
+            return True
+        x0, x1 = max(int(gx[0]) - r, 0), min(int(gx[0]) + r + 1, self.shape_cells[0])
+        y0, y1 = max(int(gy[0]) - r, 0), min(int(gy[0]) + r + 1, self.shape_cells[1])
+        ii, jj = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1), indexing="ij")
+        centres = self.origin + (np.stack([ii, jj], -1) + 0.5) * h
+        near = np.hypot(centres[..., 0] - goal_xy[0], centres[..., 1] - goal_xy[1]) <= radius_m + h
+        return bool(np.isin(labels[x0:x1, y0:y1][near], list(start_labels)).any())
+
+    # ----------------------------------------------------------------------------------
+    # Checks
+
+    def _collisions(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        yaw: np.ndarray,
+        margin: float,
+        z_low: np.ndarray | None,
+        z_high: np.ndarray | None,
+        candidates: np.ndarray,
+    ) -> np.ndarray:
+        """(n, n_shapes) bool: sole rectangle of frame (x, y, yaw) within ``margin`` of a
+        shape (among ``candidates`` (n_shapes,) bool), with z-overlap when z is given."""
+        n = len(x)
+        out = np.zeros((n, len(self.shapes)), dtype=bool)
+        if n == 0 or not candidates.any():
+            return out
+        cx, cy = sole_centres(x, y, yaw)
+        reach = SOLE_CIRCUMRADIUS_M + margin
+        for j in np.flatnonzero(candidates):
+            shape = self.shapes[j]
+            x0, y0, x1, y1 = self._bbox[j]
+            near = (cx + reach > x0) & (cx - reach < x1) & (cy + reach > y0) & (cy - reach < y1)
+            if z_low is not None:
+                tol = fp.TOLERANCE_M
+                near &= (shape.z_high > z_low + tol) & (shape.z_low < z_high - tol)
+            idx = np.flatnonzero(near)
+            if len(idx) == 0:
+                continue
+            d = rectangles_shape_distance(
+                cx[idx], cy[idx], yaw[idx], SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, shape
+            )
+            out[idx, j] = d < shape.radius + margin
+        return out
+
+    def foothold_collisions(self, x, y, yaw) -> np.ndarray:
+        """(n, n_shapes) bool: which obstacles block each foothold (sole plus margin)."""
+        x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+        return self._collisions(x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold)
+
+    def footholds_free(self, x, y, yaw) -> np.ndarray:
+        """(n,) bool: the soles at sole frames (x, y, yaw) [m, m, rad] lie on free floor."""
+        return ~self.foothold_collisions(x, y, yaw).any(axis=1)
+
+    def swing_collisions(self, x, y, yaw, z_sole) -> np.ndarray:
+        """(n, n_shapes) bool: obstacles met by the swept foot and lower leg.
+
+        Args:
+            x, y, yaw: Sole frame samples along the swing, (n,) [m, m, rad].
+            z_sole: Sole height at each sample [m], (n,).
+        """
+        x, y, yaw, z = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw, z_sole))
+        every = np.ones(len(self.shapes), dtype=bool)
+        return self._collisions(x, y, yaw, self.swing_margin_m, z, z + LOWER_LEG_HEIGHT_M, every)
+
+
+__all__ = [
+    "DEFAULT_CELL_M",
+    "FOOTHOLD_COLUMN_HEIGHT_M",
+    "LOWER_LEG_HEIGHT_M",
+    "SWING_MARGIN_M",
+    "ObstacleMap",
+    "ObstacleShape",
+    "obstacle_shape",
+    "points_shape_distance",
+    "rectangles_shape_distance",
+    "sole_centres",
+    "sole_polygon",
+]

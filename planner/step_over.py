@@ -1,0 +1,388 @@
+"""Stepping over low obstacles: how high and deep an obstacle may be, and the swing for it.
+
+When the nominal swing of a step (dz = 0.03 m, dy = 0) would hit a low obstacle, the step
+planner (:mod:`planner.astar_footsteps`) raises the swing: it sets the vertical offset dz of
+the middle swing control point above the straight line lift-off -> touch-down (kept in
+:attr:`~planner.footstep_plan.Foothold.clearance_m`) and the sagittal offset dy along the
+step (returned by :attr:`planner.astar_footsteps.AStarFootsteps.swing_params`), and it may
+lengthen the step so that lift-off lies behind and touch-down in front of the obstacle with
+margins for heel and toe (the sole margin of :mod:`planner.foothold_validity`).
+
+Kinematic limits (:func:`derive_step_over_limits`, computed with pinocchio from
+``sim/assets/lola.xml``; every joint kept :data:`JOINT_MARGIN_RAD` = 5 deg inside its range,
+as the controller does, hip rotation/adduction, pelvis and toe joints at zero, torso
+upright, all in the sagittal plane of each leg):
+
+* Walking posture: both soles flat under the hips, knees bent equally, the torso lowered
+  until the whole-body CoM is 0.88 m above the soles (the nominal walking height). This
+  puts the hip joints 0.8220 m above the soles (knees at 57.4 deg).
+* Highest swing sole (:data:`MAX_SWING_SOLE_HEIGHT_M`): the stance leg holds the hips at
+  that walking height; the swing foot is at mid-step (its sole centre under the hip). Over
+  hip flexion in [-39.9, 87] deg, knee in [0.5, 115] deg and ankle flexion in [-38.8, 44]
+  deg (a 400 x 400 x 120 grid) the lowest point of the rigid sole (heel or toe corner)
+  reaches at most **0.2358 m** above the floor, at hip flexion 55 deg, knee 114.5 deg,
+  ankle 43 deg: knee and ankle ranges bind (the toe points down a little).
+* Highest obstacle (:data:`MAX_STEP_OVER_HEIGHT_M`): that height minus the vertical sole
+  margin :data:`STEP_OVER_MARGIN_M` (0.03 m) and a safety margin :data:`SAFETY_MARGIN_M`
+  (0.05 m; the swing spline passes the obstacle below its peak and the real leg also has
+  to carry the trailing foot over): **0.1558 m**.
+* Longest step (:data:`MAX_STEP_LENGTH_KINEMATIC_M`): both soles flat on the floor, the hip
+  midway between them, the torso height again chosen for the CoM at 0.88 m; bisection on
+  the distance between the sole frames until a joint leaves its range: **0.8061 m** (both
+  knees reach their lower bound, ~0.5 deg, i.e. straight; hip flexion +-29 deg). Step-over
+  steps are planned up to :data:`MAX_STEP_OVER_LENGTH_M` = that length minus the safety
+  margin, **0.7561 m**.
+* Deepest obstacle (:data:`MAX_STEP_OVER_DEPTH_M`): the obstacle must fit between the toe
+  of the stance foot and the heel of the landing foot of the longest step, each with the
+  sole margin (0.02 m): 0.7561 - 0.26 (sole length) - 2 x 0.02 = **0.4561 m**.
+
+Obstacles higher or deeper than that are walked around. The numbers are recorded as
+constants (so the planner does not need pinocchio); ``tests/test_astar_footsteps.py``
+recomputes them with :func:`derive_step_over_limits`.
+
+Swing design (:func:`design_step_over`): the unit-swing profile of the walking pattern
+(:data:`planner.swing_spline.DEFAULT_SWING_SPLINE` with the control-point factors of
+:class:`planner.walking_pattern.WalkingConfig`) is linear in dz and dy, so for a given dy
+the smallest dz that keeps the sole :data:`STEP_OVER_MARGIN_M` above the obstacle's top
+wherever the foot (with its sole margin) is over the obstacle is one division. dy is chosen
+among a few candidates (zero and the one that centres the foot over the obstacle at
+mid-swing) for the smallest dz. The step is rejected when the swing peak would exceed
+:data:`MAX_SWING_SOLE_HEIGHT_M`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.swing_spline import DEFAULT_SWING_SPLINE
+
+COM_HEIGHT_M = 0.88  # nominal walking CoM height (paper Fig. 10) [m]
+JOINT_MARGIN_RAD = math.radians(5.0)  # the controller keeps joints this far inside [rad]
+SAFETY_MARGIN_M = 0.05  # subtracted from the kinematic extremes [m]
+STEP_OVER_MARGIN_M = 0.03  # sole above an obstacle's top while passing it [m]
+
+# Results of derive_step_over_limits() (see the module docstring), recomputed in the tests.
+WALKING_HIP_HEIGHT_M = 0.8220
+MAX_SWING_SOLE_HEIGHT_M = 0.2358
+MAX_STEP_LENGTH_KINEMATIC_M = 0.8061
+MAX_STEP_OVER_HEIGHT_M = MAX_SWING_SOLE_HEIGHT_M - STEP_OVER_MARGIN_M - SAFETY_MARGIN_M
+MAX_STEP_OVER_LENGTH_M = MAX_STEP_LENGTH_KINEMATIC_M - SAFETY_MARGIN_M
+
+# Sole geometry (sim/assets/lola.xml: foot box and toe box) [m].
+SOLE_BACK_M = 0.08
+SOLE_FRONT_M = 0.18
+SOLE_WIDTH_M = 0.12
+SOLE_MARGIN_M = 0.02  # free floor around the sole of a foothold [m]
+MAX_STEP_OVER_DEPTH_M = MAX_STEP_OVER_LENGTH_M - (SOLE_BACK_M + SOLE_FRONT_M) - 2.0 * SOLE_MARGIN_M
+
+# Control-point factors of the walking pattern (WalkingConfig.vertical_factors and
+# sagittal_factors) and the nominal dz.
+VERTICAL_FACTORS = (0.8, 1.0, 0.8)
+SAGITTAL_FACTORS = (0.5, 1.0, 0.5)
+NOMINAL_CLEARANCE_M = 0.03
+MAX_SAGITTAL_OFFSET_M = 0.15  # largest |dy| the design uses [m]
+
+_PROFILE_SAMPLES = 101
+_LEG_JOINTS = ("hip_flexion", "knee", "ankle_flexion")
+
+
+@dataclass(frozen=True)
+class StepOverLimits:
+    """What :func:`derive_step_over_limits` computes (all in [m], angles in [rad]).
+
+    Attributes:
+        walking_hip_height_m: Hip joints above the soles in the walking posture.
+        walking_knee_rad: Knee angle of the walking posture.
+        max_swing_sole_height_m: Highest lowest-sole-point of the swing foot at mid-step.
+        max_step_length_kinematic_m: Longest distance between the sole frames in double
+            support at the walking CoM height.
+        max_step_over_height_m: Highest obstacle to step over.
+        max_step_over_length_m: Longest step-over step.
+        max_step_over_depth_m: Deepest obstacle (extent along the step) to step over.
+    """
+
+    walking_hip_height_m: float
+    walking_knee_rad: float
+    max_swing_sole_height_m: float
+    max_step_length_kinematic_m: float
+    max_step_over_height_m: float
+    max_step_over_length_m: float
+    max_step_over_depth_m: float
+
+
+def _leg_ik(dx: float, h: float, thigh: float, shank: float) -> tuple[float, float, float] | None:
+    """Planar leg IK: ankle ``dx`` ahead of and ``h`` below the hip, sole flat.
+
+    Returns (hip flexion, knee, ankle flexion) [rad] (flexion positive forward, knee
+    positive bending, ankle positive toes up), or None when out of reach.
+    """
+    d2 = dx * dx + h * h
+    cos_k = (d2 - thigh * thigh - shank * shank) / (2.0 * thigh * shank)
+    if cos_k > 1.0:
+        return None
+    k = math.acos(max(-1.0, cos_k))
+    a = math.atan2(dx, h) + math.atan2(shank * math.sin(k), thigh + shank * math.cos(k))
+    return a, k, k - a
+
+
+def derive_step_over_limits(com_height_m: float = COM_HEIGHT_M) -> StepOverLimits:
+    """Compute the step-over limits from the robot model (see the module docstring).
+
+    Needs pinocchio and ``sim.kinematics`` (imported here, so that the planner itself does
+    not depend on them).
+    """
+    import pinocchio as pin
+
+    from sim.kinematics import load_pin_model
+
+    model = load_pin_model()
+    data = model.createData()
+    lo = model.lowerPositionLimit + JOINT_MARGIN_RAD
+    hi = model.upperPositionLimit - JOINT_MARGIN_RAD
+
+    def jq(name: str) -> int:
+        return model.idx_qs[model.getJointId(name)]
+
+    thigh = -float(model.jointPlacements[model.getJointId("left_knee")].translation[2])
+    shank = -float(model.jointPlacements[model.getJointId("left_ankle_adduction")].translation[2])
+    sole_frame = model.getFrameId("left_sole")
+    ankle_to_sole = -float(model.frames[sole_frame].placement.translation[2])
+    hip_below_root = -float(
+        model.jointPlacements[model.getJointId("left_hip_rotation")].translation[2]
+    )
+
+    def configuration(root_z: float, legs: dict[str, tuple[float, float, float]]) -> np.ndarray:
+        q = pin.neutral(model)
+        q[2] = root_z
+        for side, (a, k, p) in legs.items():
+            q[jq(f"{side}_hip_flexion")] = a
+            q[jq(f"{side}_knee")] = k
+            q[jq(f"{side}_ankle_flexion")] = p
+        return q
+
+    leg_q = [jq(f"{side}_{j}") for side in ("left", "right") for j in _LEG_JOINTS]
+
+    def in_limits(q: np.ndarray) -> bool:
+        """The sagittal leg joints (the only ones moved) within their shrunk ranges."""
+        return bool(np.all(q[leg_q] >= lo[leg_q] - 1e-12) and np.all(q[leg_q] <= hi[leg_q] + 1e-12))
+
+    def stance_at_com(half_step: float) -> tuple[float, np.ndarray] | None:
+        """Root height and q with both soles flat ``half_step`` before/behind the hip and
+        the CoM at ``com_height_m``; None when out of reach."""
+
+        def com_z(root_z: float) -> float | None:
+            h = root_z - hip_below_root - ankle_to_sole
+            front = _leg_ik(half_step, h, thigh, shank)
+            rear = _leg_ik(-half_step, h, thigh, shank)
+            if front is None or rear is None:
+                return None
+            q = configuration(root_z, {"left": front, "right": rear})
+            return float(pin.centerOfMass(model, data, q)[2])
+
+        reach = thigh + shank
+        if half_step >= reach:
+            return None
+        # Highest root with both ankles in reach; the CoM rises with the root.
+        z_hi = hip_below_root + ankle_to_sole + math.sqrt(reach * reach - half_step * half_step)
+        z_hi -= 1e-9
+        z_lo = hip_below_root + ankle_to_sole + 0.1 * reach
+        top = com_z(z_hi)
+        if top is None or top < com_height_m:
+            return None
+        for _ in range(60):
+            mid = 0.5 * (z_lo + z_hi)
+            c = com_z(mid)
+            if c is not None and c > com_height_m:
+                z_hi = mid
+            else:
+                z_lo = mid
+        root_z = 0.5 * (z_lo + z_hi)
+        h = root_z - hip_below_root - ankle_to_sole
+        q = configuration(
+            root_z,
+            {
+                "left": _leg_ik(half_step, h, thigh, shank),
+                "right": _leg_ik(-half_step, h, thigh, shank),
+            },
+        )
+        return root_z, q
+
+    walking = stance_at_com(0.0)
+    if walking is None:
+        raise ValueError(f"the robot cannot stand with its CoM at {com_height_m} m")
+    root_z, q_walk = walking
+    hip_height = root_z - hip_below_root
+    walking_knee = float(q_walk[jq("left_knee")])
+
+    # Longest step: bisection on the sole distance while the posture stays in limits.
+    def step_ok(length: float) -> bool:
+        result = stance_at_com(0.5 * length)
+        return result is not None and in_limits(result[1])
+
+    l_lo, l_hi = 0.0, 2.0 * (thigh + shank)
+    for _ in range(50):
+        mid = 0.5 * (l_lo + l_hi)
+        l_lo, l_hi = (mid, l_hi) if step_ok(mid) else (l_lo, mid)
+    max_length = l_lo
+
+    # Highest swing sole at mid-step: grid over hip flexion, knee and ankle of the swing leg.
+    a = np.linspace(lo[jq("left_hip_flexion")], hi[jq("left_hip_flexion")], 400)[:, None, None]
+    k = np.linspace(lo[jq("left_knee")], hi[jq("left_knee")], 400)[None, :, None]
+    p = np.linspace(lo[jq("left_ankle_flexion")], hi[jq("left_ankle_flexion")], 120)[None, None, :]
+    ankle_x = thigh * np.sin(a) + shank * np.sin(a - k)  # ahead of the hip
+    ankle_z = hip_height - thigh * np.cos(a) - shank * np.cos(a - k)  # above the floor
+    pitch = a - k + p  # toes-up pitch of the foot
+    sole_x = ankle_x + ankle_to_sole * np.sin(pitch)
+    sole_z = ankle_z - ankle_to_sole * np.cos(pitch)
+    centre_x = sole_x + 0.5 * (SOLE_FRONT_M - SOLE_BACK_M) * np.cos(pitch)
+    heel_z = sole_z - SOLE_BACK_M * np.sin(pitch)
+    toe_z = sole_z + SOLE_FRONT_M * np.sin(pitch)
+    lowest = np.minimum(heel_z, toe_z)
+    lowest = np.where(np.abs(centre_x) <= 0.01, lowest, -np.inf)  # mid-step: under the hip
+    best = np.unravel_index(int(np.argmax(lowest)), lowest.shape)
+    max_sole = float(lowest[best])
+    # Check the grid optimum with the full model: the sole frame where the planar chain says.
+    q_swing = configuration(
+        root_z,
+        {
+            "right": _leg_ik(0.0, hip_height - ankle_to_sole, thigh, shank),
+            "left": (float(a[best[0], 0, 0]), float(k[0, best[1], 0]), float(p[0, 0, best[2]])),
+        },
+    )
+    pin.framesForwardKinematics(model, data, q_swing)
+    sole_pin_z = float(data.oMf[sole_frame].translation[2])
+    if abs(sole_pin_z - float(sole_z[best])) > 1e-6:
+        raise RuntimeError(
+            f"planar leg chain disagrees with pinocchio: sole z {float(sole_z[best]):.6f} m "
+            f"vs {sole_pin_z:.6f} m"
+        )
+    max_over_length = max_length - SAFETY_MARGIN_M
+    return StepOverLimits(
+        walking_hip_height_m=hip_height,
+        walking_knee_rad=walking_knee,
+        max_swing_sole_height_m=max_sole,
+        max_step_length_kinematic_m=max_length,
+        max_step_over_height_m=max_sole - STEP_OVER_MARGIN_M - SAFETY_MARGIN_M,
+        max_step_over_length_m=max_over_length,
+        max_step_over_depth_m=max_over_length - (SOLE_BACK_M + SOLE_FRONT_M) - 2.0 * SOLE_MARGIN_M,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# The swing profile of the walking pattern, per unit offset.
+
+
+def _unit_profile(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Sample times and the swing's per-unit components at them, each (n,).
+
+    Returns (tau, line, vertical, sagittal): the foot's position along the step is
+    ``line * L + sagittal * dy`` from lift-off and its height above the line is
+    ``vertical * dz`` (flat floor), for a step of horizontal length L.
+    """
+    tau = np.linspace(0.0, 1.0, n)
+    basis = DEFAULT_SWING_SPLINE.basis(1.0, tau).pos_basis  # (n, 5)
+    tau_c = np.asarray(DEFAULT_SWING_SPLINE.control_fractions)
+    line = basis @ np.concatenate([[0.0, 1.0], tau_c])
+    vertical = basis @ np.concatenate([[0.0, 0.0], VERTICAL_FACTORS])
+    sagittal = basis @ np.concatenate([[0.0, 0.0], SAGITTAL_FACTORS])
+    return tau, line, vertical, sagittal
+
+
+TAU, LINE_PROFILE, VERTICAL_PROFILE, SAGITTAL_PROFILE = _unit_profile(_PROFILE_SAMPLES)
+VERTICAL_PEAK = float(VERTICAL_PROFILE.max())  # swing peak above the line per unit dz
+MAX_CLEARANCE_M = MAX_SWING_SOLE_HEIGHT_M / VERTICAL_PEAK  # largest dz the leg can follow
+
+
+def swing_samples(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(line, vertical, sagittal) profiles at ``n`` interior unit-swing times, each (n,)."""
+    tau = (np.arange(n) + 1.0) / (n + 1.0)
+    basis = DEFAULT_SWING_SPLINE.basis(1.0, tau).pos_basis
+    tau_c = np.asarray(DEFAULT_SWING_SPLINE.control_fractions)
+    return (
+        basis @ np.concatenate([[0.0, 1.0], tau_c]),
+        basis @ np.concatenate([[0.0, 0.0], VERTICAL_FACTORS]),
+        basis @ np.concatenate([[0.0, 0.0], SAGITTAL_FACTORS]),
+    )
+
+
+@dataclass(frozen=True)
+class StepOverDesign:
+    """Swing parameters of a step over an obstacle.
+
+    Attributes:
+        dz_m: Middle vertical control point above the line lift-off -> touch-down [m].
+        dy_m: Middle sagittal control point ahead of the line [m].
+    """
+
+    dz_m: float
+    dy_m: float
+
+
+def design_step_over(
+    swing_length_m: float, intervals: list[tuple[float, float, float]]
+) -> StepOverDesign | None:
+    """The lowest swing that carries the foot over obstacles on a straight step.
+
+    Args:
+        swing_length_m: Horizontal distance lift-off -> touch-down of the sole frame [m].
+        intervals: Per obstacle (start [m], end [m], top height [m]): the obstacle's extent
+            along the step measured from the lift-off sole frame, and its highest z above
+            the floor.
+
+    Returns:
+        The design, or None when an obstacle is too high or too deep
+        (:data:`MAX_STEP_OVER_HEIGHT_M`, :data:`MAX_STEP_OVER_DEPTH_M`), or the needed
+        swing exceeds :data:`MAX_SWING_SOLE_HEIGHT_M`.
+    """
+    if not intervals:
+        return StepOverDesign(NOMINAL_CLEARANCE_M, 0.0)
+    for start, end, top in intervals:
+        if top > MAX_STEP_OVER_HEIGHT_M or end - start > MAX_STEP_OVER_DEPTH_M:
+            return None
+    centre = 0.5 * (min(i[0] for i in intervals) + max(i[1] for i in intervals))
+    # dy that puts the sole centre over the obstacles' centre at mid-swing.
+    mid = _PROFILE_SAMPLES // 2
+    dy_centre = centre - 0.5 * (SOLE_FRONT_M - SOLE_BACK_M) - LINE_PROFILE[mid] * swing_length_m
+    dy_centre /= SAGITTAL_PROFILE[mid]
+    dy_centre = float(np.clip(dy_centre, -MAX_SAGITTAL_OFFSET_M, MAX_SAGITTAL_OFFSET_M))
+    best: StepOverDesign | None = None
+    for dy in (0.0, 0.5 * dy_centre, dy_centre):
+        s = LINE_PROFILE * swing_length_m + SAGITTAL_PROFILE * dy  # sole frame along the step
+        dz = NOMINAL_CLEARANCE_M
+        for start, end, top in intervals:
+            over = (s + SOLE_FRONT_M + SOLE_MARGIN_M > start) & (
+                s - SOLE_BACK_M - SOLE_MARGIN_M < end
+            )
+            if not np.any(over):
+                continue
+            lowest = float(VERTICAL_PROFILE[over].min())
+            if lowest <= 1e-6:  # the foot is over the obstacle at lift-off or touch-down
+                dz = math.inf
+                break
+            dz = max(dz, (top + STEP_OVER_MARGIN_M) / lowest)
+        if dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M and (best is None or dz < best.dz_m):
+            best = StepOverDesign(float(dz), float(dy))
+    return best
+
+
+__all__ = [
+    "MAX_CLEARANCE_M",
+    "MAX_STEP_LENGTH_KINEMATIC_M",
+    "MAX_STEP_OVER_DEPTH_M",
+    "MAX_STEP_OVER_HEIGHT_M",
+    "MAX_STEP_OVER_LENGTH_M",
+    "MAX_SWING_SOLE_HEIGHT_M",
+    "NOMINAL_CLEARANCE_M",
+    "SOLE_BACK_M",
+    "SOLE_FRONT_M",
+    "SOLE_MARGIN_M",
+    "SOLE_WIDTH_M",
+    "StepOverDesign",
+    "StepOverLimits",
+    "derive_step_over_limits",
+    "design_step_over",
+    "swing_samples",
+]
