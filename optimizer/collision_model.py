@@ -53,6 +53,7 @@ pair; measured faster than `coal.distance` with transforms built in Python, ~1.7
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -159,8 +160,8 @@ def _se3_from_wxyz(quat_wxyz: np.ndarray, pos: np.ndarray) -> pin.SE3:
     return pin.SE3(R, np.asarray(pos, dtype=float).copy())
 
 
-def _convex(vertices: np.ndarray) -> tuple[coal.Convex, np.ndarray, float]:
-    """Convex hull of points as a coal shape, its bounding-sphere centre and radius [m]."""
+def _convex(vertices: np.ndarray) -> tuple[coal.Convex, np.ndarray, np.ndarray, float]:
+    """Convex hull of points as a coal shape and its bounding box (centre, half sizes) [m]."""
     hull = trimesh.convex.convex_hull(np.asarray(vertices, dtype=float))
     verts = np.asarray(hull.vertices, dtype=float)  # (n, 3)
     faces = np.asarray(hull.faces, dtype=int)  # (m, 3)
@@ -168,25 +169,29 @@ def _convex(vertices: np.ndarray) -> tuple[coal.Convex, np.ndarray, float]:
     points.extend([v for v in verts])
     triangles = coal.StdVec_Triangle()
     triangles.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in faces])
-    centre = 0.5 * (verts.min(axis=0) + verts.max(axis=0))
-    radius = float(np.max(np.linalg.norm(verts - centre, axis=1)))
-    return coal.Convex(points, triangles), centre, radius
+    lo, hi = verts.min(axis=0), verts.max(axis=0)
+    return coal.Convex(points, triangles), 0.5 * (lo + hi), 0.5 * (hi - lo), 0.0
 
 
-def _obstacle_shape(obstacle: Obstacle) -> tuple[coal.CollisionGeometry, np.ndarray, float]:
-    """coal shape of an obstacle in its own frame, bounding-sphere centre (local) and radius."""
+def _obstacle_shape(
+    obstacle: Obstacle,
+) -> tuple[coal.CollisionGeometry, np.ndarray, np.ndarray, float]:
+    """coal shape of an obstacle in its own frame and its bound for the cull.
+
+    The bound is a box (centre and half sizes in the obstacle's frame [m]) swept by a radius
+    [m]: the shape lies inside it.
+    """
     zero = np.zeros(3)
     if obstacle.shape == "box":
         size = np.asarray(obstacle.size, dtype=float)
-        return coal.Box(*size), zero, 0.5 * float(np.linalg.norm(size))
+        return coal.Box(*size), zero, 0.5 * size, 0.0
     if obstacle.shape == "sphere":
-        return coal.Sphere(obstacle.radius), zero, float(obstacle.radius)
+        return coal.Sphere(obstacle.radius), zero, zero, float(obstacle.radius)
+    r, h = float(obstacle.radius), float(obstacle.length)
     if obstacle.shape == "cylinder":
-        r, h = obstacle.radius, obstacle.length
-        return coal.Cylinder(r, h), zero, float(np.hypot(r, 0.5 * h))
+        return coal.Cylinder(r, h), zero, np.array([r, r, 0.5 * h]), 0.0
     if obstacle.shape == "capsule":
-        r, h = obstacle.radius, obstacle.length
-        return coal.Capsule(r, h), zero, float(r + 0.5 * h)
+        return coal.Capsule(r, h), zero, np.array([0.0, 0.0, 0.5 * h]), r
     # mesh: back into the obstacle's frame, pos + Rz(yaw) @ v_local = v_world
     R = _obstacle_rotation(obstacle, obstacle.yaw)
     local = (obstacle.vertices_world() - np.asarray(obstacle.pos)) @ R
@@ -220,7 +225,10 @@ class CollisionModel:
         self.config = config
         self.model = pin_model
         self.geom_model = gm = pin.GeometryModel()
+        # Cull bounds per geometry: a box (centre, half sizes; in the geometry's frame) swept
+        # by a radius. Robot geoms: their bounding spheres (half sizes 0).
         centres_local: list[np.ndarray] = []
+        halves: list[np.ndarray] = []
         radii: list[float] = []
 
         # ---- robot geoms, as MuJoCo compiles lola.xml
@@ -266,6 +274,7 @@ class CollisionModel:
             )
             self._robot_body[name] = body
             centres_local.append(np.zeros(3))
+            halves.append(np.zeros(3))
             radii.append(radius)
         self.robot_geometry_names: tuple[str, ...] = tuple(self._robot_body)
         self._n_robot = len(self.robot_geometry_names)
@@ -278,12 +287,13 @@ class CollisionModel:
                     f"obstacle name '{obstacle.name}' is taken by a robot geom; robot geom "
                     f"names: {sorted(self._robot_body)}"
                 )
-            shape, centre, radius = _obstacle_shape(obstacle)
+            shape, centre, half, radius = _obstacle_shape(obstacle)
             R = _obstacle_rotation(obstacle, obstacle.yaw)
             placement = pin.SE3(R, np.asarray(obstacle.pos, dtype=float))
             gm.addGeometryObject(pin.GeometryObject(obstacle.name, 0, 0, placement, shape))
             self._obstacles[obstacle.name] = obstacle
             centres_local.append(centre)
+            halves.append(half)
             radii.append(radius)
         self.obstacle_names: tuple[str, ...] = tuple(self._obstacles)
 
@@ -311,7 +321,12 @@ class CollisionModel:
             request.gjk_tolerance = config.gjk_tolerance
             request.epa_tolerance = config.gjk_tolerance
             request.enable_signed_distance = True
-            request.enable_nearest_points = True
+            # pinocchio warm-starts GJK from the pair's previous result; for penetrating
+            # curved shapes EPA then lands on different local depths from call to call (seen:
+            # -0.053 and -0.174 m for the same poses). Same input, same distance instead.
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)
+                request.enable_cached_gjk_guess = False
 
         n_pairs = len(pairs)
         self.n_pairs = n_pairs
@@ -340,7 +355,9 @@ class CollisionModel:
                     self._support[j, iv : iv + nv_s] = 1.0
         # Geometry centres in the world (obstacles: kept; robot: read per call).
         self._centre_local = np.array(centres_local).reshape(-1, 3)
+        self._half = np.array(halves).reshape(-1, 3)  # (ngeoms, 3) [m]
         self._centres = np.zeros((gm.ngeoms, 3))
+        self._rotations = np.tile(np.eye(3), (gm.ngeoms, 1, 1))  # robot geoms: identity
         for name in self.obstacle_names:
             self._update_obstacle_centre(gid[name])
         self._gid = gid
@@ -397,6 +414,7 @@ class CollisionModel:
     def _update_obstacle_centre(self, g: int) -> None:
         placement = self.geom_model.geometryObjects[g].placement
         self._centres[g] = placement.rotation @ self._centre_local[g] + placement.translation
+        self._rotations[g] = placement.rotation
 
     # ------------------------------------------------------------------ public queries
 
@@ -465,18 +483,25 @@ class CollisionModel:
         pin.updateGeometryPlacements(self.model, data_pin, gm, gd)
 
         # ---- broadphase: bounding spheres, one numpy pass over preallocated arrays
-        if cull:
+        if not sel.pairs_list:
+            candidates = []
+        elif cull:
             placements = gd.oMg.tolist()
             centres = self._centres
             centres[sel.robot_geoms] = np.concatenate(
                 [placements[g].translation for g in sel.robot_geoms_list]
             ).reshape(-1, 3)  # robot primitives are centred on their placement
-            ends = sel.ends
+            # distance of the robot geom's sphere centre to the other's bounding box
+            ends, c, R = sel.ends, sel.local, sel.rotations
             np.take(centres, sel.geoms, axis=0, out=ends)
-            c = ends[0]
-            np.subtract(c, ends[1], out=c)
+            np.subtract(ends[0], ends[1], out=ends[0])
+            np.take(self._rotations, sel.geoms[1], axis=0, out=R)
+            np.matmul(ends[0][:, None, :], R, out=c)  # (R^T (c1 - c2))^T: (ns, 1, 3)
+            np.abs(c, out=c)
+            np.subtract(c, sel.half, out=c)
+            np.maximum(c, 0.0, out=c)
             np.multiply(c, c, out=c)
-            np.matmul(c, _ONES3, out=sel.d2)
+            np.matmul(c[:, 0], _ONES3, out=sel.d2)
             np.less(sel.d2, sel.threshold(d_cull), out=sel.close)
             candidates = sel.pairs[sel.close].tolist()
         else:
@@ -555,6 +580,9 @@ class _Selection:
         self.robot_geoms_list = self.robot_geoms.tolist()
         self.geoms = np.stack([cm._g1[mask], cm._g2[mask]])  # (2, ns)
         self.ends = np.empty((2, self.pairs.size, 3))  # centres of both ends [m]
+        self.rotations = np.empty((self.pairs.size, 3, 3))  # R_world_geom2
+        self.local = np.empty((self.pairs.size, 1, 3))  # centre 1 in geom 2's box frame [m]
+        self.half = cm._half[self.geoms[1]][:, None, :]  # (ns, 1, 3) [m]
         self.d2 = np.empty(self.pairs.size)  # squared centre distances [m^2]
         self.close = np.empty(self.pairs.size, dtype=bool)
         self.asked = (

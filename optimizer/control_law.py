@@ -140,6 +140,9 @@ class ControlLaw:
         self.config = config
         self.model = model if model is not None else load_pin_model()
         self.collision = collision
+        if collision is not None:
+            self._env_masks = [collision.pair_mask("env", side=foot) for foot in FEET]
+            self._self_mask = collision.pair_mask("self")
         self.data = self.model.createData()
         m = self.model
         self.torso_frame = m.getFrameId("torso", pin.BODY)
@@ -267,24 +270,24 @@ class ControlLaw:
         self.min_env_distance_m = np.inf
         self.min_self_distance_m = np.inf
         if cfg.self_collision:
-            res = col.compute(q, self.data, active_distance_m=d_a, pairs="self")
+            res = col.compute(q, self.data, active_distance_m=d_a, pairs=self._self_mask)
             self.self_distances = res
-            if res.distance.size:
-                self.min_self_distance_m = float(res.distance.min())
-                w = (d_a - res.distance) / d_a**2  # (k,)
-                self.h_coll += float(np.sum((d_a - res.distance) ** 2) / d_a**2)
-                self.grad_h -= (2.0 * cfg.k_self_collision) * (w @ res.jacobian)
+            if res.distance_m.size:
+                self.min_self_distance_m = float(res.distance_m.min())
+                w = (d_a - res.distance_m) / d_a**2  # (k,)
+                self.h_coll += float(np.sum((d_a - res.distance_m) ** 2) / d_a**2)
+                self.grad_h -= (2.0 * cfg.k_self_collision) * (w @ res.J_d)
         k = ref.swing
         rate = self.offset_rate
         rate[:] = 0.0
         if k >= 0 and cfg.avoidance:
-            res = col.compute(q, self.data, active_distance_m=d_a, pairs="env", foot=k)
+            res = col.compute(q, self.data, active_distance_m=d_a, pairs=self._env_masks[k])
             self.env_distances = res
-            if res.distance.size:
-                self.min_env_distance_m = float(res.distance.min())
-                w = (d_a - res.distance) / d_a**2
-                self.h_coll += float(np.sum((d_a - res.distance) ** 2) / d_a**2)
-                grad = -2.0 * (w @ res.jacobian)  # grad H_RCA over v (nv,)
+            if res.distance_m.size:
+                self.min_env_distance_m = float(res.distance_m.min())
+                w = (d_a - res.distance_m) / d_a**2
+                self.h_coll += float(np.sum((d_a - res.distance_m) ** 2) / d_a**2)
+                grad = -2.0 * (w @ res.J_d)  # grad H_RCA over v (nv,)
                 J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
                 _, x_coll, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad)
                 if info == 0:

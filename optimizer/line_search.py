@@ -18,8 +18,8 @@ import numpy as np
 class ArmijoConfig:
     c: float = 1e-4  # sufficient-decrease constant, in (0, 1)
     rho: float = 0.5  # shrink factor, in (0, 1)
-    h0: float = 1.0  # first step size
-    max_backtracks: int = 8
+    h0: float = 1.0  # first step size (the optimiser scales it to the bounds)
+    max_backtracks: int = 30
 
     def __post_init__(self) -> None:
         if not 0.0 < self.c < 1.0:

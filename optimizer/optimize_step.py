@@ -32,6 +32,8 @@ class OptimizerConfig:
         rel_tol: Stop when an iteration improves the cost by less than this fraction.
         step_tol: Stop when the accepted step is shorter than this (parameter units).
         fd_step: Forward-difference step of the gradient (parameter units, m).
+        first_step_fraction: The first line search tries a step this fraction of the
+            bounds' diagonal long (gradients have the cost's arbitrary scale).
         reinit_dz_m: Increments of dz tried by the re-initialisation [m].
         reinit_dy_m: Increments of dy tried after that [m].
         armijo: Line-search constants c and rho.
@@ -41,6 +43,7 @@ class OptimizerConfig:
     rel_tol: float = 1e-3
     step_tol: float = 1e-5
     fd_step: float = 1e-4
+    first_step_fraction: float = 0.2
     reinit_dz_m: tuple[float, ...] = (0.02, 0.04, 0.06, 0.09, 0.12)
     reinit_dy_m: tuple[float, ...] = (0.02, 0.04, 0.06)
     armijo: ArmijoConfig = field(default_factory=ArmijoConfig)
@@ -127,7 +130,7 @@ def optimize(
     best_p, best = p, pred
     history.append(pred.cost)
     iterations = accepted = 0
-    h_next = config.armijo.h0
+    h_next = None  # first line search: a step of `first_step_fraction` of the box
     n = p.size
     if descend and pred.feasible:
         for _ in range(config.max_iterations):
@@ -148,6 +151,10 @@ def optimize(
                 # an infeasible set is never accepted: it counts as infinitely costly
                 return (out.cost if out.feasible else np.inf), out
 
+            if h_next is None:
+                g_norm = float(np.linalg.norm(grad))
+                span = float(np.linalg.norm(hi - lo))
+                h_next = config.first_step_fraction * span / g_norm if g_norm > 0 else 0.0
             ls = armijo(evaluate, p, pred.cost, grad, lo, hi, config.armijo, h0=h_next)
             if not ls.accepted:
                 history.append(pred.cost)
@@ -158,7 +165,7 @@ def optimize(
             p, pred = ls.p, ls.payload
             history.append(pred.cost)
             # next line search starts a little larger than the accepted step
-            h_next = min(config.armijo.h0 * 4.0, ls.step_size / config.armijo.rho)
+            h_next = ls.step_size / config.armijo.rho
             if pred.cost < best.cost:
                 best_p, best = p, pred
             if improvement < config.rel_tol or step_len < config.step_tol:

@@ -384,5 +384,56 @@ __all__ = [
     "StepOverLimits",
     "derive_step_over_limits",
     "design_step_over",
+    "design_step_over_batch",
     "swing_samples",
 ]
+
+
+def design_step_over_batch(
+    swing_length_m: np.ndarray,
+    start_m: np.ndarray,
+    end_m: np.ndarray,
+    top_m: np.ndarray,
+    hit: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`design_step_over` for many steps at once.
+
+    Args:
+        swing_length_m: (k,) horizontal swing lengths [m].
+        start_m, end_m, top_m: (k, m) obstacle intervals along each step and tops [m].
+        hit: (k, m) bool, which intervals apply to each step.
+
+    Returns:
+        (ok (k,) bool, dz (k,) [m], dy (k,) [m]); dz, dy are meaningful where ok.
+    """
+    length = np.asarray(swing_length_m, dtype=float)[:, None]  # (k, 1)
+    big = np.where(hit, 1.0, 0.0)
+    too_high = np.any(hit & (top_m > MAX_STEP_OVER_HEIGHT_M), axis=1)
+    too_deep = np.any(hit & (end_m - start_m > MAX_STEP_OVER_DEPTH_M), axis=1)
+    lo = np.where(hit, start_m, np.inf).min(axis=1)
+    hi = np.where(hit, end_m, -np.inf).max(axis=1)
+    mid = _PROFILE_SAMPLES // 2
+    dy_c = 0.5 * (lo + hi) - 0.5 * (SOLE_FRONT_M - SOLE_BACK_M) - LINE_PROFILE[mid] * length[:, 0]
+    dy_c = np.clip(dy_c / SAGITTAL_PROFILE[mid], -MAX_SAGITTAL_OFFSET_M, MAX_SAGITTAL_OFFSET_M)
+    dy_c = np.where(np.isfinite(dy_c), dy_c, 0.0)
+    dys = np.stack([np.zeros_like(dy_c), 0.5 * dy_c, dy_c], axis=1)  # (k, 3)
+    s = LINE_PROFILE[None, None, :] * length[:, :, None] + SAGITTAL_PROFILE * dys[:, :, None]
+    s = s[:, :, :, None]  # (k, 3, P, 1)
+    over = (s + SOLE_FRONT_M + SOLE_MARGIN_M > start_m[:, None, None, :]) & (
+        s - SOLE_BACK_M - SOLE_MARGIN_M < end_m[:, None, None, :]
+    )
+    over &= hit[:, None, None, :]  # (k, 3, P, m)
+    vert = np.where(over, VERTICAL_PROFILE[None, None, :, None], np.inf).min(axis=2)  # (k, 3, m)
+    need = np.where(
+        np.isfinite(vert),
+        (top_m[:, None, :] + STEP_OVER_MARGIN_M) / np.maximum(vert, 1e-12),
+        0.0,
+    )
+    need = np.where(np.isfinite(vert) & (vert <= 1e-6), np.inf, need)
+    dz = np.maximum(need.max(axis=2), NOMINAL_CLEARANCE_M)  # (k, 3)
+    dz = np.where(dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M, dz, np.inf)
+    best = np.argmin(dz, axis=1)
+    rows = np.arange(len(dz))
+    dz_best, dy_best = dz[rows, best], dys[rows, best]
+    ok = np.isfinite(dz_best) & ~too_high & ~too_deep & (big.sum(axis=1) > 0)
+    return ok, np.where(ok, dz_best, NOMINAL_CLEARANCE_M), np.where(ok, dy_best, 0.0)

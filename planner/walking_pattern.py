@@ -67,6 +67,8 @@ class WalkingConfig:
         vertical_factors: Vertical offsets of the three control points per unit dz.
         sagittal_factors: Sagittal offsets of the three control points per unit dy.
         horizon_steps: n_steps, the steps the CoM plan looks ahead (including this one).
+        time_quantum_s: Phase durations are whole multiples of this (the control period),
+            so that a step's ticks cover it exactly.
     """
 
     double_support_fraction: float = 0.2
@@ -80,6 +82,12 @@ class WalkingConfig:
     vertical_factors: tuple[float, float, float] = (0.8, 1.0, 0.8)
     sagittal_factors: tuple[float, float, float] = (0.5, 1.0, 0.5)
     horizon_steps: int = 3
+    time_quantum_s: float = 0.0015
+
+    def quantize(self, duration_s: float) -> float:
+        """The duration rounded to a whole number (>= 1) of time quanta [s]."""
+        q = self.time_quantum_s
+        return max(1, round(duration_s / q)) * q
 
     def __post_init__(self) -> None:
         if not 0.0 < self.double_support_fraction < 0.5:
@@ -305,6 +313,7 @@ class StepPattern:
                 else config.double_support_fraction * step.step_time_s
             )
             t_ss = (1.0 - config.double_support_fraction) * step.step_time_s
+            t_ds, t_ss = config.quantize(t_ds), config.quantize(t_ss)
             cop_st = support_point(feet[stance], config)
             self._phases.append(_Phase(t, t + t_ds, "double", cop, cop_st))
             self._phases.append(
@@ -334,8 +343,9 @@ class StepPattern:
                 self.end_feet = dict(feet)
         mid = 0.5 * (support_point(feet["left"], config) + support_point(feet["right"], config))
         if stop_at_end:
-            self._phases.append(_Phase(t, t + config.stop_double_support_s, "double", cop, mid))
-            t += config.stop_double_support_s
+            t_stop = config.quantize(config.stop_double_support_s)
+            self._phases.append(_Phase(t, t + t_stop, "double", cop, mid))
+            t += t_stop
             if config.stop_hold_s > 0:
                 self._phases.append(_Phase(t, t + config.stop_hold_s, "hold", mid, mid))
                 t += config.stop_hold_s

@@ -70,10 +70,25 @@ class EpisodeOptions:
 
 
 @dataclass
+class StepDetail:
+    """In-memory detail of one step (for reports and plots; not part of summary.json)."""
+
+    index: int
+    swing_foot: str
+    t_s: np.ndarray  # (n,) prediction grid [s]
+    swing_ref_m: np.ndarray  # (n, 3) swing sole path of the heuristic set (planned)
+    swing_opt_m: np.ndarray  # (n, 3) swing sole path of the chosen set (planned)
+    predicted_soles_m: np.ndarray  # (n - 1, 2, 3) predicted soles of the chosen set
+    predicted_min_distance_m: np.ndarray  # (n - 1,) predicted closest obstacle distance
+    cost_history: list[float]
+
+
+@dataclass
 class EpisodeResult:
     summary: dict
     out_dir: Path
     files: dict[str, Path] = field(default_factory=dict)
+    step_details: list[StepDetail] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -181,6 +196,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     goal = scene.goal
 
     steps_out: list[dict] = []
+    step_details: list[StepDetail] = []
     tick_times: list[float] = []
     com_err2: list[float] = []
     foothold_err: list[float] = []
@@ -217,6 +233,20 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                 opt = step_optimizer.run(controller.q, state, plan)
                 pattern = opt.pattern
                 r = opt.result
+                k = ("left", "right").index(f.foot)
+                t_pred = r.prediction_opt.t_s
+                step_details.append(
+                    StepDetail(
+                        index=step_index,
+                        swing_foot=f.foot,
+                        t_s=t_pred,
+                        swing_ref_m=r.prediction_ref.pattern.sample(t_pred).foot_pos_m[:, k],
+                        swing_opt_m=r.prediction_opt.pattern.sample(t_pred).foot_pos_m[:, k],
+                        predicted_soles_m=r.prediction_opt.soles_m,
+                        predicted_min_distance_m=r.prediction_opt.min_env_distance_m,
+                        cost_history=list(r.cost_history),
+                    )
+                )
                 record.update(
                     {
                         "plan_time_s": plan.plan_time_s + opt.wall_time_s,
@@ -394,4 +424,4 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         renderer.close()
         iio.imwrite(out / "video.mp4", np.stack(frames), fps=VIDEO_FPS, codec="libx264")
         files["video"] = out / "video.mp4"
-    return EpisodeResult(summary, out, files)
+    return EpisodeResult(summary, out, files, step_details)

@@ -115,7 +115,7 @@ def test_pattern_boundary_values(masses):
     np.testing.assert_allclose(end.foot_vel_mps[0, 0], 0.0, atol=1e-9)
     # the first step from standing: long double support, then (1 - ds) T of swing
     assert p.t_end_s - p.t_swing_start_s == pytest.approx(
-        0.8 * (1 - CONFIG.double_support_fraction)
+        CONFIG.quantize(0.8 * (1 - CONFIG.double_support_fraction))
     )
     # the next pattern starts where this one ends (CoM position and velocity continuous)
     nxt = traj(p.end_state(), steps[1:], CONFIG, masses)

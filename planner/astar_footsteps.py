@@ -1,0 +1,778 @@
+"""A* footstep planner among obstacles (Hildebrandt et al. 2016, Sec. II-C(b); ref. [19]).
+
+:class:`AStarFootsteps` is a :class:`~planner.footstep_plan.FootstepPlanner` that can replace
+the free-space generator: it is called before every step with the current (planned) feet and
+searches discrete footsteps to the goal stance.
+
+Search:
+
+* State: the pose (x, y, yaw; z = 0, flat floor) of the foot that was placed last, i.e. the
+  stance foot of the next step, and which foot it is. The closed set uses a discretised key
+  (``key_resolution_m`` / ``key_resolution_rad``, default 2 cm / 5 deg): the first path to
+  reach a cell wins. The swing foot's lift-off for the next step is the state's parent.
+* Actions, in the stance foot's sole frame (mirrored for a right foothold): forward
+  ``forward_m`` x lateral ``nominal_width + width_offsets_m`` x rotation ``turns_rad``
+  (outward positive), all inside :class:`~planner.footstep_plan.FootstepLimits`; longer steps
+  ``step_over_forward_m`` (up to :data:`planner.step_over.MAX_STEP_OVER_LENGTH_M`) that are
+  only allowed as steps over an obstacle; and, near the goal, a step to the exact goal
+  foothold. The feet alternate.
+* A child is valid when its sole lies on free floor and the swept foot and lower leg of the
+  nominal swing (lift-off -> touch-down, dz = 0.03 m, dy = 0) miss every obstacle
+  (:class:`planner.foothold_validity.ObstacleMap`). When only low, shallow obstacles are hit,
+  the swing is raised over them (:func:`planner.step_over.design_step_over`): the step then
+  carries ``clearance_m = dz`` and a sagittal offset dy (:attr:`AStarFootsteps.swing_params`).
+* Cost of a step: ``step_cost`` + ``long_step_weight`` per m beyond ``comfort_step_m`` +
+  ``backward_weight`` per m back + ``width_weight`` per m off the nominal width +
+  ``turn_weight`` per rad + (step over) ``step_over_cost`` + ``step_over_height_weight`` per
+  m of dz above nominal + ``clearance_weight`` * max(0, 1 - d / ``clearance_distance_m``)
+  with d the distance-field clearance of the sole centre.
+* Heuristic (admissible and consistent): ``c_min * max(0, |m - goal| - 0.15 m) +
+  turn_weight * max(0, |yaw - goal yaw| - 0.2 rad)``, where m is the midpoint the feet would
+  have if the swing foot closed beside the stance foot, and ``c_min`` the smallest ratio of
+  (step cost without turn, clearance and height terms) to the advance of that midpoint over
+  every reachable step (evaluated on a dense grid once per configuration).
+* Goal: a step that closes the feet (parallel at nominal width beside the stance foot) with
+  ``goal_reached`` true (0.15 m, 0.2 rad); the closing step is part of the plan, as in the
+  free-space generator.
+* Limits: ``max_expansions`` and ``max_time_s``; ``deterministic=True`` applies only the
+  expansion limit. When they run out the plan is the path to the expanded state closest to
+  the goal by the heuristic (reason "limit"). When the open set empties, or a conservative
+  2-D connectivity test (:meth:`~planner.foothold_validity.ObstacleMap.connected`) shows that
+  no foot can reach the goal, the reason is "unreachable" with the best partial plan (at
+  most ``unreachable_expansions`` expansions; possibly empty: stay).
+
+Plans longer than ``max_steps`` are cut (reason "horizon"), as the free-space generator does.
+
+Step-over steps may be longer than ``limits.max_step_length_m``: they satisfy
+:func:`~planner.footstep_plan.step_is_reachable` with :attr:`AStarFootsteps.step_over_limits`
+(the same limits with the kinematic step-over length). All other steps satisfy ``limits``.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from planner.foothold_validity import ObstacleMap, sole_centres
+from planner.footstep_generator import FreeSpaceFootsteps
+from planner.footstep_plan import (
+    DEFAULT_CLEARANCE_M,
+    Foothold,
+    FootstepLimits,
+    FootstepPlan,
+    foothold_at,
+    goal_reached,
+    other_foot,
+    step_in_stance_frame,
+    step_is_reachable,
+    wrap_angle,
+)
+from planner.step_over import MAX_STEP_OVER_LENGTH_M, design_step_over_batch, swing_samples
+from scenes import Obstacle, Pose2D
+
+GOAL_TOL_M = 0.15  # goal_reached's default position tolerance [m]
+GOAL_TOL_RAD = 0.2  # goal_reached's default yaw tolerance [rad]
+_SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
+_SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
+
+
+@dataclass(frozen=True)
+class AStarConfig:
+    """Action set, costs and limits of :class:`AStarFootsteps`.
+
+    Attributes:
+        forward_m: Forward step lengths of the normal actions [m] (stance frame).
+        width_offsets_m: Lateral offsets from the nominal width [m].
+        turns_rad: Relative yaws, outward positive [rad].
+        step_over_forward_m: Longer forward lengths allowed only over an obstacle [m]
+            (nominal width, no turn); None: from ``limits.max_step_length_m`` + 0.05 m in
+            0.05 m steps up to ``max_step_over_length_m``.
+        max_step_over_length_m: Longest step-over step [m] (kinematic, see
+            :mod:`planner.step_over`).
+        step_cost: Constant cost per step.
+        comfort_step_m: Forward length [m] beyond which ``long_step_weight`` applies.
+        long_step_weight: Cost per m of forward length beyond ``comfort_step_m``.
+        backward_weight: Cost per m of backward step.
+        width_weight: Cost per m of lateral offset from the nominal width.
+        turn_weight: Cost per rad of relative yaw.
+        step_over_cost: Extra cost of a step over an obstacle.
+        step_over_height_weight: Cost per m of dz above the nominal clearance.
+        clearance_weight: Cost of a foothold touching the clearance distance field's zero.
+        clearance_distance_m: Clearance [m] beyond which a foothold costs nothing extra.
+        swing_samples: Points of the swing path checked for collisions.
+        key_resolution_m: Closed-set grid in x, y [m].
+        key_resolution_rad: Closed-set grid in yaw [rad].
+        heuristic_weight: Weight of the heuristic in the search order (weighted A*): 1 gives
+            optimal plans, larger values plans at most that factor more costly, found with
+            far fewer expansions; 0 is Dijkstra's search.
+        stop_at_horizon: End the search at the first expanded state ``max_steps`` steps
+            deep (reason "horizon"; it is replanned before every step anyway) instead of
+            searching on to the goal and cutting the plan.
+        max_expansions: Most expanded states per plan.
+        max_time_s: Most wall time per plan [s] (ignored when ``deterministic``).
+        deterministic: Only the expansion limit applies: same input, same plan anywhere.
+        unreachable_expansions: Expansions for the best partial plan towards a goal that the
+            connectivity test shows unreachable.
+        search_padding_m: Search area: the box around feet, goal and obstacles grown by this
+            [m]; states outside are not expanded.
+        exclusion_tol_m: An excluded foothold or transition covers poses within this [m] ...
+        exclusion_tol_rad: ... and this [rad].
+    """
+
+    forward_m: tuple[float, ...] = (-0.1, 0.0, 0.1, 0.2, 0.3)
+    width_offsets_m: tuple[float, ...] = (-0.04, 0.0, 0.05)
+    turns_rad: tuple[float, ...] = (-0.1, 0.0, 0.15, 0.3)
+    step_over_forward_m: tuple[float, ...] | None = None
+    max_step_over_length_m: float = MAX_STEP_OVER_LENGTH_M
+    step_cost: float = 1.0
+    comfort_step_m: float = 0.2
+    long_step_weight: float = 1.0
+    backward_weight: float = 2.0
+    width_weight: float = 2.0
+    turn_weight: float = 0.5
+    step_over_cost: float = 1.0
+    step_over_height_weight: float = 2.0
+    clearance_weight: float = 0.3
+    clearance_distance_m: float = 0.25
+    swing_samples: int = 8
+    key_resolution_m: float = 0.02
+    key_resolution_rad: float = math.radians(5.0)
+    heuristic_weight: float = 1.5
+    stop_at_horizon: bool = True
+    max_expansions: int = 3000
+    max_time_s: float = 0.2
+    deterministic: bool = False
+    unreachable_expansions: int = 200
+    search_padding_m: float = 1.0
+    exclusion_tol_m: float = 0.03
+    exclusion_tol_rad: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("forward_m", "width_offsets_m", "turns_rad"):
+            values = getattr(self, name)
+            if not values or not all(math.isfinite(v) for v in values):
+                raise ValueError(f"AStarConfig.{name} must be finite numbers, got {values!r}")
+        for name in (
+            "max_step_over_length_m",
+            "step_cost",
+            "key_resolution_m",
+            "key_resolution_rad",
+            "clearance_distance_m",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"AStarConfig.{name} must be finite and > 0, got {value!r}")
+        for name in (
+            "comfort_step_m",
+            "long_step_weight",
+            "backward_weight",
+            "width_weight",
+            "turn_weight",
+            "step_over_cost",
+            "step_over_height_weight",
+            "clearance_weight",
+            "heuristic_weight",
+            "max_time_s",
+            "search_padding_m",
+            "exclusion_tol_m",
+            "exclusion_tol_rad",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"AStarConfig.{name} must be finite and >= 0, got {value!r}")
+        for name in ("swing_samples", "max_expansions", "unreachable_expansions"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"AStarConfig.{name} must be an integer >= 1, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SearchStats:
+    """What the last :meth:`AStarFootsteps.plan` did.
+
+    Attributes:
+        expansions: States expanded.
+        generated: Valid children generated.
+        cost: Path cost of the returned plan (before cutting to ``max_steps``).
+        elapsed_s: Wall time [s].
+        reason: The plan's reason.
+    """
+
+    expansions: int
+    generated: int
+    cost: float
+    elapsed_s: float
+    reason: str
+
+
+@dataclass
+class _Node:
+    x: float
+    y: float
+    yaw: float
+    foot: str
+    parent: int  # -1 for the root; the root's lift-off is the given swing foot
+    g: float
+    dz: float
+    dy: float
+    goal: bool
+    depth: int
+
+
+@dataclass(frozen=True)
+class Step:
+    """A successor of a search state (public for tests and tools).
+
+    Attributes:
+        foothold: The new foothold (with ``clearance_m`` set for a step over).
+        cost: Cost of the step.
+        dz_m: Swing clearance dz [m].
+        dy_m: Swing sagittal offset dy [m].
+        closes_at_goal: The step closes the feet at the goal.
+    """
+
+    foothold: Foothold
+    cost: float
+    dz_m: float
+    dy_m: float
+    closes_at_goal: bool
+
+
+@dataclass
+class AStarFootsteps:
+    """A* footstep planner among obstacles; a ``FootstepPlanner`` (module docstring).
+
+    Args:
+        scene_obstacles: The obstacles (world frame); :meth:`update_obstacles` replaces them.
+        limits: Reach of a normal step.
+        config: Actions, costs and limits of the search.
+
+    Attributes:
+        swing_params: ``{index: (dz [m], dy [m])}`` for every foothold of the last plan:
+            dz is also its ``clearance_m`` (or the nominal 0.03 m), dy the sagittal offset of
+            the middle swing control point (0 unless stepping over).
+        last_stats: :class:`SearchStats` of the last plan, None before the first.
+        step_over_limits: ``limits`` with the longest step-over step as
+            ``max_step_length_m``: the reach that step-over steps satisfy.
+    """
+
+    scene_obstacles: tuple[Obstacle, ...] | list[Obstacle] = ()
+    limits: FootstepLimits = field(default_factory=FootstepLimits)
+    config: AStarConfig = field(default_factory=AStarConfig)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.limits, FootstepLimits):
+            raise ValueError(f"limits must be a FootstepLimits, got {self.limits!r}")
+        if not isinstance(self.config, AStarConfig):
+            raise ValueError(f"config must be an AStarConfig, got {self.config!r}")
+        self.scene_obstacles = tuple(self.scene_obstacles)
+        self.swing_params: dict[int, tuple[float, float]] = {}
+        self.last_stats: SearchStats | None = None
+        self._excluded: list[tuple[Foothold | None, Foothold]] = []
+        self._map_cache: tuple[tuple, ObstacleMap] | None = None
+        self._free_space = FreeSpaceFootsteps(self.limits)
+        self._build_actions()
+        self._line, self._vertical, self._sagittal = swing_samples(self.config.swing_samples)
+
+    # ----------------------------------------------------------------------------------
+    # Setup
+
+    def _build_actions(self) -> None:
+        cfg, lim = self.config, self.limits
+        rows = []
+        for f in cfg.forward_m:
+            for dw in cfg.width_offsets_m:
+                for turn in cfg.turns_rad:
+                    rows.append((f, lim.nominal_width_m + dw, turn, 0.0))
+        if cfg.step_over_forward_m is None:
+            longest = cfg.max_step_over_length_m
+            over = np.arange(lim.max_step_length_m + 0.05, longest + 1e-9, 0.05).tolist()
+        else:
+            over = list(cfg.step_over_forward_m)
+        for f in over:
+            rows.append((f, lim.nominal_width_m, 0.0, 1.0))
+        actions = np.array(rows, dtype=float).reshape(-1, 4)
+        self.step_over_limits = replace(
+            lim, max_step_length_m=max([lim.max_step_length_m] + [float(f) for f in over])
+        )
+        # Every action must be reachable (step-over ones with the step-over length).
+        stance = Foothold("right", 0.0, 0.0, 0.0, 0.0)
+        for f, w, turn, is_over in actions:
+            foothold = Foothold("left", f, w, 0.0, turn)
+            reach = self.step_over_limits if is_over else lim
+            ok, why = step_is_reachable(stance, foothold, reach)
+            if not ok:
+                raise ValueError(
+                    f"action (forward {f:g} m, width {w:g} m, turn {turn:g} rad) is outside "
+                    f"the limits: {why}"
+                )
+        self._actions = actions  # (n, 4): forward, lateral, outward turn, step-over only
+        self._c_min = self._heuristic_rate()
+
+    def _base_cost(self, forward, lateral, turn) -> np.ndarray:
+        """Step cost without the turn, clearance and step-over-height terms."""
+        cfg = self.config
+        forward = np.asarray(forward, dtype=float)
+        cost = cfg.step_cost + cfg.long_step_weight * np.maximum(forward - cfg.comfort_step_m, 0.0)
+        cost = cost + cfg.backward_weight * np.maximum(-forward, 0.0)
+        cost = cost + cfg.width_weight * np.abs(np.asarray(lateral) - self.limits.nominal_width_m)
+        over = forward > self.limits.max_step_length_m + 1e-9
+        return cost + np.where(over, cfg.step_over_cost, 0.0) + 0.0 * np.asarray(turn)
+
+    def _heuristic_rate(self) -> float:
+        """Smallest base cost per m of closed-stance midpoint advance over all steps."""
+        lim = self.step_over_limits
+        f = np.linspace(-lim.max_backward_m, lim.max_step_length_m, 121)[:, None, None]
+        w = np.linspace(lim.min_width_m, lim.max_width_m, 41)[None, :, None]
+        t = np.linspace(-lim.max_inward_turn_rad, lim.max_turn_rad, 41)[None, None, :]
+        half = 0.5 * self.limits.nominal_width_m
+        advance = np.hypot(f + half * np.sin(t), w - half * np.cos(t) - half)
+        cost = self._base_cost(f, w, t)
+        ratio = np.where(advance > 1e-9, cost / np.maximum(advance, 1e-9), np.inf)
+        # A grid minimum, lowered by 2 % so that it also bounds the steps between samples.
+        return 0.98 * float(ratio.min())
+
+    def _obstacle_map(self, region: tuple[float, float, float, float]) -> ObstacleMap:
+        """The ObstacleMap for the current obstacles covering ``region``, cached."""
+        if self._map_cache is not None:
+            key, cached = self._map_cache
+            if key[0] is self.scene_obstacles:
+                x0, y0 = cached.origin
+                x1 = x0 + cached.shape_cells[0] * cached.cell_m
+                y1 = y0 + cached.shape_cells[1] * cached.cell_m
+                if region[0] >= x0 and region[1] >= y0 and region[2] <= x1 and region[3] <= y1:
+                    return cached
+        grown = (region[0] - 2.0, region[1] - 2.0, region[2] + 2.0, region[3] + 2.0)
+        built = ObstacleMap(self.scene_obstacles, region=grown)
+        self._map_cache = ((self.scene_obstacles,), built)
+        return built
+
+    # ----------------------------------------------------------------------------------
+    # Public interface
+
+    def update_obstacles(self, obstacles: Iterable[Obstacle]) -> None:
+        """Replace the obstacles (e.g. new positions of moving ones) for the next plans."""
+        self.scene_obstacles = tuple(obstacles)
+        self._map_cache = None
+
+    def exclude(self, item: Foothold | tuple[Foothold, Foothold]) -> None:
+        """Make later plans avoid a foothold, or a transition ``(stance, foothold)``.
+
+        A foothold excludes every pose of that foot within ``exclusion_tol_m`` /
+        ``exclusion_tol_rad`` of it; a transition excludes such footholds only as the step
+        from a stance foot within the same tolerance of ``stance``. Kept until
+        :meth:`clear_exclusions`.
+        """
+        self._excluded.append(_exclusion(item))
+
+    def clear_exclusions(self) -> None:
+        """Forget everything :meth:`exclude` added."""
+        self._excluded.clear()
+
+    def plan(
+        self,
+        stance: Foothold,
+        swing: Foothold,
+        goal: Pose2D,
+        max_steps: int,
+        excluded: Iterable[Foothold | tuple[Foothold, Foothold]] = (),
+    ) -> FootstepPlan:
+        """Plan footholds from the current feet to the goal stance (module docstring).
+
+        Args:
+            stance: The foot on the ground during the next step, world frame.
+            swing: The foot that moves next (its pose is the first step's lift-off).
+            goal: Goal pose of the midpoint between the feet, world frame [m, m, rad].
+            max_steps: Most footholds to return, >= 0.
+            excluded: Extra footholds or ``(stance, foothold)`` transitions to avoid in this
+                plan only (see :meth:`exclude`).
+
+        Returns:
+            Footholds at z = stance.z; step-over steps carry ``clearance_m``. Reasons:
+            "goal", "horizon", "limit", "unreachable".
+
+        Raises:
+            ValueError: Both feet are the same foot, or max_steps is negative.
+        """
+        t0 = time.perf_counter()
+        if stance.foot == swing.foot:
+            raise ValueError(
+                f"stance and swing are both the {stance.foot} foot; the swing foot must be "
+                f"the other one ({other_foot(stance.foot)})"
+            )
+        if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
+            raise ValueError(f"max_steps must be an integer >= 0, got {max_steps!r}")
+        self.swing_params = {}
+        if self._free_space.stands_at(stance, swing, goal):
+            self.last_stats = SearchStats(0, 0, 0.0, time.perf_counter() - t0, "goal")
+            return FootstepPlan((), True, "goal")
+        exclusions = self._excluded + [_exclusion(item) for item in excluded]
+        search = _Search(self, stance, swing, goal, exclusions, t0, max_steps=max_steps)
+        nodes, end, reason = search.run()
+        path: list[_Node] = []
+        i = end
+        while i > 0:
+            path.append(nodes[i])
+            i = nodes[i].parent
+        path.reverse()
+        z = stance.z
+        footholds = []
+        for k, n in enumerate(path):
+            over = n.dz > DEFAULT_CLEARANCE_M + 1e-9 or n.dy != 0.0
+            footholds.append(Foothold(n.foot, n.x, n.y, z, n.yaw, n.dz if over else None))
+            self.swing_params[k] = (n.dz, n.dy)
+        reached = reason == "goal"
+        if reason == "horizon" or (reached and len(footholds) > max_steps):
+            reached, reason = False, "horizon"
+        footholds = footholds[:max_steps]
+        self.swing_params = {k: v for k, v in self.swing_params.items() if k < max_steps}
+        self.last_stats = SearchStats(
+            search.expansions,
+            search.generated,
+            nodes[end].g,
+            time.perf_counter() - t0,
+            reason,
+        )
+        return FootstepPlan(tuple(footholds), reached, reason)
+
+    # ----------------------------------------------------------------------------------
+    # Graph, public for tests
+
+    def heuristic(self, state: Foothold, goal: Pose2D) -> float:
+        """Admissible estimate of the cost from ``state`` (the last placed foot) to the goal."""
+        side = -1.0 if state.foot == "left" else 1.0  # the other foot's side
+        half = 0.5 * side * self.limits.nominal_width_m
+        mx = state.x - half * math.sin(state.yaw)
+        my = state.y + half * math.cos(state.yaw)
+        d = math.hypot(mx - goal.x, my - goal.y)
+        turn = abs(wrap_angle(state.yaw - goal.yaw))
+        return self._c_min * max(0.0, d - GOAL_TOL_M) + self.config.turn_weight * max(
+            0.0, turn - GOAL_TOL_RAD
+        )
+
+    def heuristics(self, x, y, yaw, foot: str, goal: Pose2D) -> np.ndarray:
+        """:meth:`heuristic` for many states of ``foot`` at (x, y, yaw) (k,)."""
+        side = -1.0 if foot == "left" else 1.0
+        half = 0.5 * side * self.limits.nominal_width_m
+        mx = x - half * np.sin(yaw)
+        my = y + half * np.cos(yaw)
+        d = np.hypot(mx - goal.x, my - goal.y)
+        turn = np.abs((yaw - goal.yaw + math.pi) % (2.0 * math.pi) - math.pi)
+        return self._c_min * np.maximum(0.0, d - GOAL_TOL_M) + self.config.turn_weight * (
+            np.maximum(0.0, turn - GOAL_TOL_RAD)
+        )
+
+    def successors(self, stance: Foothold, lift_off: Foothold, goal: Pose2D) -> list[Step]:
+        """The valid steps from ``stance`` with the swing foot at ``lift_off`` (no search
+        area or exclusions)."""
+        region = _region([stance, lift_off], goal, self.scene_obstacles, self.config)
+        search = _Search(self, stance, lift_off, goal, [], time.perf_counter(), region=region)
+        return search.children(stance.x, stance.y, stance.yaw, stance.foot, lift_off)
+
+
+def _exclusion(item) -> tuple[Foothold | None, Foothold]:
+    if isinstance(item, Foothold):
+        return None, item
+    try:
+        stance, foothold = item
+    except (TypeError, ValueError) as err:
+        raise ValueError(
+            f"an exclusion is a Foothold or a (stance, foothold) pair of Footholds, got {item!r}"
+        ) from err
+    if not (isinstance(stance, Foothold) and isinstance(foothold, Foothold)):
+        raise ValueError(
+            f"an exclusion is a Foothold or a (stance, foothold) pair of Footholds, got {item!r}"
+        )
+    return stance, foothold
+
+
+def _region(feet, goal: Pose2D, obstacles, config: AStarConfig) -> tuple[float, ...]:
+    xs = [f.x for f in feet] + [goal.x]
+    ys = [f.y for f in feet] + [goal.y]
+    for o in obstacles:
+        xs.append(o.pos[0])
+        ys.append(o.pos[1])
+    pad = config.search_padding_m
+    return (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)
+
+
+class _Search:
+    """One A* search (state of :meth:`AStarFootsteps.plan`)."""
+
+    def __init__(
+        self,
+        planner: AStarFootsteps,
+        stance: Foothold,
+        swing: Foothold,
+        goal: Pose2D,
+        exclusions,
+        t0: float,
+        region=None,
+        max_steps: int | None = None,
+    ) -> None:
+        self.max_steps = max_steps
+        self.p = planner
+        self.cfg = planner.config
+        self.goal = goal
+        self.stance = stance
+        self.swing = swing
+        self.exclusions = exclusions
+        self.t0 = t0
+        self.region = region or _region([stance, swing], goal, planner.scene_obstacles, self.cfg)
+        self.map = planner._obstacle_map(self.region)
+        self.expansions = 0
+        self.generated = 0
+
+    # Candidate generation ------------------------------------------------------------
+
+    def children(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> list[Step]:
+        """The valid steps from the stance (x, y, yaw, foot) with the swing foot at ``lift``."""
+        out = self.expand(x, y, yaw, foot, lift)
+        new_foot = other_foot(foot)
+        steps = []
+        for cx, cy, cyaw, cost, dz, dy, closes in zip(*out, strict=True):
+            over = dz > DEFAULT_CLEARANCE_M + 1e-9 or dy != 0.0
+            foothold = Foothold(new_foot, cx, cy, 0.0, wrap_angle(cyaw), dz if over else None)
+            steps.append(Step(foothold, float(cost), float(dz), float(dy), bool(closes)))
+        return steps
+
+    def expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
+        """Valid children as arrays (x, y, yaw, cost, dz, dy, closes_at_goal), each (k,)."""
+        p, cfg, lim = self.p, self.cfg, self.p.limits
+        new_foot = other_foot(foot)
+        side = 1.0 if new_foot == "left" else -1.0
+        acts = p._actions
+        if self.map.clearance(np.array([x]), np.array([y]))[0] > cfg.max_step_over_length_m + 0.5:
+            acts = acts[acts[:, 3] == 0.0]  # no obstacle within reach: no step-over steps
+        fwd, lat, turn = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
+        c, s = math.cos(yaw), math.sin(yaw)
+        cx = x + c * fwd - s * lat
+        cy = y + s * fwd + c * lat
+        cyaw = yaw + turn
+        only_over = acts[:, 3] > 0.0
+        # The exact goal foothold, near the goal.
+        half = -0.5 * side * lim.nominal_width_m
+        mid_x, mid_y = x - half * s, y + half * c
+        if math.hypot(mid_x - self.goal.x, mid_y - self.goal.y) < _SNAP_RADIUS_M:
+            target = foothold_at(self.goal, new_foot, lim.nominal_width_m)
+            here = Foothold(foot, x, y, 0.0, yaw)
+            if step_is_reachable(here, target, lim)[0]:
+                f, l_, t_ = step_in_stance_frame(here, target)
+                fwd = np.append(fwd, f)
+                lat = np.append(lat, l_)
+                turn = np.append(turn, t_)
+                cx = np.append(cx, target.x)
+                cy = np.append(cy, target.y)
+                cyaw = np.append(cyaw, yaw + t_)
+                only_over = np.append(only_over, False)
+        keep = (
+            (cx >= self.region[0])
+            & (cx <= self.region[2])
+            & (cy >= self.region[1])
+            & (cy <= self.region[3])
+        )
+        if self.exclusions:
+            keep &= self._not_excluded(foot, x, y, yaw, new_foot, cx, cy, cyaw)
+        keep &= self.map.footholds_free(cx, cy, cyaw)
+        idx = np.flatnonzero(keep)
+        fwd, lat, turn, cx, cy, cyaw, only_over = (
+            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
+        )
+        k = len(idx)
+        dz = np.full(k, DEFAULT_CLEARANCE_M)
+        dy = np.zeros(k)
+        if k == 0:
+            return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool)
+        # Nominal swing from the lift-off to each foothold.
+        lx, ly, lyaw = lift.x, lift.y, lift.yaw
+        ex, ey = cx - lx, cy - ly
+        dyaw = (cyaw - lyaw + math.pi) % (2.0 * math.pi) - math.pi
+        hits = self._swing_hits(lx, ly, lyaw, ex, ey, dyaw, dz, dy)  # (k, n_shapes)
+        hit_any = hits.any(axis=1)
+        valid = ~(only_over & ~hit_any)  # longer steps only over an obstacle
+        over_cost = np.zeros(k)
+        if hit_any.any():
+            j = np.flatnonzero(hit_any & valid)
+            ok, dz_j, dy_j = self._step_over(lx, ly, ex[j], ey[j], hits[j])
+            if ok.any():
+                # The raised swing must clear everything (also what it now passes).
+                jj = j[ok]
+                again = self._swing_hits(
+                    lx, ly, lyaw, ex[jj], ey[jj], dyaw[jj], dz_j[ok], dy_j[ok]
+                ).any(axis=1)
+                ok[np.flatnonzero(ok)[again]] = False
+            valid[j[~ok]] = False
+            dz[j[ok]], dy[j[ok]] = dz_j[ok], dy_j[ok]
+            over_cost[j[ok]] = cfg.step_over_height_weight * (dz_j[ok] - DEFAULT_CLEARANCE_M)
+            short = fwd[j[ok]] <= lim.max_step_length_m + 1e-9
+            over_cost[j[ok][short]] += cfg.step_over_cost  # longer ones carry it in the base
+        sel = np.flatnonzero(valid)
+        fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost = (
+            v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost)
+        )
+        clearance = self.map.clearance(*sole_centres(cx, cy, cyaw))
+        cost = p._base_cost(fwd, side * lat, turn) + cfg.turn_weight * np.abs(turn) + over_cost
+        cost = cost + cfg.clearance_weight * np.maximum(
+            0.0, 1.0 - clearance / cfg.clearance_distance_m
+        )
+        closes = (
+            (np.abs(fwd) < _SIDE_BY_SIDE_TOL)
+            & (np.abs(side * lat - lim.nominal_width_m) < _SIDE_BY_SIDE_TOL)
+            & (np.abs(turn) < _SIDE_BY_SIDE_TOL)
+        )
+        for i in np.flatnonzero(closes):
+            here = Foothold(foot, x, y, 0.0, yaw)
+            there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))
+            closes[i] = goal_reached(here, there, self.goal, GOAL_TOL_M, GOAL_TOL_RAD)
+        return cx, cy, cyaw, cost, dz, dy, closes
+
+    def _swing_hits(self, lx, ly, lyaw, ex, ey, dyaw, dz, dy) -> np.ndarray:
+        """(k, n_shapes) bool: obstacles met by the swings from the lift-off (lx, ly, lyaw)
+        by (ex, ey, dyaw) (k,) with offsets dz, dy (k,)."""
+        p = self.p
+        length = np.hypot(ex, ey)
+        ux = np.where(length > 1e-9, ex / np.maximum(length, 1e-9), 0.0)
+        uy = np.where(length > 1e-9, ey / np.maximum(length, 1e-9), 0.0)
+        line = p._line[None, :]
+        sag = p._sagittal[None, :] * dy[:, None]
+        sx = lx + line * ex[:, None] + sag * ux[:, None]
+        sy = ly + line * ey[:, None] + sag * uy[:, None]
+        syaw = lyaw + line * dyaw[:, None]
+        sz = p._vertical[None, :] * dz[:, None]
+        hits = self.map.swing_collisions(sx.ravel(), sy.ravel(), syaw.ravel(), sz.ravel())
+        return hits.reshape(len(ex), p._line.size, -1).any(axis=1)
+
+    def _not_excluded(self, foot, x, y, yaw, new_foot, cx, cy, cyaw) -> np.ndarray:
+        keep = np.ones(len(cx), dtype=bool)
+        tol_m, tol_rad = self.cfg.exclusion_tol_m, self.cfg.exclusion_tol_rad
+        for stance, foothold in self.exclusions:
+            if foothold.foot != new_foot:
+                continue
+            if stance is not None and (
+                stance.foot != foot
+                or math.hypot(stance.x - x, stance.y - y) > tol_m
+                or abs(wrap_angle(stance.yaw - yaw)) > tol_rad
+            ):
+                continue
+            near = np.hypot(cx - foothold.x, cy - foothold.y) <= tol_m
+            near &= np.abs((cyaw - foothold.yaw + math.pi) % (2 * math.pi) - math.pi) <= tol_rad
+            keep &= ~near
+        return keep
+
+    def _step_over(self, lx, ly, ex, ey, hits) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Raised swings (ok, dz, dy), each (k,), over the obstacles ``hits`` (k, n_shapes)
+        of the straight steps from (lx, ly) by (ex, ey) (k,)."""
+        length = np.hypot(ex, ey)
+        ux, uy = ex / np.maximum(length, 1e-9), ey / np.maximum(length, 1e-9)
+        used = np.flatnonzero(hits.any(axis=0))
+        k = len(ex)
+        start = np.zeros((k, len(used)))
+        end = np.zeros((k, len(used)))
+        top = np.zeros((k, len(used)))
+        for col, j in enumerate(used):
+            shape = self.map.shapes[j]
+            proj = (
+                ux[:, None] * shape.vertices[None, :, 0] + uy[:, None] * shape.vertices[None, :, 1]
+            )
+            base = ux * lx + uy * ly
+            start[:, col] = proj.min(axis=1) - base - shape.radius
+            end[:, col] = proj.max(axis=1) - base + shape.radius
+            top[:, col] = shape.z_high
+        ok, dz, dy = design_step_over_batch(length, start, end, top, hits[:, used])
+        ok &= length > 1e-6
+        return ok, dz, dy
+
+    # Search -------------------------------------------------------------------------
+
+    def _key(self, x: float, y: float, yaw: float, foot: str, goal: bool) -> tuple:
+        r, a = self.cfg.key_resolution_m, self.cfg.key_resolution_rad
+        return (foot, round(x / r), round(y / r), round(wrap_angle(yaw) / a), goal)
+
+    def run(self) -> tuple[list[_Node], int, str]:
+        cfg, p = self.cfg, self.p
+        s = self.stance
+        nodes = [_Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, DEFAULT_CLEARANCE_M, 0.0, False, 0)]
+        horizon = self.max_steps if cfg.stop_at_horizon and self.max_steps is not None else None
+        budget = cfg.max_expansions
+        reachable = self.map.connected(
+            np.array(
+                [
+                    sole_centres(np.array([f.x]), np.array([f.y]), np.array([f.yaw]))
+                    for f in (self.stance, self.swing)
+                ]
+            ).reshape(2, 2),
+            (self.goal.x, self.goal.y),
+            GOAL_TOL_M + 0.15,
+        )
+        if not reachable:
+            budget = min(budget, cfg.unreachable_expansions)
+        weight = cfg.heuristic_weight
+        open_heap = [(weight * p.heuristic(s, self.goal), 0.0, 0, 0)]
+        closed: set[tuple] = set()
+        best, best_h = 0, open_heap[0][0]
+        counter = 1
+        while open_heap:
+            _, neg_g, _, i = heapq.heappop(open_heap)
+            n = nodes[i]
+            key = self._key(n.x, n.y, n.yaw, n.foot, n.goal)
+            if key in closed:
+                continue
+            closed.add(key)
+            if n.goal:
+                return nodes, i, "goal"
+            if horizon is not None and n.depth >= horizon and reachable:
+                return nodes, i, "horizon"
+            here = Foothold(n.foot, n.x, n.y, 0.0, n.yaw)
+            h = p.heuristic(here, self.goal)
+            if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
+                best, best_h = i, h
+            if self.expansions >= budget or (
+                not cfg.deterministic and time.perf_counter() - self.t0 > cfg.max_time_s
+            ):
+                return nodes, best, "limit" if reachable else "unreachable"
+            self.expansions += 1
+            if n.parent >= 0:
+                q = nodes[n.parent]
+                lift = Foothold(q.foot, q.x, q.y, 0.0, q.yaw)
+            else:
+                lift = self.swing
+            cx, cy, cyaw, cost, dz, dy, closes = self.expand(n.x, n.y, n.yaw, n.foot, lift)
+            if len(cx) == 0:
+                continue
+            hh = np.where(closes, 0.0, p.heuristics(cx, cy, cyaw, other_foot(n.foot), self.goal))
+            g = n.g + cost
+            f_values = g + weight * hh
+            new_foot = other_foot(n.foot)
+            for k in range(len(cx)):
+                xk, yk, yawk = float(cx[k]), float(cy[k]), wrap_angle(float(cyaw[k]))
+                goal_k = bool(closes[k])
+                if self._key(xk, yk, yawk, new_foot, goal_k) in closed:
+                    continue
+                nodes.append(
+                    _Node(
+                        xk,
+                        yk,
+                        yawk,
+                        new_foot,
+                        i,
+                        float(g[k]),
+                        float(dz[k]),
+                        float(dy[k]),
+                        goal_k,
+                        n.depth + 1,
+                    )
+                )
+                heapq.heappush(
+                    open_heap, (float(f_values[k]), -float(g[k]), counter, len(nodes) - 1)
+                )
+                counter += 1
+                self.generated += 1
+        return nodes, best, "unreachable"
+
+
+__all__ = ["AStarConfig", "AStarFootsteps", "SearchStats", "Step"]
