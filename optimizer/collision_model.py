@@ -8,7 +8,8 @@ Geometry (a pinocchio `GeometryModel` of coal shapes):
 - Robot: the collision geoms of `sim/assets/lola.xml` as MuJoCo compiles them (same bodies,
   sizes and poses as the simulation's contacts), named as in the MJCF: capsules as
   `coal.Capsule(radius, 2 * half_length)` (MuJoCo's capsule frame has its axis along z, as
-  coal's), the head as a `coal.Sphere`, the soles (`left_foot`, `left_toe`, ...) as `coal.Box`.
+  coal's), the head as a `coal.Sphere` (in no pair so far), the soles (`left_foot`,
+  `left_toe`, ...) as `coal.Box`.
   Soles: `CollisionConfig.sole_rounding_m` (default 0) turns a sole into a rounded box of the
   same outer extents (core box shrunk by r, swept-sphere radius r). The default keeps the sharp
   box, so that distances equal MuJoCo's and the collision monitor's exactly; the gradient of a
@@ -38,16 +39,22 @@ cases and
     dd/dq = normal^T (J_p2 - J_p1)                                     # (k, nv)
 
 with J_p the translational Jacobian of a witness point held fixed on its link (pinocchio's v;
-obstacles have J = 0). J_p = J_lin - skew(p - o_j) J_ang for `pin.getJointJacobian(...,
-LOCAL_WORLD_ALIGNED)` of the link's joint j; it is evaluated here from the WORLD joint
-Jacobians `data.J` that `computeJointJacobians` leaves, restricted to each joint's supporting
-columns: n^T J_p = [n; p x n]^T data.J[:, support(j)], one matrix product for all pairs.
+obstacles have J = 0): J_p = J_lin - skew(p - o_j) J_ang for `pin.getJointJacobian(...,
+LOCAL_WORLD_ALIGNED)` of the link's joint j. It is evaluated from the WORLD joint Jacobians
+`data.J` that `computeJointJacobians` leaves: n^T J_p = [n; p x n]^T data.J S(j), S(j) the 0/1
+mask of the columns that move joint j; since p2 - p1 is parallel to n, p2 x n = p1 x n and
+
+    J_d = [n; p1 x n]^T data.J * (S(j2) - S(j1))                      # one product for all k
+
+(shared ancestors, e.g. the floating base for self pairs, cancel exactly).
 
 Cost: reading results back from the bindings is what costs (see `/work/shared/notes/stack.md`);
-so geometry centres are read only for the robot geoms of the requested pairs, far pairs are
-culled with bounding spheres in numpy, and narrowphase calls (`pin.computeDistance` on the
-pair; measured faster than `coal.distance` with transforms built in Python, ~1.7 us against
-~10 us per pair) and reads happen only for the candidates. `scripts/bench_distances.py` times it.
+so geometry centres are read only for the robot geoms of the requested pairs, and far pairs are
+culled in numpy before any narrowphase call: the robot geom's bounding sphere against the other
+geometry's bound (obstacles: a box in their own frame swept by a radius, exact for boxes; robot
+geoms: bounding spheres). Narrowphase calls (`pin.computeDistance` on the pair: measured
+~1.5-3 us, against ~10 us for `coal.distance` with transforms built in Python) and reads happen
+only for the candidates. `scripts/bench_distances.py` times it.
 """
 
 from __future__ import annotations
@@ -79,7 +86,6 @@ ARM_PARTS = ("upper_arm", "forearm")
 TRUNK_GEOMS = ("torso", "shoulders", "pelvis", "left_thigh", "right_thigh")
 
 _GEOM = mujoco.mjtGeom
-_SIDE_SIGN = np.array([[-1.0], [1.0]])  # (2, 1): J_d = J_p2 - J_p1
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _ONES3 = np.ones(3)
@@ -187,10 +193,10 @@ def _obstacle_shape(
         return coal.Box(*size), zero, 0.5 * size, 0.0
     if obstacle.shape == "sphere":
         return coal.Sphere(obstacle.radius), zero, zero, float(obstacle.radius)
-    r, h = float(obstacle.radius), float(obstacle.length)
-    if obstacle.shape == "cylinder":
-        return coal.Cylinder(r, h), zero, np.array([r, r, 0.5 * h]), 0.0
-    if obstacle.shape == "capsule":
+    if obstacle.shape in ("cylinder", "capsule"):
+        r, h = float(obstacle.radius), float(obstacle.length)
+        if obstacle.shape == "cylinder":
+            return coal.Cylinder(r, h), zero, np.array([r, r, 0.5 * h]), 0.0
         return coal.Capsule(r, h), zero, np.array([0.0, 0.0, 0.5 * h]), r
     # mesh: back into the obstacle's frame, pos + Rz(yaw) @ v_local = v_world
     R = _obstacle_rotation(obstacle, obstacle.yaw)
@@ -358,6 +364,7 @@ class CollisionModel:
         self._half = np.array(halves).reshape(-1, 3)  # (ngeoms, 3) [m]
         self._centres = np.zeros((gm.ngeoms, 3))
         self._rotations = np.tile(np.eye(3), (gm.ngeoms, 1, 1))  # robot geoms: identity
+        self._pose_version = 0  # counts obstacle moves
         for name in self.obstacle_names:
             self._update_obstacle_centre(gid[name])
         self._gid = gid
@@ -366,15 +373,15 @@ class CollisionModel:
         # ---- preallocated buffers (k <= n_pairs rows are used per call)
         nv = pin_model.nv
         self._g1_list = self._g1.tolist()
-        self._j12 = np.stack([self._j1, self._j2], axis=1)  # (n_pairs, 2)
+        # S(j2) - S(j1) per pair: +1 on the columns moving only object 2, -1 only object 1
+        self._support_difference = self._support[self._j2] - self._support[self._j1]
         self._group_list = self._group.tolist()
         self._idx = np.empty(n_pairs, dtype=np.intp)
         self._dist = np.empty(n_pairs)
         self._pts = np.empty((n_pairs, 2, 3))  # witness points p1, p2 [m]
         self._n = np.empty((n_pairs, 3))
-        self._w = np.empty((n_pairs, 2, 6))  # -[n; p1 x n], [n; p2 x n]
-        self._a = np.empty((n_pairs, 2, nv))
-        self._s = np.empty((n_pairs, 2, nv))
+        self._w = np.empty((n_pairs, 6))  # [n; p1 x n]
+        self._s = np.empty((n_pairs, nv))
         self._jd = np.empty((n_pairs, nv))
 
     # ------------------------------------------------------------------ construction helpers
@@ -396,6 +403,7 @@ class CollisionModel:
                     f"unknown pairs {pairs!r}; valid: {(ENV, SELF, ALL)} or a boolean mask"
                 )
         else:
+            pairs = np.asarray(pairs)
             if pairs.dtype != bool or pairs.shape != (self.n_pairs,):
                 raise ValueError(
                     f"pair mask must be boolean of shape ({self.n_pairs},), got "
@@ -415,6 +423,7 @@ class CollisionModel:
         placement = self.geom_model.geometryObjects[g].placement
         self._centres[g] = placement.rotation @ self._centre_local[g] + placement.translation
         self._rotations[g] = placement.rotation
+        self._pose_version += 1
 
     # ------------------------------------------------------------------ public queries
 
@@ -492,16 +501,18 @@ class CollisionModel:
                 [placements[g].translation for g in sel.robot_geoms_list]
             ).reshape(-1, 3)  # robot primitives are centred on their placement
             # distance of the robot geom's sphere centre to the other's bounding box
-            ends, c, R = sel.ends, sel.local, sel.rotations
+            ends, c = sel.ends, sel.local
+            if sel.pose_version != self._pose_version:
+                np.take(self._rotations, sel.geoms[1], axis=0, out=sel.rotations)
+                sel.pose_version = self._pose_version
             np.take(centres, sel.geoms, axis=0, out=ends)
             np.subtract(ends[0], ends[1], out=ends[0])
-            np.take(self._rotations, sel.geoms[1], axis=0, out=R)
-            np.matmul(ends[0][:, None, :], R, out=c)  # (R^T (c1 - c2))^T: (ns, 1, 3)
+            np.einsum("ni,nik->nk", ends[0], sel.rotations, out=c)  # R2^T (c1 - c2): (ns, 3)
             np.abs(c, out=c)
             np.subtract(c, sel.half, out=c)
             np.maximum(c, 0.0, out=c)
             np.multiply(c, c, out=c)
-            np.matmul(c[:, 0], _ONES3, out=sel.d2)
+            np.matmul(c, _ONES3, out=sel.d2)
             np.less(sel.d2, sel.threshold(d_cull), out=sel.close)
             candidates = sel.pairs[sel.close].tolist()
         else:
@@ -537,17 +548,16 @@ class CollisionModel:
             pts[:k, 1] = p2s
             n[:k] = normals
 
-        # ---- Jacobians: n^T (J_p2 - J_p1) = sum over sides of (s [n; p x n])^T J[:, supp(j)]
+        # ---- Jacobians (module docstring): J_d = [n; p1 x n]^T data.J * (S(j2) - S(j1))
         J_d = self._jd[:k]
         if k:
-            nk, w, a, s = n[:k], self._w[:k], self._a[:k], self._s[:k]
-            nk /= np.linalg.norm(nk, axis=1, keepdims=True)
-            np.multiply(nk[:, None, :], _SIDE_SIGN, out=w[:, :, :3])
-            np.einsum("ijk,abj,abk->abi", _LEVI_CIVITA, pts[:k], w[:, :, :3], out=w[:, :, 3:])
-            np.matmul(w, data_pin.J, out=a)  # data.J: (6, nv) WORLD joint Jacobians
-            np.take(self._support, self._j12[idx[:k]], axis=0, out=s)
-            np.multiply(a, s, out=a)
-            np.add(a[:, 0], a[:, 1], out=J_d)
+            w = self._w[:k]
+            w[:, :3] = n[:k]
+            np.einsum("ijk,aj,ak->ai", _LEVI_CIVITA, pts[:k, 0], n[:k], out=w[:, 3:])
+            np.matmul(w, data_pin.J, out=J_d)  # data.J: (6, nv) WORLD joint Jacobians
+            s = self._s[:k]
+            np.take(self._support_difference, idx[:k], axis=0, out=s)
+            np.multiply(J_d, s, out=J_d)
 
         pair_index = idx[:k]
         return DistanceResult(
@@ -581,8 +591,9 @@ class _Selection:
         self.geoms = np.stack([cm._g1[mask], cm._g2[mask]])  # (2, ns)
         self.ends = np.empty((2, self.pairs.size, 3))  # centres of both ends [m]
         self.rotations = np.empty((self.pairs.size, 3, 3))  # R_world_geom2
-        self.local = np.empty((self.pairs.size, 1, 3))  # centre 1 in geom 2's box frame [m]
-        self.half = cm._half[self.geoms[1]][:, None, :]  # (ns, 1, 3) [m]
+        self.pose_version = -1  # of the obstacle poses in `rotations`
+        self.local = np.empty((self.pairs.size, 3))  # centre 1 in geom 2's box frame [m]
+        self.half = cm._half[self.geoms[1]]  # (ns, 3) [m]
         self.d2 = np.empty(self.pairs.size)  # squared centre distances [m^2]
         self.close = np.empty(self.pairs.size, dtype=bool)
         self.asked = (

@@ -141,8 +141,16 @@ class ControlLaw:
         self.model = model if model is not None else load_pin_model()
         self.collision = collision
         if collision is not None:
-            self._env_masks = [collision.pair_mask("env", side=foot) for foot in FEET]
-            self._self_mask = collision.pair_mask("self")
+            env = [collision.pair_mask("env", side=foot) for foot in FEET]
+            slf = collision.pair_mask("self")
+            self._is_self_pair = slf
+            self._pair_masks = {}
+            for swing in (-1, 0, 1):
+                for with_self in (False, True):
+                    m = env[swing].copy() if swing >= 0 else np.zeros_like(slf)
+                    if with_self:
+                        m |= slf
+                    self._pair_masks[(swing, with_self)] = m if m.any() else None
         self.data = self.model.createData()
         m = self.model
         self.torso_frame = m.getFrameId("torso", pin.BODY)
@@ -174,8 +182,7 @@ class ControlLaw:
         self._offset_swing = -1
         self._offset_phase = 0.0
         self._ref = TaskReference()  # the reference with the offset applied
-        self.env_distances = None  # last DistanceResult of the environment pairs
-        self.self_distances = None
+        self.distances = None  # last DistanceResult (self and swing-leg pairs)
         self.min_env_distance_m = np.inf
         self.min_self_distance_m = np.inf
         self.h_coll = 0.0  # collision potential (environment + self) at the last call
@@ -263,35 +270,41 @@ class ControlLaw:
         return 1.0 - u * u * (3.0 - 2.0 * u), -6.0 * u * (1.0 - u) / ((1.0 - p0) * swing_s)
 
     def _collision_terms(self, q: np.ndarray, ref: TaskReference) -> None:
-        """Distances, the self-collision gradient (into grad_h) and xd_coll (offset_rate)."""
+        """Distances, the self-collision gradient (into grad_h) and xd_coll (offset_rate).
+
+        One distance call per tick for the self pairs and the swing leg's environment pairs.
+        """
         cfg, col = self.config, self.collision
         d_a = cfg.activation_distance_m
+        k = ref.swing
+        env_on = k >= 0 and cfg.avoidance
+        mask = self._pair_masks[(k if env_on else -1, cfg.self_collision)]
         self.h_coll = 0.0
         self.min_env_distance_m = np.inf
         self.min_self_distance_m = np.inf
-        if cfg.self_collision:
-            res = col.compute(q, self.data, active_distance_m=d_a, pairs=self._self_mask)
-            self.self_distances = res
-            if res.distance_m.size:
-                self.min_self_distance_m = float(res.distance_m.min())
-                w = (d_a - res.distance_m) / d_a**2  # (k,)
-                self.h_coll += float(np.sum((d_a - res.distance_m) ** 2) / d_a**2)
-                self.grad_h -= (2.0 * cfg.k_self_collision) * (w @ res.J_d)
-        k = ref.swing
         rate = self.offset_rate
         rate[:] = 0.0
-        if k >= 0 and cfg.avoidance:
-            res = col.compute(q, self.data, active_distance_m=d_a, pairs=self._env_masks[k])
-            self.env_distances = res
+        if mask is not None:
+            res = col.compute(q, self.data, active_distance_m=d_a, pairs=mask)
+            self.distances = res
             if res.distance_m.size:
-                self.min_env_distance_m = float(res.distance_m.min())
-                w = (d_a - res.distance_m) / d_a**2
-                self.h_coll += float(np.sum((d_a - res.distance_m) ** 2) / d_a**2)
-                grad = -2.0 * (w @ res.J_d)  # grad H_RCA over v (nv,)
-                J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
-                _, x_coll, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad)
-                if info == 0:
-                    rate -= cfg.k_avoid_m2_per_s * x_coll
+                d = res.distance_m
+                is_self = self._is_self_pair[res.pair_index]
+                w = (d_a - d) / d_a**2  # (k,)
+                self.h_coll = float(np.sum((d_a - d) ** 2)) / d_a**2
+                if is_self.any():
+                    self.min_self_distance_m = float(d[is_self].min())
+                    self.grad_h -= (2.0 * cfg.k_self_collision) * (w[is_self] @ res.J_d[is_self])
+                env = ~is_self
+                if env.any():
+                    self.min_env_distance_m = float(d[env].min())
+                    grad = -2.0 * (w[env] @ res.J_d[env])  # grad H_RCA over v (nv,)
+                    J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
+                    _, x_coll, info = dposv(
+                        J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad
+                    )
+                    if info == 0:
+                        rate -= cfg.k_avoid_m2_per_s * x_coll
         if k >= 0:
             rate -= self.offset / cfg.offset_return_s
 

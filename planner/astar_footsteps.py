@@ -24,10 +24,11 @@ Search:
 * Cost of a step: ``step_cost`` + ``long_step_weight`` per m beyond ``comfort_step_m`` +
   ``backward_weight`` per m back + ``width_weight`` per m off the nominal width +
   ``turn_weight`` per rad + (step over) ``step_over_cost`` + ``step_over_height_weight`` per
-  m of dz above nominal + ``clearance_weight`` * max(0, 1 - d / ``clearance_distance_m``)
+  m of dz above nominal + ``step_over_length_weight`` per m beyond the normal step length +
+  (closing step) ``goal_offset_weight`` per m of goal offset + ``clearance_weight`` * max(0, 1 - d / ``clearance_distance_m``)
   with d the distance-field clearance of the sole centre.
-* Heuristic (admissible and consistent): ``c_min * max(0, |m - goal| - 0.15 m) +
-  turn_weight * max(0, |yaw - goal yaw| - 0.2 rad)``, where m is the midpoint the feet would
+* Heuristic (admissible and consistent): ``step_cost + c_min * max(0, |m - goal| - 0.15 m)
+  + turn_weight * max(0, |yaw - goal yaw| - 0.2 rad)`` (the closing step is still to come), where m is the midpoint the feet would
   have if the swing foot closed beside the stance foot, and ``c_min`` the smallest ratio of
   (step cost without turn, clearance and height terms) to the advance of that midpoint over
   every reachable step (evaluated on a dense grid once per configuration).
@@ -68,6 +69,7 @@ from planner.footstep_plan import (
     foothold_at,
     goal_reached,
     other_foot,
+    stance_midpoint,
     step_in_stance_frame,
     step_is_reachable,
     wrap_angle,
@@ -101,6 +103,10 @@ class AStarConfig:
         width_weight: Cost per m of lateral offset from the nominal width.
         turn_weight: Cost per rad of relative yaw.
         step_over_cost: Extra cost of a step over an obstacle.
+        step_over_length_weight: Extra cost per m of a step-over step beyond
+            ``limits.max_step_length_m`` (so the shortest sufficient step is taken).
+        goal_offset_weight: Cost per m between the closed stance's midpoint and the goal,
+            added to the closing step (prefers the exact goal stance).
         step_over_height_weight: Cost per m of dz above the nominal clearance.
         clearance_weight: Cost of a foothold touching the clearance distance field's zero.
         clearance_distance_m: Clearance [m] beyond which a foothold costs nothing extra.
@@ -135,14 +141,16 @@ class AStarConfig:
     backward_weight: float = 2.0
     width_weight: float = 2.0
     turn_weight: float = 0.5
-    step_over_cost: float = 1.0
+    step_over_cost: float = 0.3
+    step_over_length_weight: float = 3.0
+    goal_offset_weight: float = 2.0
     step_over_height_weight: float = 2.0
     clearance_weight: float = 0.3
     clearance_distance_m: float = 0.25
     swing_samples: int = 8
     key_resolution_m: float = 0.02
     key_resolution_rad: float = math.radians(5.0)
-    heuristic_weight: float = 1.5
+    heuristic_weight: float = 2.0
     stop_at_horizon: bool = True
     max_expansions: int = 3000
     max_time_s: float = 0.2
@@ -174,6 +182,8 @@ class AStarConfig:
             "width_weight",
             "turn_weight",
             "step_over_cost",
+            "step_over_length_weight",
+            "goal_offset_weight",
             "step_over_height_weight",
             "clearance_weight",
             "heuristic_weight",
@@ -210,7 +220,7 @@ class SearchStats:
     reason: str
 
 
-@dataclass
+@dataclass(slots=True)
 class _Node:
     x: float
     y: float
@@ -321,8 +331,11 @@ class AStarFootsteps:
         cost = cfg.step_cost + cfg.long_step_weight * np.maximum(forward - cfg.comfort_step_m, 0.0)
         cost = cost + cfg.backward_weight * np.maximum(-forward, 0.0)
         cost = cost + cfg.width_weight * np.abs(np.asarray(lateral) - self.limits.nominal_width_m)
-        over = forward > self.limits.max_step_length_m + 1e-9
-        return cost + np.where(over, cfg.step_over_cost, 0.0) + 0.0 * np.asarray(turn)
+        beyond = forward - self.limits.max_step_length_m
+        over = np.where(
+            beyond > 1e-9, cfg.step_over_cost + cfg.step_over_length_weight * beyond, 0.0
+        )
+        return cost + over + 0.0 * np.asarray(turn)
 
     def _heuristic_rate(self) -> float:
         """Smallest base cost per m of closed-stance midpoint advance over all steps."""
@@ -451,8 +464,11 @@ class AStarFootsteps:
         my = state.y + half * math.cos(state.yaw)
         d = math.hypot(mx - goal.x, my - goal.y)
         turn = abs(wrap_angle(state.yaw - goal.yaw))
-        return self._c_min * max(0.0, d - GOAL_TOL_M) + self.config.turn_weight * max(
-            0.0, turn - GOAL_TOL_RAD
+        # At least the closing step is still to come.
+        return (
+            self.config.step_cost
+            + self._c_min * max(0.0, d - GOAL_TOL_M)
+            + self.config.turn_weight * max(0.0, turn - GOAL_TOL_RAD)
         )
 
     def heuristics(self, x, y, yaw, foot: str, goal: Pose2D) -> np.ndarray:
@@ -463,8 +479,10 @@ class AStarFootsteps:
         my = y + half * np.cos(yaw)
         d = np.hypot(mx - goal.x, my - goal.y)
         turn = np.abs((yaw - goal.yaw + math.pi) % (2.0 * math.pi) - math.pi)
-        return self._c_min * np.maximum(0.0, d - GOAL_TOL_M) + self.config.turn_weight * (
-            np.maximum(0.0, turn - GOAL_TOL_RAD)
+        return (
+            self.config.step_cost
+            + self._c_min * np.maximum(0.0, d - GOAL_TOL_M)
+            + self.config.turn_weight * np.maximum(0.0, turn - GOAL_TOL_RAD)
         )
 
     def successors(self, stance: Foothold, lift_off: Foothold, goal: Pose2D) -> list[Step]:
@@ -629,6 +647,10 @@ class _Search:
             here = Foothold(foot, x, y, 0.0, yaw)
             there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))
             closes[i] = goal_reached(here, there, self.goal, GOAL_TOL_M, GOAL_TOL_RAD)
+            if closes[i]:
+                mid = stance_midpoint(here, there)
+                offset = math.hypot(mid.x - self.goal.x, mid.y - self.goal.y)
+                cost[i] += cfg.goal_offset_weight * offset
         return cx, cy, cyaw, cost, dz, dy, closes
 
     def _swing_hits(self, lx, ly, lyaw, ex, ey, dyaw, dz, dy) -> np.ndarray:
@@ -691,7 +713,8 @@ class _Search:
 
     def _key(self, x: float, y: float, yaw: float, foot: str, goal: bool) -> tuple:
         r, a = self.cfg.key_resolution_m, self.cfg.key_resolution_rad
-        return (foot, round(x / r), round(y / r), round(wrap_angle(yaw) / a), goal)
+        yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
+        return (foot, int(np.round(x / r)), int(np.round(y / r)), int(np.round(yaw / a)), goal)
 
     def run(self) -> tuple[list[_Node], int, str]:
         cfg, p = self.cfg, self.p
@@ -748,11 +771,19 @@ class _Search:
             g = n.g + cost
             f_values = g + weight * hh
             new_foot = other_foot(n.foot)
-            for k in range(len(cx)):
-                xk, yk, yawk = float(cx[k]), float(cy[k]), wrap_angle(float(cyaw[k]))
-                goal_k = bool(closes[k])
-                if self._key(xk, yk, yawk, new_foot, goal_k) in closed:
+            r, a = cfg.key_resolution_m, cfg.key_resolution_rad
+            cyaw = (cyaw + math.pi) % (2.0 * math.pi) - math.pi
+            keys = zip(
+                np.round(cx / r).astype(int).tolist(),
+                np.round(cy / r).astype(int).tolist(),
+                np.round(cyaw / a).astype(int).tolist(),
+                closes.tolist(),
+                strict=True,
+            )
+            for k, (kx, ky, kyaw, goal_k) in enumerate(keys):
+                if (new_foot, kx, ky, kyaw, goal_k) in closed:
                     continue
+                xk, yk, yawk = float(cx[k]), float(cy[k]), float(cyaw[k])
                 nodes.append(
                     _Node(
                         xk,

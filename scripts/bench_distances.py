@@ -160,7 +160,7 @@ def main() -> None:
     n_env, n_self = int(cm.pair_mask(ENV).sum()), int(cm.pair_mask(SELF).sum())
     print(f"pairs: {cm.n_pairs} ({n_env} env = 10 leg geoms x {len(cm.obstacle_names)} "
           f"obstacles, {n_self} self); activation distance {ACTIVE_DISTANCE_M} m")  # fmt: skip
-    print(f"active: {res.n_active} pairs ({res.n_candidates} passed the bounding-sphere cull)")
+    print(f"active: {res.n_active} pairs ({res.n_candidates} passed the bounding-volume cull)")
     for (a, b), d in zip(res.names, res.distance_m, strict=True):
         print(f"  {a:>16s} - {b:<14s} d = {d * 1000:7.2f} mm")
     print(f"min distance: env {res.min_distance_m[ENV] * 1000:.2f} mm, "

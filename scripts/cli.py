@@ -162,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--check", action="store_true", help="exit 1 if the robot fell, collided or missed the goal"
     )
     p.add_argument("--no-stabilizer", action="store_true", help="switch the stabiliser off")
+    p.add_argument("--no-avoidance", action="store_true",
+                   help="switch the swing leg's environment collision avoidance off")
     p.add_argument(
         "--time-limit",
         type=_positive_float,

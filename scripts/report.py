@@ -21,9 +21,10 @@ and then written into DIR:
 
 The stepping-over step of an episode is the step with the largest heuristic vertical swing
 parameter (n3: ``dz``; n7: the largest of the three ``vertical`` control points), that is
-the step for which the planner raised the foot over an obstacle. Ties (for instance all
-steps at the default height on a flat floor) go to the step whose chosen set passes
-closest to an obstacle (smallest predicted obstacle distance), then to the highest V_ref,
+the step for which the planner raised the foot over an obstacle. Ties (all steps at the
+default height, as when the planner does not raise the foot) go to the step whose heuristic
+swing sole path passes horizontally closest to an obstacle's outline (zero: over it), then
+to the smallest predicted obstacle distance of the chosen set, then to the highest V_ref,
 then to the earliest step.
 
 An episode that fails (the robot falls, collides, misses the goal) still gets its figures;
@@ -57,7 +58,8 @@ FIG_DPI = 100
 VARIANTS = ("n7", "n3", "heuristic")
 STEP_RULE = (
     "largest heuristic vertical swing parameter (n3: dz, n7: max of the vertical control "
-    "points); ties: smallest predicted obstacle distance, then largest V_ref, then earliest"
+    "points); ties: the heuristic swing sole path passing horizontally closest to (or over) "
+    "an obstacle, then smallest predicted obstacle distance, then largest V_ref, then earliest"
 )
 
 FILES = {
@@ -117,22 +119,43 @@ def _details_by_index(result) -> dict[int, Any]:
     return {int(d.index): d for d in getattr(result, "step_details", None) or []}
 
 
-def stepping_over_step(result) -> int | None:
+def swing_obstacle_distance(path_xyz: np.ndarray, outlines: Sequence[np.ndarray]) -> float | None:
+    """Horizontal distance [m] between a swing sole path (n, 3) and obstacle outlines.
+
+    Zero when the path passes over an obstacle; None without path or obstacles.
+    """
+    from scenes import footprint
+
+    pts = np.asarray(path_xyz, float).reshape(-1, 3)[:, :2]
+    if len(pts) == 0 or not outlines:
+        return None
+    pts = pts[np.unique(np.linspace(0, len(pts) - 1, min(len(pts), 25)).round().astype(int))]
+    segments = list(zip(pts[:-1], pts[1:], strict=True)) or [(pts[0], pts[0])]
+    return min(
+        footprint.segment_polygon_distance(a, b, poly) for poly in outlines for a, b in segments
+    )
+
+
+def stepping_over_step(result, obstacles: Sequence = ()) -> int | None:
     """Index of the stepping-over step of a result (see the module doc), None: no steps."""
     steps = result.summary.get("steps", [])
     if not steps:
         return None
     details = _details_by_index(result)
+    outlines = [obstacle_outline(ob) for ob in obstacles]
 
     def key(step: dict):
         dz = param_dz(step.get("params_ref"))
         d = details.get(int(step["index"]))
-        dist = None
-        if d is not None and np.size(d.predicted_min_distance_m):
-            dist = _finite(np.min(d.predicted_min_distance_m))
+        near = dist = None
+        if d is not None:
+            near = swing_obstacle_distance(d.swing_ref_m, outlines)
+            if np.size(d.predicted_min_distance_m):
+                dist = _finite(np.min(d.predicted_min_distance_m))
         cost = _finite(step.get("cost_ref"))
         return (
             -math.inf if dz is None else round(dz, 9),
+            -math.inf if near is None else -round(near, 9),
             -math.inf if dist is None else -round(dist, 9),
             -math.inf if cost is None else cost,
             -int(step["index"]),
@@ -170,7 +193,7 @@ def _no_data(ax, text: str) -> None:
 # --- Fig. 4 ----------------------------------------------------------------------------------
 
 
-def plot_fig4(path: Path, n7=None, n3=None, scene_name: str = "") -> dict:
+def plot_fig4(path: Path, n7=None, n3=None, scene_name: str = "", obstacles: Sequence = ()) -> dict:
     """Vertical swing-foot path before and after optimisation of the stepping-over step.
 
     Args:
@@ -189,7 +212,7 @@ def plot_fig4(path: Path, n7=None, n3=None, scene_name: str = "") -> dict:
     for name, result, style in (("n7", n7, "-"), ("n3", n3, "--")):
         if result is None:
             continue
-        index = stepping_over_step(result)
+        index = stepping_over_step(result, obstacles)
         detail = _details_by_index(result).get(index) if index is not None else None
         if detail is None:
             data[name] = {"step": index, "t_s": [], "z_ref_m": [], "z_opt_m": []}
@@ -203,8 +226,9 @@ def plot_fig4(path: Path, n7=None, n3=None, scene_name: str = "") -> dict:
             ax.plot(
                 t[:n],
                 z_ref[:n],
-                color="0.5",
-                lw=2,
+                color="0.6",
+                lw=5,
+                alpha=0.7,
                 ls=style,
                 label=f"before (heuristic set), step {index}",
             )
@@ -356,7 +380,7 @@ def plot_fig6(
         loc="upper left",
         fontsize=8,
     )
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"Fig. 6: executed step sequence (n3) {scene_name}".strip())
@@ -378,7 +402,9 @@ def _neighbour_steps(result, center: int | None) -> list[int]:
     return indices[lo : lo + 3]
 
 
-def plot_fig7(path: Path, results: Mapping[str, Any], scene_name: str = "") -> dict:
+def plot_fig7(
+    path: Path, results: Mapping[str, Any], scene_name: str = "", obstacles: Sequence = ()
+) -> dict:
     """Cost over iterations of the stepping-over step and its neighbours, one panel each.
 
     Args:
@@ -390,12 +416,14 @@ def plot_fig7(path: Path, results: Mapping[str, Any], scene_name: str = "") -> d
         Per panel the stepping-over step and the cost histories drawn.
     """
     plt = _pyplot()
+    from matplotlib.ticker import MaxNLocator
+
     names = [n for n, r in results.items() if r is not None]
     fig, axes = plt.subplots(1, max(1, len(names)), figsize=FIG_SIZE_IN, sharey=True, squeeze=False)
     data: dict[str, Any] = {}
     for ax, name in zip(axes[0], names, strict=False):
         result = results[name]
-        center = stepping_over_step(result)
+        center = stepping_over_step(result, obstacles)
         by_index = {int(s["index"]): s for s in result.summary.get("steps", [])}
         panel = {"stepping_over_step": center, "costs": {}}
         for index in _neighbour_steps(result, center):
@@ -420,6 +448,7 @@ def plot_fig7(path: Path, results: Mapping[str, Any], scene_name: str = "") -> d
             _no_data(ax, "no costs")
         ax.set_title(f"n_opt = {name[1:]}" if name in ("n3", "n7") else name)
         ax.set_xlabel("iteration")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(True, alpha=0.3)
         data[name] = panel
     axes[0][0].set_ylabel("cost V")
@@ -480,7 +509,7 @@ def write_fig10_table(
     ratio = mean_cost_ratio(rows)
     lines = [f"# Fig. 10: planner vs optimised parameters, scene '{scene_name}' ({variant})", ""]
     status = _outcome(s)
-    if s.get("fell"):
+    if _failed(s):
         lines.append(f"**The {variant} episode failed: the robot {status}.**")
     else:
         lines.append(f"The {variant} episode {status}.")
@@ -538,6 +567,7 @@ def write_report(out_dir: Path, results: Mapping[str, Any], scene=None) -> dict:
     out_dir = Path(out_dir)
     n3, n7, heur = results["n3"], results.get("n7"), results.get("heuristic")
     name = scene.name if scene is not None else n3.summary.get("scene", "")
+    obstacles = tuple(scene.obstacles) if scene is not None else ()
     files = {k: out_dir / v for k, v in FILES.items()}
     report: dict[str, Any] = {"scene": name, "step_rule": STEP_RULE, "episodes": {}}
     for variant, r in results.items():
@@ -554,19 +584,19 @@ def write_report(out_dir: Path, results: Mapping[str, Any], scene=None) -> dict:
             "stop_reason": s.get("stop_reason"),
             "collisions": len(s.get("collisions") or []),
             "steps": len(s.get("steps") or []),
-            "stepping_over_step": stepping_over_step(r),
+            "stepping_over_step": stepping_over_step(r, obstacles),
             "cost_ref": [_finite(st.get("cost_ref")) for st in s.get("steps", [])],
             "cost_opt": [_finite(st.get("cost_opt")) for st in s.get("steps", [])],
         }
-    report["fig4"] = plot_fig4(files["fig4"], n7, n3, scene_name=name)
+    report["fig4"] = plot_fig4(files["fig4"], n7, n3, name, obstacles)
     report["fig6"] = plot_fig6(
         files["fig6"],
         n3,
-        obstacles=scene.obstacles if scene is not None else (),
+        obstacles=obstacles,
         start=scene.start if scene is not None else None,
         scene_name=name,
     )
-    report["fig7"] = plot_fig7(files["fig7"], {"n7": n7, "n3": n3}, scene_name=name)
+    report["fig7"] = plot_fig7(files["fig7"], {"n7": n7, "n3": n3}, name, obstacles)
     report["fig10"] = write_fig10_table(files["fig10"], n3, name, "n3", baseline=heur)
     report["files"] = {k: str(v) for k, v in files.items()}
     files["report"].write_text(json.dumps(_json_safe(report), indent=2) + "\n")

@@ -18,13 +18,14 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 from tqdm import tqdm
 
+from optimizer.collision_model import CollisionModel
 from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from optimizer.rollout import fill_reference
 from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
@@ -37,7 +38,7 @@ from planner.walking_pattern import WalkingConfig, standing_state, transform_sta
 from scenes import Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.controller import CONTROL_PERIOD_S, WholeBodyController
-from sim.kinematics import mj_to_pin_q
+from sim.kinematics import load_pin_model, mj_to_pin_q
 from sim.robot_model import UPPER_BODY_BODIES
 from sim.scene_builder import compile_scene, reset
 from sim.sensors import Sensors
@@ -59,6 +60,7 @@ class EpisodeOptions:
     seed: int | None = None  # None: the scene's seed
     video: bool = False
     stabilizer: bool = True
+    avoidance: bool = True
     record: bool = True
     time_limit_s: float | None = None
     progress: bool = True
@@ -141,7 +143,9 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     n_sub = int(round(CONTROL_PERIOD_S / model.opt.timestep))
 
     # --- the robot's software: ideal model, planner, controller, stabiliser -------------
-    law = ControlLaw(options.control)
+    control = replace(options.control, avoidance=options.avoidance and options.control.avoidance)
+    pin_model = load_pin_model()
+    law = ControlLaw(control, pin_model, collision=CollisionModel(pin_model, scene))
     q0 = mj_to_pin_q(data.qpos)
     law.kinematics(q0)
     feet = {}
@@ -167,7 +171,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     controller = WholeBodyController(law, model, q0, CONTROL_PERIOD_S)
     step_optimizer = None
     if options.optimizer is not None:
-        predict_law = ControlLaw(options.control, law.model)
+        predict_law = ControlLaw(control, pin_model, collision=CollisionModel(pin_model, scene))
         step_optimizer = StepOptimizer(predict_law, config, masses, options.optimizer)
     sensors = Sensors(model, rng)
     stabilizer = Stabilizer(options.stabilizer_config, masses, enabled=options.stabilizer)

@@ -101,9 +101,18 @@ def _check_png(path):
 def test_stepping_over_step_rule():
     assert report.stepping_over_step(synthetic("n3", over=3)) == 3
     assert report.stepping_over_step(synthetic("n7", over=1)) == 1
-    flat = synthetic("n3", over=-1)  # all dz equal: closest obstacle, then highest V_ref
+    flat = synthetic("n3", over=-1)  # all dz equal, no obstacles: the highest V_ref
     assert report.stepping_over_step(flat) == 4
     assert report.stepping_over_step(report.ReportInput(summary={"steps": []})) is None
+    # equal dz: the heuristic swing paths passing over an obstacle win, then the higher V_ref
+    # (synthetic step i swings from x = 0.3 (i - 1) to 0.3 (i + 1) at y = 0.1)
+    assert report.stepping_over_step(flat, obstacles=(BAR,)) == 3  # bar x 0.69..0.81: 2, 3
+    post = Obstacle(name="post", shape="box", pos=(0.0, 0.1, 0.05), size=(0.05, 0.05, 0.1))
+    assert report.stepping_over_step(flat, obstacles=(post,)) == 1  # over it: steps 0, 1
+    outline = [report.obstacle_outline(post)]
+    assert report.swing_obstacle_distance(_swing(30, 0.1, -0.3, 0.3), outline) == 0.0
+    assert math.isclose(report.swing_obstacle_distance(_swing(30, 0.1, 0.3, 0.9), outline), 0.275)
+    assert report.swing_obstacle_distance(_swing(30, 0.1, 0.3, 0.9), []) is None
 
 
 def test_figures_and_table_from_synthetic_results(tmp_path):

@@ -1,0 +1,406 @@
+"""A* footstep planner, foothold validity and step-over limits (planner.astar_footsteps)."""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from planner import step_over
+from planner.astar_footsteps import AStarConfig, AStarFootsteps
+from planner.foothold_validity import (
+    FOOTHOLD_COLUMN_HEIGHT_M,
+    ObstacleMap,
+    sole_polygon,
+)
+from planner.footstep_plan import (
+    DEFAULT_CLEARANCE_M,
+    Foothold,
+    FootstepLimits,
+    foothold_at,
+    goal_reached,
+    other_foot,
+    step_in_stance_frame,
+    step_is_reachable,
+)
+from scenes import Obstacle, Pose2D, parse_scene
+
+LIMITS = FootstepLimits()
+WIDTH = LIMITS.nominal_width_m
+DETERMINISTIC = AStarConfig(deterministic=True)
+
+
+def make_scene(tmp_path, obstacles, start=(0.0, 0.0, 0.0), goal=(3.0, 0.0, 0.0)):
+    data = {
+        "start": {"pose": list(start)},
+        "goal": {"pose": list(goal), "velocity": 0.3},
+        "obstacles": obstacles,
+    }
+    return parse_scene(data, source="t", folder=tmp_path)
+
+
+def start_feet(pose: Pose2D) -> tuple[Foothold, Foothold]:
+    """(stance, swing): the right foot stands, the left one steps first."""
+    return foothold_at(pose, "right", WIDTH), foothold_at(pose, "left", WIDTH)
+
+
+def box(pos_xy, size, yaw=0.0, name=None):
+    entry = {
+        "shape": "box",
+        "size": list(size),
+        "pos": [pos_xy[0], pos_xy[1], 0.5 * size[2]],
+        "yaw": yaw,
+    }
+    if name:
+        entry["name"] = name
+    return entry
+
+
+def check_plan(planner: AStarFootsteps, stance: Foothold, swing: Foothold, plan, obstacles):
+    """Every foothold on free floor (sole prism vs every obstacle) and every step reachable."""
+    previous = {stance.foot: stance, swing.foot: swing}
+    for index, f in enumerate(plan.footholds):
+        polygon = sole_polygon(f.x, f.y, f.yaw)
+        for o in obstacles:
+            assert not o.intersects_vertical_prism(polygon, 0.0, FOOTHOLD_COLUMN_HEIGHT_M), (
+                f"foothold {index} {f} overlaps {o.name}"
+            )
+        stance_now = previous[other_foot(f.foot)]
+        over = f.clearance_m is not None and f.clearance_m > DEFAULT_CLEARANCE_M
+        reach = planner.step_over_limits if over else planner.limits
+        ok, why = step_is_reachable(stance_now, f, reach)
+        assert ok, f"step {index} to {f}: {why}"
+        previous[f.foot] = f
+
+
+# --------------------------------------------------------------------------------------
+# Step-over limits from the kinematics
+
+
+def test_step_over_limits_follow_from_the_robot_model() -> None:
+    limits = step_over.derive_step_over_limits()
+    assert limits.walking_hip_height_m == pytest.approx(step_over.WALKING_HIP_HEIGHT_M, abs=1e-3)
+    assert limits.max_swing_sole_height_m == pytest.approx(
+        step_over.MAX_SWING_SOLE_HEIGHT_M, abs=1e-3
+    )
+    assert limits.max_step_length_kinematic_m == pytest.approx(
+        step_over.MAX_STEP_LENGTH_KINEMATIC_M, abs=1e-3
+    )
+    assert limits.max_step_over_height_m == pytest.approx(
+        step_over.MAX_STEP_OVER_HEIGHT_M, abs=1e-3
+    )
+    assert limits.max_step_over_depth_m == pytest.approx(step_over.MAX_STEP_OVER_DEPTH_M, abs=1e-3)
+    # A 0.11 m bar (the paper's) can be stepped over; a 1 m wall cannot.
+    assert 0.11 < step_over.MAX_STEP_OVER_HEIGHT_M < 1.0
+
+
+def test_sole_geometry_matches_the_mjcf() -> None:
+    mujoco = pytest.importorskip("mujoco")
+    from sim.robot_model import load_model
+
+    model = load_model()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    foot = model.geom("left_foot")
+    toe = model.geom("left_toe")
+    sole = model.site("left_sole")
+    # In the foot body frame (x forward) with all joints zero.
+    back = foot.pos[0] - foot.size[0] - sole.pos[0]
+    toe_body = model.body("left_toe").pos
+    front = toe_body[0] + toe.pos[0] + toe.size[0] - sole.pos[0]
+    assert -back == pytest.approx(step_over.SOLE_BACK_M)
+    assert front == pytest.approx(step_over.SOLE_FRONT_M)
+    assert 2 * foot.size[1] == pytest.approx(step_over.SOLE_WIDTH_M)
+
+
+def test_batched_step_over_design_matches_the_single_one() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        length = rng.uniform(0.2, 1.0)
+        m = int(rng.integers(1, 3))
+        starts = rng.uniform(0.1, length, m)
+        ends = starts + rng.uniform(0.02, 0.3, m)
+        tops = rng.uniform(0.02, 0.2, m)
+        single = step_over.design_step_over(length, list(zip(starts, ends, tops, strict=True)))
+        ok, dz, dy = step_over.design_step_over_batch(
+            np.array([length]), starts[None], ends[None], tops[None], np.ones((1, m), bool)
+        )
+        assert (single is not None) == bool(ok[0])
+        if single is not None:
+            assert dz[0] == pytest.approx(single.dz_m) and dy[0] == pytest.approx(single.dy_m)
+
+
+# --------------------------------------------------------------------------------------
+# Foothold validity
+
+
+def test_foothold_check_agrees_with_the_scene_footprints() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(400):
+        kind = rng.integers(4)
+        pos = (rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), 0.1)
+        if kind == 0:
+            o = Obstacle(
+                "o", "box", pos, yaw=rng.uniform(-3, 3), size=tuple(rng.uniform(0.02, 0.5, 3))
+            )
+        elif kind == 1:
+            o = Obstacle("o", "sphere", pos, radius=rng.uniform(0.02, 0.3))
+        elif kind == 2:
+            o = Obstacle(
+                "o",
+                "capsule",
+                pos,
+                radius=rng.uniform(0.02, 0.2),
+                length=rng.uniform(0.05, 0.6),
+                axis=tuple(rng.normal(size=3)),
+            )
+        else:
+            o = Obstacle(
+                "o",
+                "cylinder",
+                pos,
+                radius=rng.uniform(0.02, 0.2),
+                length=rng.uniform(0.05, 0.6),
+                axis=tuple(rng.normal(size=3)),
+            )
+        obstacle_map = ObstacleMap([o], sole_margin_m=1e-7)
+        x, y, yaw = rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), rng.uniform(-3, 3)
+        blocked = not obstacle_map.footholds_free(x, y, yaw)[0]
+        assert blocked == o.footprint_overlaps(sole_polygon(x, y, yaw))
+
+
+def test_a_high_bar_blocks_the_swing_but_not_the_foothold() -> None:
+    bar = Obstacle("bar", "box", (0.0, 0.0, 0.6), size=(0.1, 1.0, 0.1))
+    obstacle_map = ObstacleMap([bar])
+    assert obstacle_map.footholds_free(-0.05, 0.0, 0.0)[0]
+    assert obstacle_map.swing_collisions([-0.05], [0.0], [0.0], [0.1]).any()
+    assert not obstacle_map.swing_collisions([-0.05], [0.0], [0.0], [0.0]).any()
+
+
+# --------------------------------------------------------------------------------------
+# Search
+
+
+def dijkstra_cost(planner: AStarFootsteps, stance, swing, goal, region) -> float:
+    """Brute-force Dijkstra over planner.successors, states keyed exactly (1e-6)."""
+
+    def key(f: Foothold, closes: bool) -> tuple:
+        return (f.foot, round(f.x, 6), round(f.y, 6), round(f.yaw, 6), closes)
+
+    heap = [(0.0, 0, stance, swing, False)]
+    done = set()
+    counter = 1
+    while heap:
+        g, _, here, lift, closes = heapq.heappop(heap)
+        k = key(here, closes)
+        if k in done:
+            continue
+        done.add(k)
+        if closes:
+            return g
+        for step in planner.successors(here, lift, goal):
+            f = step.foothold
+            if not (region[0] <= f.x <= region[2] and region[1] <= f.y <= region[3]):
+                continue
+            if key(f, step.closes_at_goal) not in done:
+                heapq.heappush(heap, (g + step.cost, counter, f, here, step.closes_at_goal))
+                counter += 1
+    return math.inf
+
+
+def test_astar_cost_equals_brute_force_dijkstra(tmp_path) -> None:
+    # A lattice: no turns, two widths, three lengths; a block forces a side step.
+    scene = make_scene(tmp_path, [box((0.45, 0.0), (0.1, 0.3, 0.5))], goal=(0.9, 0.0, 0.0))
+    config = AStarConfig(
+        forward_m=(0.0, 0.15, 0.3),
+        width_offsets_m=(0.0, 0.1),
+        turns_rad=(0.0,),
+        step_over_forward_m=(),
+        heuristic_weight=1.0,
+        stop_at_horizon=False,
+        deterministic=True,
+        max_expansions=20000,
+        search_padding_m=0.8,
+    )
+    planner = AStarFootsteps(scene.obstacles, LIMITS, config)
+    stance, swing = start_feet(scene.start)
+    plan = planner.plan(stance, swing, scene.goal, 50)
+    assert plan.reached_goal
+    # Same search area as the planner's.
+    xs = [stance.x, swing.x, scene.goal.x] + [o.pos[0] for o in scene.obstacles]
+    ys = [stance.y, swing.y, scene.goal.y] + [o.pos[1] for o in scene.obstacles]
+    pad = config.search_padding_m
+    region = (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)
+    expected = dijkstra_cost(planner, stance, swing, scene.goal, region)
+    assert planner.last_stats.cost == pytest.approx(expected, abs=1e-9)
+    # The heuristic never overestimates along the optimal path.
+    path = [stance, *plan.footholds]
+    remaining = planner.last_stats.cost
+    for i, f in enumerate(path[:-1]):
+        assert planner.heuristic(f, scene.goal) <= remaining + 1e-9
+        lift = swing if i == 0 else path[i - 1]
+        step = next(
+            s
+            for s in planner.successors(f, lift, scene.goal)
+            if math.hypot(s.foothold.x - path[i + 1].x, s.foothold.y - path[i + 1].y) < 1e-9
+        )
+        remaining -= step.cost
+
+
+def random_course(rng, tmp_path, n_obstacles: int):
+    obstacles = []
+    shapes = ("box", "cylinder", "sphere", "capsule")
+    for k in range(n_obstacles):
+        shape = shapes[int(rng.integers(len(shapes)))]
+        x, y = rng.uniform(0.7, 3.3), rng.uniform(-1.0, 1.0)
+        if shape == "box":
+            size = [rng.uniform(0.05, 0.4), rng.uniform(0.05, 0.6), rng.uniform(0.05, 1.0)]
+            entry = box((x, y), size, yaw=rng.uniform(-1.5, 1.5))
+        elif shape == "cylinder":
+            length = rng.uniform(0.05, 1.0)
+            entry = {
+                "shape": "cylinder",
+                "radius": rng.uniform(0.03, 0.2),
+                "length": length,
+                "pos": [x, y, 0.5 * length],
+            }
+        elif shape == "sphere":
+            r = rng.uniform(0.03, 0.2)
+            entry = {"shape": "sphere", "radius": r, "pos": [x, y, r]}
+        else:
+            r = rng.uniform(0.03, 0.08)
+            entry = {
+                "shape": "capsule",
+                "radius": r,
+                "length": rng.uniform(0.1, 0.6),
+                "axis": [math.cos(a := rng.uniform(0, math.pi)), math.sin(a), 0.0],
+                "pos": [x, y, r],
+            }
+        entry["name"] = f"o{k}"
+        obstacles.append(entry)
+    return make_scene(
+        tmp_path, obstacles, goal=(4.0, rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5))
+    )
+
+
+def test_random_courses_footholds_free_and_reachable(tmp_path) -> None:
+    rng = np.random.default_rng(7)
+    reached = 0
+    for _ in range(50):
+        scene = random_course(rng, tmp_path, int(rng.integers(3, 9)))
+        planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+        stance, swing = start_feet(scene.start)
+        plan = planner.plan(stance, swing, scene.goal, 40)
+        check_plan(planner, stance, swing, plan, scene.obstacles)
+        assert set(planner.swing_params) == set(range(len(plan.footholds)))
+        reached += plan.reached_goal
+        if plan.reached_goal:
+            assert goal_reached(plan.footholds[-1], plan.footholds[-2], scene.goal)
+    assert reached >= 40
+
+
+def test_low_bar_is_stepped_over(tmp_path) -> None:
+    for height in (0.06, 0.1):
+        scene = make_scene(tmp_path, [box((1.5, 0.0), (0.05, 3.0, height), name="bar")])
+        planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+        stance, swing = start_feet(scene.start)
+        plan = planner.plan(stance, swing, scene.goal, 30)
+        assert plan.reached_goal
+        check_plan(planner, stance, swing, plan, scene.obstacles)
+        feet = {stance.foot: stance, swing.foot: swing}
+        over = []
+        for index, f in enumerate(plan.footholds):
+            lift = feet[f.foot]
+            if f.clearance_m is not None and f.clearance_m > DEFAULT_CLEARANCE_M:
+                assert lift.x + step_over.SOLE_FRONT_M < 1.475 < 1.525 < f.x - step_over.SOLE_BACK_M
+                assert planner.swing_params[index][0] == f.clearance_m
+                over.append(f.foot)
+            feet[f.foot] = f
+        assert sorted(over) == ["left", "right"]  # both feet cross the bar, raised
+
+
+def test_tall_wall_is_walked_around(tmp_path) -> None:
+    scene = make_scene(tmp_path, [box((1.5, -0.4), (0.1, 2.0, 1.0), name="wall")])  # gap at y > 0.6
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance, swing = start_feet(scene.start)
+    plan = planner.plan(stance, swing, scene.goal, 40)
+    assert plan.reached_goal
+    check_plan(planner, stance, swing, plan, scene.obstacles)
+    assert all(f.clearance_m is None for f in plan.footholds)
+    crossing = [f for f in plan.footholds if 1.2 < f.x < 1.8]
+    assert crossing and all(f.y > 0.6 for f in crossing)
+
+
+def test_goal_in_closed_ring_is_unreachable(tmp_path) -> None:
+    walls = []
+    for k, (x, y, sx, sy) in enumerate(
+        [(3.0, 0.8, 1.7, 0.1), (3.0, -0.8, 1.7, 0.1), (2.2, 0.0, 0.1, 1.7), (3.8, 0.0, 0.1, 1.7)]
+    ):
+        walls.append(box((x, y), (sx, sy, 1.0), name=f"wall{k}"))
+    scene = make_scene(tmp_path, walls)
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance, swing = start_feet(scene.start)
+    plan = planner.plan(stance, swing, scene.goal, 20)
+    assert not plan.reached_goal and plan.reason == "unreachable"
+    check_plan(planner, stance, swing, plan, scene.obstacles)
+
+
+def test_deterministic_mode_gives_the_same_plan(tmp_path) -> None:
+    scene = random_course(np.random.default_rng(11), tmp_path, 8)
+    stance, swing = start_feet(scene.start)
+    plans = [
+        AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC).plan(stance, swing, scene.goal, 10)
+        for _ in range(2)
+    ]
+    assert plans[0] == plans[1]
+
+
+def test_moved_obstacle_changes_the_plan(tmp_path) -> None:
+    scene = make_scene(tmp_path, [box((1.5, 2.0), (0.4, 0.4, 1.0), name="crate")])
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance, swing = start_feet(scene.start)
+    before = planner.plan(stance, swing, scene.goal, 20)
+    moved = replace(scene.obstacles[0], pos=(1.5, 0.0, 0.5))
+    before_overlaps = any(
+        moved.intersects_vertical_prism(sole_polygon(f.x, f.y, f.yaw), 0.0, 0.5)
+        for f in before.footholds
+    )
+    planner.update_obstacles([moved])
+    after = planner.plan(stance, swing, scene.goal, 20)
+    assert before_overlaps and after.footholds != before.footholds
+    check_plan(planner, stance, swing, after, [moved])
+
+
+def test_excluded_foothold_is_avoided(tmp_path) -> None:
+    scene = make_scene(tmp_path, [])
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance, swing = start_feet(scene.start)
+    first = planner.plan(stance, swing, scene.goal, 5).footholds[0]
+    again = planner.plan(stance, swing, scene.goal, 5, excluded=[(stance, first)]).footholds[0]
+    assert (
+        math.hypot(again.x - first.x, again.y - first.y) > 0.03 or abs(again.yaw - first.yaw) > 0.1
+    )
+    planner.exclude(first)
+    assert planner.plan(stance, swing, scene.goal, 5).footholds[0] == again
+    planner.clear_exclusions()
+    assert planner.plan(stance, swing, scene.goal, 5).footholds[0] == first
+
+
+def test_free_space_plan_like_the_generator(tmp_path) -> None:
+    scene = make_scene(tmp_path, [], goal=(2.0, 0.5, 0.3))
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance, swing = start_feet(scene.start)
+    plan = planner.plan(stance, swing, scene.goal, 30)
+    assert plan.reached_goal and plan.reason == "goal"
+    check_plan(planner, stance, swing, plan, ())
+    last, closing = plan.footholds[-2], plan.footholds[-1]
+    forward, left, dyaw = step_in_stance_frame(last, closing)
+    assert abs(forward) < 1e-6 and abs(abs(left) - WIDTH) < 1e-6 and abs(dyaw) < 1e-6
+    # Standing at the goal: nothing to do; max_steps cuts the plan.
+    goal_feet = (foothold_at(scene.goal, "right", WIDTH), foothold_at(scene.goal, "left", WIDTH))
+    assert planner.plan(*goal_feet, scene.goal, 5).footholds == ()
+    cut = planner.plan(stance, swing, scene.goal, 3)
+    assert len(cut.footholds) == 3 and cut.reason == "horizon" and not cut.reached_goal
