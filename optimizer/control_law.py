@@ -72,7 +72,7 @@ class ControlConfig:
     avoidance: bool = True
     self_collision: bool = True
     activation_distance_m: float = 0.05
-    k_avoid_m2_per_s: float = 0.01
+    k_avoid_m2_per_s: float = 0.3
     k_self_collision: float = 0.002
     offset_return_s: float = 0.3
     pull_back_phase: float = 0.8

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from optimizer.collision_model import ALL, ENV, SELF, CollisionModel
+from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from scenes import parse_scene, scenes_dir
 from sim.kinematics import load_pin_model, mj_to_pin_q
 from sim.robot_model import home_qpos
@@ -186,6 +187,25 @@ def main() -> None:
     print(f"      compute, swing-leg env + self pairs   {t_swing:8.1f} us")
     print(f"  (b) plain coal.distance loop, {len(plain)} pairs    {t_b:8.1f} us")
     print(f"  ratio (b) / (a)                           {t_b / t_a:8.1f}")
+    # the controller tick (eq. 10 with the nullspace criteria) at the same moment, with the
+    # swing leg's environment avoidance on and off (self-collision on in both)
+    ticks = {}
+    for avoid in (False, True):
+        law = ControlLaw(
+            ControlConfig(avoidance=avoid), model, collision=CollisionModel(model, scene)
+        )
+        law.kinematics(q)
+        ref = TaskReference()
+        ref.com_pos_m[:] = law.com_m
+        ref.torso_rot[:] = law.data.oMf[law.torso_frame].rotation
+        for k, fid in enumerate(law.sole_frames):
+            ref.foot_pos_m[k] = law.data.oMf[fid].translation
+            ref.foot_rot[k] = law.data.oMf[fid].rotation
+        ref.swing, ref.swing_phase, ref.swing_duration_s = 0, 0.5, 0.64
+        ticks[avoid] = _median_us(lambda law=law, ref=ref: law.step(q.copy(), ref, 0.0015), N_CALLS)
+    print(f"  controller tick, avoidance off            {ticks[False]:8.1f} us")
+    print(f"  controller tick, avoidance on             {ticks[True]:8.1f} us")
+    print(f"  ratio on / off                            {ticks[True] / ticks[False]:8.2f}")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"{platform.platform()}, Python {platform.python_version()}, "
           f"pinocchio {pin.__version__}, coal {coal.__version__}")  # fmt: skip
