@@ -251,6 +251,16 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                         cost_history=list(r.cost_history),
                     )
                 )
+                if recorder is not None:
+                    recorder.log_prediction(
+                        pattern.t_start_s,
+                        step_index,
+                        t_pred,
+                        r.prediction_opt.com_m,
+                        r.prediction_opt.soles_m,
+                        r.prediction_opt.min_env_distance_m,
+                        r.cost_history,
+                    )
                 record.update(
                     {
                         "plan_time_s": plan.plan_time_s + opt.wall_time_s,
@@ -306,6 +316,16 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             com_err2.append(float(np.sum((com - samples.com_pos_m[i]) ** 2)))
             if recorder is not None:
                 recorder.log_robot(data.time, data)
+                res = law.distances
+                if res is not None and law.collision is not None:
+                    recorder.log_distances(
+                        data.time,
+                        res.names,
+                        res.p1,
+                        res.p2,
+                        res.distance_m,
+                        law.config.activation_distance_m,
+                    )
                 recorder.log_tick(
                     data.time,
                     com=com,

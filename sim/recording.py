@@ -297,6 +297,7 @@ class EpisodeRecorder:
         self._robot_mat = np.empty((self.chunk_rows, n_geoms, 9))
 
         self._tick_due = _Decimator(self.log_every_s)
+        self._distance_due = _Decimator(self.log_every_s)
         self._tick_n = 0
         self._tick = np.empty((self.chunk_rows, _TICK_COLUMNS))
         self._tick_total = 0  # samples sent so far
@@ -717,6 +718,94 @@ class EpisodeRecorder:
             self.rec.log(
                 entity,
                 rr.LineStrips3D([arrays[key]], colors=color, radii=STRIP_RADIUS_M),
+            )
+
+    def log_distances(
+        self,
+        t_s: float,
+        names: Sequence[tuple[str, str]],
+        p1: np.ndarray,
+        p2: np.ndarray,
+        distance_m: np.ndarray,
+        activation_m: float,
+    ) -> None:
+        """The closest pairs (inside the activation distance) at one tick, decimated.
+
+        `world/distances`: a line between each pair's witness points, red at contact fading
+        to green at the activation distance; `plots/distance/{left,right}_min` the smallest
+        distance of each leg's pairs [m] (NaN when none is active); `plots/distance/
+        active_pairs` how many pairs are active.
+        """
+        self._check_open()
+        if not self._distance_due.due(t_s):
+            return
+        self._at(t_s)
+        d = np.asarray(distance_m, dtype=float)
+        k = d.size
+        if k:
+            u = np.clip(d / max(activation_m, 1e-9), 0.0, 1.0)[:, None]
+            colors = ((1.0 - u) * np.array([230, 40, 40]) + u * np.array([40, 200, 80])).astype(
+                np.uint8
+            )
+            strips = np.stack([np.asarray(p1, float), np.asarray(p2, float)], axis=1)
+            labels = [f"{a}-{b} {1000 * v:.0f} mm" for (a, b), v in zip(names, d, strict=True)]
+            self.rec.log(
+                "world/distances",
+                rr.LineStrips3D(strips, colors=colors, radii=0.003, labels=labels),
+            )
+        else:
+            self.rec.log("world/distances", rr.Clear(recursive=False))
+        for side in ("left", "right"):
+            vals = [v for (a, _), v in zip(names, d, strict=True) if a.startswith(side + "_")]
+            self.rec.log(
+                f"plots/distance/{side}_min", rr.Scalars(min(vals) if vals else float("nan"))
+            )
+        self.rec.log("plots/distance/active_pairs", rr.Scalars(float(k)))
+
+    def log_prediction(
+        self,
+        t_s: float,
+        step_index: int,
+        times_s: Sequence[float],
+        com: np.ndarray,
+        soles: np.ndarray,
+        min_distance_m: np.ndarray,
+        cost_history: Sequence[float],
+    ) -> None:
+        """The optimiser's prediction of the chosen set of one step, and its cost history.
+
+        `world/predicted/{com,left_foot,right_foot}`: predicted trajectories (beside
+        `world/executed/...`); `plots/predicted/min_distance` the predicted closest obstacle
+        distance over the step's times [m]; `plots/cost/step_<k>` the cost over the
+        optimiser's iterations on the `iteration` timeline.
+        """
+        self._check_open()
+        com = np.asarray(com, float)
+        soles = np.asarray(soles, float)
+        self._at(t_s, step_index)
+        self.rec.log(
+            "world/predicted/com",
+            rr.LineStrips3D([com], colors=(200, 120, 255), radii=STRIP_RADIUS_M),
+        )
+        for k, side in enumerate(("left", "right")):
+            self.rec.log(
+                f"world/predicted/{side}_foot",
+                rr.LineStrips3D([soles[:, k]], colors=(255, 170, 60), radii=STRIP_RADIUS_M),
+            )
+        times = np.asarray(times_s, float)[: len(min_distance_m)]
+        d = np.asarray(min_distance_m, float)
+        d = np.where(np.isfinite(d), d, np.nan)
+        self.rec.send_columns(
+            "plots/predicted/min_distance",
+            indexes=[rr.TimeColumn(SIM_TIME, duration=times)],
+            columns=rr.Scalars.columns(scalars=d),
+        )
+        hist = np.asarray(cost_history, float)
+        if hist.size:
+            self.rec.send_columns(
+                f"plots/cost/step_{step_index:03d}",
+                indexes=[rr.TimeColumn("iteration", sequence=np.arange(hist.size))],
+                columns=rr.Scalars.columns(scalars=hist),
             )
 
     def log_collision(

@@ -329,3 +329,29 @@ def test_bad_inputs_name_the_problem(paper_experiment, tmp_path):
     with pytest.raises(ValueError, match="log_every_s"):
         EpisodeRecorder(tmp_path / "bad2.rrd", paper_experiment, log_every_s=0.0)
     rec.close()
+
+
+def test_distances_and_predictions_are_recorded(paper_experiment, tmp_path):
+    rec = EpisodeRecorder(tmp_path / "dist.rrd", paper_experiment)
+    names = (("left_foot", "low_bar"), ("right_shank", "post"))
+    p1 = np.array([[0.0, 0.0, 0.05], [0.1, -0.1, 0.3]])
+    p2 = p1 + [[0.02, 0.0, 0.0], [0.0, -0.03, 0.0]]
+    for k in range(50):
+        rec.log_distances(k * 0.0015 * 20, names, p1, p2, np.array([0.02, 0.03]), 0.05)
+    times = np.linspace(0.0, 0.8, 90)
+    soles = np.zeros((89, 2, 3))
+    rec.log_prediction(0.0, 3, times, np.zeros((89, 3)), soles, np.full(89, 0.04), [2.0, 1.5, 1.4])
+    rec.close()
+    e = read_entities(rec.path)
+    for path in (
+        "world/distances",
+        "plots/distance/left_min",
+        "plots/distance/right_min",
+        "plots/distance/active_pairs",
+        "world/predicted/com",
+        "world/predicted/left_foot",
+        "plots/predicted/min_distance",
+        "plots/cost/step_003",
+    ):
+        assert path in e and e[path].rows > 0, path
+    assert e["plots/cost/step_003"].rows == 3
