@@ -102,8 +102,16 @@ def optimize(
     *,
     descend: bool = True,
     reinitialise: bool = True,
+    gradient=None,
+    gradient_cost: int | None = None,
 ) -> StepOptimization:
-    """Evaluate, repair and improve p0; see the module docstring."""
+    """Evaluate, repair and improve p0; see the module docstring.
+
+    `gradient`: a `GradientProvider` (`optimizer/gradient.py`); None: forward differences
+    through `predict`. `gradient_cost`: what one gradient costs in integrations of the step,
+    for the budget's look-ahead (default: n for differences, the measured ratio for the
+    analytic pass is passed by the caller).
+    """
     times: list[float] = []
     history: list[float] = []
 
@@ -132,16 +140,25 @@ def optimize(
     iterations = accepted = 0
     h_next = None  # first line search: a step of `first_step_fraction` of the box
     n = p.size
+    cost_n = n if gradient_cost is None else gradient_cost
     if descend and pred.feasible:
         for _ in range(config.max_iterations):
-            if not budget.allows(n + 1):  # a gradient and at least one line-search step
+            if not budget.allows(cost_n + 1):  # a gradient and at least one line search step
                 break
-            grad = np.empty(n)
-            for j in range(n):
-                e = np.zeros(n)
-                step = config.fd_step if p[j] + config.fd_step <= hi[j] else -config.fd_step
-                e[j] = step
-                grad[j] = (run(np.clip(p + e, lo, hi)).cost - pred.cost) / step
+            if gradient is None:
+                grad = np.empty(n)
+                for j in range(n):
+                    e = np.zeros(n)
+                    step = config.fd_step if p[j] + config.fd_step <= hi[j] else -config.fd_step
+                    e[j] = step
+                    grad[j] = (run(np.clip(p + e, lo, hi)).cost - pred.cost) / step
+            else:
+                est = gradient(p, pred.cost, lo, hi)
+                grad = est.grad
+                times.extend(est.integration_times_s)
+                budget.charge(
+                    cost_n if gradient_cost is not None else est.integrations, est.wall_time_s
+                )
             iterations += 1
 
             def evaluate(trial: np.ndarray):

@@ -292,12 +292,11 @@ class ForwardSensitivity:
         c1, c2 = pair.c
         U1, U2 = pair.U
         s1, s2 = pair.support
-        m = dq.shape[1]
         # rigid motion of the body-fixed points at c1, c2 and the links' rotations
         tw1 = (J_world * s1) @ dq  # (6, m) world twists of link 1 (at the origin)
         tw2 = (J_world * s2) @ dq
-        v1 = tw1[:3] + np.cross(tw1[3:].T, c1).T  # (3, m)
-        v2 = tw2[:3] + np.cross(tw2[3:].T, c2).T
+        v1 = tw1[:3] + _cross(tw1[3:], c1[:, None])  # (3, m)
+        v2 = tw2[:3] + _cross(tw2[3:], c2[:, None])
         delta = c2 - c1
         D = float(n @ delta)
         rel = v2 - v1
@@ -305,11 +304,12 @@ class ForwardSensitivity:
         k1 = U1.shape[1]
         if W.shape[1]:
             b = np.vstack(
-                [U1.T @ np.cross(delta, tw1[3:].T).T, U2.T @ np.cross(delta, tw2[3:].T).T]
+                [U1.T @ _cross(delta[:, None], tw1[3:]), U2.T @ _cross(delta[:, None], tw2[3:])]
             )  # (k, m)
             G = W.T @ W
             rhs = -b - W.T @ rel
-            if np.linalg.cond(G) > 1e8:
+            ev = np.linalg.eigvalsh(G)
+            if ev[0] < 1e-8 * ev[-1]:  # parallel features: the witness point is not unique
                 pair.degenerate = True
                 s = np.linalg.lstsq(G, rhs, rcond=1e-8)[0]
             else:
@@ -322,16 +322,16 @@ class ForwardSensitivity:
         if D > 1e-9:
             dn = (ddelta - np.outer(n, n @ ddelta)) / D
         else:
-            dn = np.zeros((3, m))
-        out = np.empty((self.model.nv, m))
-        cn1, cn2 = np.cross(c1, n), np.cross(c2, n)
-        for j in range(m):
-            w = np.zeros((2, 6))
-            w[0, :3], w[0, 3:] = -dn[:, j], -(np.cross(dc1[:, j], n) + np.cross(c1, dn[:, j]))
-            w[1, :3], w[1, 3:] = dn[:, j], np.cross(dc2[:, j], n) + np.cross(c2, dn[:, j])
-            row = (w[0] @ J_world) * s1 + (w[1] @ J_world) * s2
-            row += (np.r_[-n, -cn1] @ dJ_world[j]) * s1 + (np.r_[n, cn2] @ dJ_world[j]) * s2
-            out[:, j] = row
+            dn = np.zeros_like(ddelta)
+        nn = n[:, None]
+        # d [n; c x n] per side (6, m), then through the Jacobian and its variation
+        w1 = -np.vstack([dn, _cross(dc1, nn) + _cross(c1[:, None], dn)])
+        w2 = np.vstack([dn, _cross(dc2, nn) + _cross(c2[:, None], dn)])
+        out = (J_world.T @ w1) * s1[:, None] + (J_world.T @ w2) * s2[:, None]
+        a1 = -np.r_[n, np.cross(c1, n)]
+        a2 = np.r_[n, np.cross(c2, n)]
+        out += np.einsum("jan,a->nj", dJ_world, a1) * s1[:, None]
+        out += np.einsum("jan,a->nj", dJ_world, a2) * s2[:, None]
         return out
 
     # -------------------------------------------------------------------------- building block
@@ -606,6 +606,13 @@ class ForwardSensitivity:
         )
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Column-wise cross products of (3, k) arrays (broadcasting k)."""
+    return np.stack(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def _core_feature(shape, M: pin.SE3, point: np.ndarray, out_normal: np.ndarray):
     """Core witness point c (3,), closest-feature directions U (3, k) and exactness.
 
@@ -631,3 +638,43 @@ def _core_feature(shape, M: pin.SE3, point: np.ndarray, out_normal: np.ndarray):
             return c, empty, False
         return c, R[:, free].copy(), True
     return point.copy(), empty, False
+
+
+def cost_gradient(
+    sensitivity: ForwardSensitivity,
+    q0: np.ndarray,
+    pattern_of: Callable[[np.ndarray], StepPattern],
+    apply: Callable[[np.ndarray], StepParams],
+    p: np.ndarray,
+    *,
+    fd_step: float = 1e-4,
+    central: bool = False,
+) -> SensitivityResult:
+    """H_opt(p) and dH_opt/dp of the prediction of `pattern_of(p)` from q0.
+
+    Args:
+        sensitivity: The pass, on the predictor whose cost is differentiated.
+        q0: Initial configuration (nq,).
+        pattern_of: p -> the step's pattern (`traj` of the parameterised step).
+        apply: p -> the step's `StepParams` (the parameterisation), for the offsets' map.
+        p: Parameter set (m,).
+        fd_step, central: Finite differences of the CoM rows, see
+            :func:`reference_sensitivity`.
+    """
+    t_wall = time.perf_counter()
+    p = np.asarray(p, float)
+    pattern = pattern_of(p)
+    dt = sensitivity.predictor.config.dt_s
+    t = time_grid(pattern.t_start_s, pattern.t_end_s, dt)
+    d_ref = reference_sensitivity(
+        pattern_of,
+        p,
+        movement_jacobian(apply, p),
+        t[:-1],
+        pattern=pattern,
+        fd_step=fd_step,
+        central=central,
+    )
+    res = sensitivity.run(q0, pattern, d_ref)
+    res.wall_time_s = time.perf_counter() - t_wall
+    return res

@@ -16,11 +16,18 @@ import numpy as np
 
 from optimizer.budget import CountBudget, WallClockBudget
 from optimizer.control_law import ControlLaw
+from optimizer.gradient import GRADIENTS
 from optimizer.optimize_step import OptimizerConfig, StepOptimization, optimize
 from optimizer.parameterization import KinematicBounds, make_parameterization
 from optimizer.prediction import PredictionConfig, Predictor
+from optimizer.sensitivity import ForwardSensitivity
 from planner.planning_unit import StepPlan
 from planner.walking_pattern import MassModel, PatternState, StepPattern, WalkingConfig, traj
+
+#: What one analytic gradient (eq. 15) costs, in integrations of the step, for the budget's
+#: look-ahead and the deterministic count: the sensitivity pass took 3-11 T_int when it was
+#: measured (n3/n7, flat and over a bar).
+ANALYTIC_GRADIENT_COST = 6
 
 
 @dataclass(frozen=True)
@@ -33,6 +40,7 @@ class StepOptimizerConfig:
         budget_s: Wall-time budget per step [s]; None: the step's own time (`--budget`).
         deterministic: Count integrations instead of time (`--deterministic`).
         max_integrations: The count budget in deterministic mode.
+        gradient: "fd" (forward differences) or "analytic" (eq. 15, `--gradient`).
     """
 
     optimize: bool = True
@@ -40,6 +48,7 @@ class StepOptimizerConfig:
     budget_s: float | None = None
     deterministic: bool = False
     max_integrations: int = 40
+    gradient: str = "fd"
     prediction: PredictionConfig = field(default_factory=PredictionConfig)
     descent: OptimizerConfig = field(default_factory=OptimizerConfig)
 
@@ -65,6 +74,11 @@ class StepOptimizer:
         self.walking = walking
         self.masses = masses
         self.predictor = Predictor(law, config.prediction)
+        if config.gradient not in GRADIENTS:
+            raise ValueError(f"unknown gradient '{config.gradient}'; available: {list(GRADIENTS)}")
+        self.sensitivity = (
+            ForwardSensitivity(self.predictor) if config.gradient == "analytic" else None
+        )
         self.param = make_parameterization(
             config.parameterization, walking, KinematicBounds.from_robot(law.model)
         )

@@ -83,13 +83,24 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.seed is not None:
         scene = replace(scene, seed=args.seed)
     out = Path(args.out) if args.out else Path("outputs") / scene.name
+    from optimizer.step_optimizer import StepOptimizerConfig
+
+    optimizer = StepOptimizerConfig(
+        optimize=not args.no_optimize,
+        parameterization=args.params,
+        budget_s=args.budget,
+        deterministic=args.deterministic,
+        gradient=args.gradient,
+    )
     options = EpisodeOptions(
         out_dir=out,
         seed=args.seed,
         video=args.video,
         stabilizer=not args.no_stabilizer,
+        avoidance=not args.no_avoidance,
         time_limit_s=args.time_limit,
         progress=not args.quiet,
+        optimizer=optimizer,
     )
     result = run_episode(scene, options)
     s = result.summary
@@ -162,8 +173,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--check", action="store_true", help="exit 1 if the robot fell, collided or missed the goal"
     )
     p.add_argument("--no-stabilizer", action="store_true", help="switch the stabiliser off")
-    p.add_argument("--no-avoidance", action="store_true",
-                   help="switch the swing leg's environment collision avoidance off")
+    p.add_argument(
+        "--no-avoidance",
+        action="store_true",
+        help="switch the swing leg's environment collision avoidance off",
+    )
     p.add_argument(
         "--time-limit",
         type=_positive_float,
@@ -182,6 +196,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="optimised parameter set (default n3: dz, dy, H)",
     )
     p.add_argument(
+        "--gradient",
+        choices=["fd", "analytic"],
+        default="fd",
+        help="gradient of the cost: forward differences (default, the faster one measured "
+        "for n3) or the analytic sensitivities of eq. (15)",
+    )
+    p.add_argument(
         "--budget",
         type=_positive_float,
         metavar="SECONDS",
@@ -195,6 +216,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+
+    from scripts.report import add_report_parser
+
+    add_report_parser(sub)
     return parser
 
 
