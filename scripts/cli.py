@@ -220,6 +220,10 @@ def build_parser() -> argparse.ArgumentParser:
     from scripts.report import add_report_parser
 
     add_report_parser(sub)
+
+    from scripts.bench import add_bench_parser
+
+    add_bench_parser(sub)
     return parser
 
 

@@ -83,6 +83,9 @@ class StepDetail:
     predicted_soles_m: np.ndarray  # (n - 1, 2, 3) predicted soles of the chosen set
     predicted_min_distance_m: np.ndarray  # (n - 1,) predicted closest obstacle distance
     cost_history: list[float]
+    q_start: np.ndarray | None = None  # ideal model at the step's start (pinocchio q)
+    state: object = None  # the PatternState the step was planned from
+    plan: object = None  # the planning unit's StepPlan
 
 
 @dataclass
@@ -249,6 +252,9 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                         predicted_soles_m=r.prediction_opt.soles_m,
                         predicted_min_distance_m=r.prediction_opt.min_env_distance_m,
                         cost_history=list(r.cost_history),
+                        q_start=controller.q.copy(),
+                        state=state,
+                        plan=plan,
                     )
                 )
                 if recorder is not None:
