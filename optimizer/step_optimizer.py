@@ -92,8 +92,10 @@ class StepOptimizer:
     def run(self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan) -> OptimizedStep:
         t0 = time.perf_counter()
         step0, rest = plan.params[0], plan.params[1:]
-        lift_off = state.feet[step0.foothold.foot]
-        length = math.hypot(step0.foothold.x - lift_off.x, step0.foothold.y - lift_off.y)
+        # the step's length: from the stance foot to the new foothold (the double support
+        # the knees must reach), not the swing's lift-off-to-touch-down distance
+        stance = state.feet["right" if step0.foothold.foot == "left" else "left"]
+        length = math.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y)
         lo, hi = self.param.bounds(step0, length)
 
         def predict(p: np.ndarray):

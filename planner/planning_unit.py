@@ -59,13 +59,17 @@ class PlanningUnit:
         self.velocity_mps = velocity_mps
         self.dt = control_period_s
 
-    def step_params(self, stance: Foothold, foothold: Foothold) -> StepParams:
-        """p_wp of one step: eq. (9) step time (on the control grid) and the nominal p_mv."""
+    def step_params(self, stance: Foothold, foothold: Foothold, dy_m: float = 0.0) -> StepParams:
+        """p_wp of one step: eq. (9) step time (on the control grid) and the initial p_mv.
+
+        dz is the foothold's clearance (set by the planner where the leg steps over an
+        obstacle) or the nominal 0.03 m; dy the planner's sagittal swing offset (0 normally).
+        """
         dl = step_length_along((stance.x, stance.y), (foothold.x, foothold.y), stance.yaw)
         t = step_time_s(dl, self.velocity_mps, self.t_min, self.t_max)
         t = max(self.dt, round(t / self.dt) * self.dt)
         dz = foothold.clearance_m if foothold.clearance_m is not None else self.config.clearance_m
-        movement = MovementParams.from_reduced(dz, 0.0, self.config.com_height_m, self.config)
+        movement = MovementParams.from_reduced(dz, dy_m, self.config.com_height_m, self.config)
         return StepParams(foothold, t, movement)
 
     def plan(self, state: PatternState, swing_foot: str, goal: Pose2D) -> StepPlan:
@@ -74,13 +78,16 @@ class PlanningUnit:
         plan = self.footsteps.plan(
             state.feet[stance_foot], state.feet[swing_foot], goal, self.config.horizon_steps
         )
-        if not plan.footholds:
+        if not plan.footholds or plan.reason == "unreachable":
+            # nothing to walk (at the goal), or the goal cannot be reached: stop safely here
             pattern = stop_pattern(state, self.config, self.masses)
             return StepPlan(pattern, plan, (), time.perf_counter() - t0, True)
         params = []
         feet = dict(state.feet)
-        for f in plan.footholds[: self.config.horizon_steps]:
-            params.append(self.step_params(feet[other_foot(f.foot)], f))
+        swing_params = getattr(self.footsteps, "swing_params", {}) or {}
+        for i, f in enumerate(plan.footholds[: self.config.horizon_steps]):
+            dy = float(swing_params.get(i, (None, 0.0))[1])
+            params.append(self.step_params(feet[other_foot(f.foot)], f, dy))
             feet[f.foot] = f
         pattern = traj(state, params, self.config, self.masses, stop_at_end=True)
         return StepPlan(pattern, plan, tuple(params), time.perf_counter() - t0, False)

@@ -78,7 +78,8 @@ TOP_LEVEL_KEYS = (
     "model_error",
 )
 START_KEYS = ("pose",)
-GOAL_KEYS = ("pose", "velocity")
+GOAL_KEYS = ("pose", "velocity", "expect")
+EXPECTATIONS = ("reached", "unreachable")
 WALKING_KEYS = ("step_time",)
 OBSTACLE_COMMON_KEYS = ("name", "shape", "pos", "yaw")
 SHAPE_KEYS = {
@@ -468,6 +469,7 @@ class Scene:
         footsteps: Explicit footsteps, empty when the planner chooses them.
         pushes: External pushes.
         model_error: Model errors of the simulated robot.
+        expect: What `lola run --check` expects: "reached" (default) or "unreachable".
     """
 
     name: str
@@ -483,9 +485,12 @@ class Scene:
     footsteps: tuple[Footstep, ...] = ()
     pushes: tuple[Push, ...] = ()
     model_error: ModelError = field(default_factory=ModelError)
+    expect: str = "reached"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.expect not in EXPECTATIONS:
+            raise SceneError(f"Scene.expect must be one of {EXPECTATIONS}, got {self.expect!r}")
         if not isinstance(self.name, str) or not self.name:
             raise SceneError(f"Scene.name must be a non-empty string, got {self.name!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -637,6 +642,13 @@ class _Parser:
         velocity = self.number(
             self.required(goal_table, "goal", "velocity"), "goal.velocity", _VELOCITY
         )
+        expect = "reached"
+        if "expect" in goal_table:
+            expect = self.string(goal_table["expect"], "goal.expect")
+            if expect not in EXPECTATIONS:
+                self.fail(
+                    "goal.expect", f"unknown expectation {expect!r}; valid: {list(EXPECTATIONS)}"
+                )
 
         walking = self.table(data.get("walking", {}), "walking", WALKING_KEYS, "in [walking]")
         t_min, t_max = DEFAULT_STEP_TIME_S
@@ -690,6 +702,7 @@ class _Parser:
                 footsteps=footsteps,
                 pushes=pushes,
                 model_error=model_error,
+                expect=expect,
             )
 
     def obstacles(self, value: Any, start: Pose2D) -> tuple[Obstacle, ...]:

@@ -86,8 +86,8 @@ def run_bench(scene_name: str = "paper_simulation", repeats: int = 5, log=print)
     predictor = Predictor(law)
     state, plan, q0 = over.state, over.plan, over.q_start
     step0, rest = plan.params[0], plan.params[1:]
-    lift_off = state.feet[step0.foothold.foot]
-    length = float(np.hypot(step0.foothold.x - lift_off.x, step0.foothold.y - lift_off.y))
+    stance = state.feet["right" if step0.foothold.foot == "left" else "left"]
+    length = float(np.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y))
 
     walking, masses = WalkingConfig(), mass_model_from_robot(model)
     bounds = KinematicBounds.from_robot(model)

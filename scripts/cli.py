@@ -112,6 +112,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"rtf={m['real_time_factor']:.2f} tick={m['tick_us_median']}us "
         f"com_rms={m['com_rms_error_m']} foothold_err_mean={m['foothold_error_m_mean']}"
     )
+    if s.get("stop_message"):
+        print(f"  {s['stop_message']}")
     for name, path in result.files.items():
         print(f"  {name}: {path}")
     if args.check and not result.ok:

@@ -29,6 +29,7 @@ from optimizer.collision_model import CollisionModel
 from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from optimizer.rollout import fill_reference
 from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
+from planner.astar_footsteps import AStarConfig, AStarFootsteps
 from planner.explicit_footsteps import ExplicitFootsteps
 from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import Foothold, goal_reached, other_foot
@@ -97,8 +98,14 @@ class EpisodeResult:
 
     @property
     def ok(self) -> bool:
+        """What `--check` asks: no fall, no collision, and the expected outcome (the goal
+        reached, or for a scene with `expect = "unreachable"` the unreachable stop)."""
         s = self.summary
-        return bool(s["reached_goal"] and not s["fell"] and not s["collisions"])
+        if s["fell"] or s["collisions"]:
+            return False
+        if s.get("expect") == "unreachable":
+            return s["stop_reason"] == "unreachable"
+        return bool(s["reached_goal"])
 
 
 def default_time_limit_s(scene: Scene) -> float:
@@ -158,8 +165,11 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         feet[foot] = Foothold(foot, *M.translation, yaw)
     config = options.walking
     masses = mass_model_from_robot(law.model)
+    deterministic = options.optimizer is not None and options.optimizer.deterministic
     if scene.footsteps:
         footsteps = ExplicitFootsteps(scene.footsteps, floor_z=0.0)
+    elif scene.obstacles:
+        footsteps = AStarFootsteps(scene.obstacles, config=AStarConfig(deterministic=deterministic))
     else:
         footsteps = FreeSpaceFootsteps()
     unit = PlanningUnit(
@@ -208,6 +218,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     com_err2: list[float] = []
     foothold_err: list[float] = []
     stop_reason, fell = None, False
+    stop_message = ""
     still_since = None
     next_frame_t = 0.0
     bar = tqdm(
@@ -359,12 +370,19 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             if data.time >= time_limit:
                 stop_reason = "time_limit"
                 break
-            if plan.is_stop and plan.footsteps.reached_goal:
+            if plan.is_stop:
                 speed = float(np.linalg.norm(data.subtree_linvel[torso][:2]))
                 if speed < STILL_SPEED_MPS:
                     still_since = data.time if still_since is None else still_since
                     if data.time - still_since >= STILL_TIME_S:
-                        stop_reason = "goal"
+                        if plan.footsteps.reached_goal:
+                            stop_reason = "goal"
+                        else:
+                            stop_reason = "unreachable"
+                            stop_message = (
+                                f"goal unreachable ({plan.footsteps.reason}): the robot stopped "
+                                "in a stable stance"
+                            )
                         break
                 else:
                     still_since = None
@@ -397,8 +415,9 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             step_index += 1
         else:
             state = pattern.end_state()
-            if not plan.footsteps.reached_goal:
+            if not plan.footsteps.reached_goal and stop_reason is None:
                 stop_reason = "unreachable"
+                stop_message = f"goal unreachable ({plan.footsteps.reason})"
     bar.close()
 
     # --- results -------------------------------------------------------------------------
@@ -426,6 +445,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         "reached_goal": bool(reached),
         "fell": fell,
         "stop_reason": stop_reason,
+        "stop_message": stop_message,
+        "expect": scene.expect,
         "collisions": collisions,
         "steps": steps_out,
         "sim_time_s": round(float(data.time), 4),
