@@ -89,6 +89,15 @@ class KinematicBounds:
 
         return height(self.knee_max_deg), height(self.knee_min_deg)
 
+    def ranges(self, step_length_m: float, com_height_m: float) -> dict[str, tuple[float, float]]:
+        """Bounds of the movement parameters of a step of this length [m]."""
+        dy = self.dy_fraction * max(step_length_m, 0.05)
+        return {
+            "vertical": (self.min_clearance_m, self.max_clearance_m(com_height_m)),
+            "sagittal": (-dy, dy),
+            "H": self.com_height_range(step_length_m),
+        }
+
     def max_clearance_m(self, com_height_m: float) -> float:
         hip_z = com_height_m - self.com_above_hip_m
         # thigh at most horizontal, the shank bent knee_max from it: it hangs
@@ -96,6 +105,10 @@ class KinematicBounds:
         k = math.radians(self.knee_max_deg)
         shank_drop = self.shank_m * math.cos(k - math.pi / 2)
         return hip_z - shank_drop - self.ankle_height_m
+
+
+def _box(ranges: dict, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    return np.array([ranges[k][0] for k in kinds]), np.array([ranges[k][1] for k in kinds])
 
 
 class Parameterization(Protocol):
@@ -109,13 +122,11 @@ class Parameterization(Protocol):
 
     def apply(self, p: np.ndarray, step: StepParams) -> StepParams: ...
 
-    def bounds(self, step: StepParams) -> tuple[np.ndarray, np.ndarray]: ...
+    def bounds(self, step: StepParams, step_length_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds (n,) for a step of that stance-to-foothold length."""
+        ...
 
     def as_dict(self, p: np.ndarray) -> dict: ...
-
-
-def _step_length(step: StepParams, lift_off) -> float:
-    return math.hypot(step.foothold.x - lift_off.x, step.foothold.y - lift_off.y)
 
 
 @dataclass(frozen=True)
@@ -137,11 +148,8 @@ class ReducedParameterization:
         return replace(step, movement=movement)
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
-        h_lo, h_hi = self.limits.com_height_range(step_length_m)
-        dz_hi = self.limits.max_clearance_m(self.config.com_height_m)
-        dy = self.limits.dy_fraction * max(step_length_m, 0.05)
-        dz_lo = self.limits.min_clearance_m
-        return np.array([dz_lo, -dy, h_lo]), np.array([dz_hi, dy, h_hi])
+        r = self.limits.ranges(step_length_m, self.config.com_height_m)
+        return _box(r, ("vertical", "sagittal", "H"))
 
     def as_dict(self, p: np.ndarray) -> dict:
         return {"dz": float(p[0]), "dy": float(p[1]), "H": float(p[2])}
@@ -168,13 +176,8 @@ class ControlPointParameterization:
         return replace(step, movement=movement)
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
-        h_lo, h_hi = self.limits.com_height_range(step_length_m)
-        dz_hi = self.limits.max_clearance_m(self.config.com_height_m)
-        dy = self.limits.dy_fraction * max(step_length_m, 0.05)
-        dz_lo = self.limits.min_clearance_m
-        lo = np.array([dz_lo, dz_lo, dz_lo, -dy, -dy, -dy, h_lo])
-        hi = np.array([dz_hi, dz_hi, dz_hi, dy, dy, dy, h_hi])
-        return lo, hi
+        r = self.limits.ranges(step_length_m, self.config.com_height_m)
+        return _box(r, ("vertical",) * 3 + ("sagittal",) * 3 + ("H",))
 
     def as_dict(self, p: np.ndarray) -> dict:
         return {

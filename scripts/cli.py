@@ -13,6 +13,8 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from scripts.arguments import non_negative_int, positive_float, positive_int  # noqa: E402
+
 
 class UsageError(Exception):
     """Bad input from the command line; printed as one line, exit code 2."""
@@ -23,16 +25,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {value}")
-    return value
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -121,26 +113,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {value}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
-    if not (value > 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="lola",
@@ -162,14 +134,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="'free' (an overview of the scene, default), 'track' (follows the robot) or "
         "'head_camera' (the robot's RGB-D camera)",
     )
-    p.add_argument("--width", type=_positive_int, default=1280, help="image width [px]")
-    p.add_argument("--height", type=_positive_int, default=720, help="image height [px]")
+    p.add_argument("--width", type=positive_int, default=1280, help="image width [px]")
+    p.add_argument("--height", type=positive_int, default=720, help="image height [px]")
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("run", help="run an episode: plan and walk the scene in MuJoCo")
     p.add_argument("scene", metavar="SCENE", help="a scene file, or a scene name from scenes/")
     p.add_argument("--out", help="output folder (default: outputs/<scene name>/)")
-    p.add_argument("--seed", type=_non_negative_int, help="overrides the scene's seed")
+    p.add_argument("--seed", type=non_negative_int, help="overrides the scene's seed")
     p.add_argument("--video", action="store_true", help="write video.mp4 (tracking camera)")
     p.add_argument(
         "--check", action="store_true", help="exit 1 if the robot fell, collided or missed the goal"
@@ -182,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--time-limit",
-        type=_positive_float,
+        type=positive_float,
         metavar="SECONDS",
         help="sim-time limit [s] (default: from the distance to the goal)",
     )
@@ -206,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--budget",
-        type=_positive_float,
+        type=positive_float,
         metavar="SECONDS",
         help="planning budget per step [s] (default: the step's time)",
     )

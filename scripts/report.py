@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from scripts.arguments import non_negative_int, positive_int
+
 # Sole outline in the sole frame [m]: heel to toe along the foot, half width across it.
 SOLE_BACK_M = 0.08
 SOLE_FRONT_M = 0.18
@@ -659,26 +661,6 @@ def run_report(
 # --- command line ----------------------------------------------------------------------------
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {value}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {value}")
-    return value
-
-
 def add_report_parser(subparsers) -> argparse.ArgumentParser:
     """Add `lola report` to the `lola` sub-command parsers."""
     p = subparsers.add_parser(
@@ -687,7 +669,7 @@ def add_report_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("scene", metavar="SCENE", help="a scene file, or a scene name from scenes/")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--seed", type=_non_negative_int, help="overrides the scene's seed")
+    p.add_argument("--seed", type=non_negative_int, help="overrides the scene's seed")
     p.add_argument(
         "--deterministic",
         action="store_true",
@@ -695,7 +677,7 @@ def add_report_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--max-integrations",
-        type=_positive_int,
+        type=positive_int,
         default=40,
         metavar="N",
         help="integrations per step in --deterministic mode (default 40)",

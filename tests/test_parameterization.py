@@ -1,0 +1,109 @@
+"""Parameter sets: n3 and n7 round-trip, bounds from the kinematics, a third one plugs in."""
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pytest
+
+from optimizer.budget import CountBudget
+from optimizer.optimize_step import optimize
+from optimizer.parameterization import (
+    PARAMETERIZATIONS,
+    KinematicBounds,
+    make_parameterization,
+)
+from optimizer.prediction import Prediction
+from planner.footstep_plan import Foothold
+from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
+
+CONFIG = WalkingConfig()
+
+
+def fake_prediction(cost):
+    z = np.zeros(1)
+    return Prediction(
+        np.zeros(2),
+        np.zeros((2, 1)),
+        float(cost),
+        True,
+        "feasible",
+        z,
+        z,
+        np.zeros((1, 3)),
+        np.zeros((1, 2, 3)),
+        0.01,
+    )
+
+
+@pytest.fixture(scope="module")
+def limits():
+    return KinematicBounds.from_robot()
+
+
+def step():
+    return StepParams(
+        Foothold("left", 0.3, 0.1, 0.0, 0.0),
+        0.8,
+        MovementParams.from_reduced(0.03, 0.0, 0.88, CONFIG),
+    )
+
+
+def test_round_trip_and_bounds(limits):
+    for name, n in (("n3", 3), ("n7", 7)):
+        param = make_parameterization(name, CONFIG, limits)
+        p = param.initial(step())
+        assert p.shape == (n,)
+        np.testing.assert_allclose(param.initial(param.apply(p, step())), p)
+        lo, hi = param.bounds(step(), 0.3)
+        assert np.all(lo <= p) and np.all(p <= hi)
+    n3 = make_parameterization("n3", CONFIG, limits)
+    moved = n3.apply(np.array([0.1, 0.02, 0.9]), step()).movement
+    assert moved.vertical_m == pytest.approx(tuple(0.1 * f for f in CONFIG.vertical_factors))
+    assert n3.as_dict(np.array([0.1, 0.02, 0.9])) == {"dz": 0.1, "dy": 0.02, "H": 0.9}
+    with pytest.raises(ValueError, match="available"):
+        make_parameterization("n5", CONFIG, limits)
+
+
+def test_bounds_follow_the_leg_geometry(limits):
+    assert limits.thigh_m == pytest.approx(0.42) and limits.shank_m == pytest.approx(0.42)
+    h_lo, h_hi = limits.com_height_range(0.3)
+    # the nominal height lies inside, and longer steps allow less height (knees reach)
+    assert h_lo < CONFIG.com_height_m < h_hi
+    assert limits.com_height_range(0.5)[1] < h_hi
+    assert 0.1 < limits.max_clearance_m(0.88) < 0.5
+
+
+def test_a_third_parameterization_needs_no_change_to_the_optimiser(limits):
+    @dataclass(frozen=True)
+    class HeightOnly:
+        config: WalkingConfig
+        limits: KinematicBounds
+        name: str = "h"
+        n: int = 1
+        labels: tuple[str, ...] = ("H",)
+
+        def initial(self, s):
+            return np.array([s.movement.com_height_m])
+
+        def apply(self, p, s):
+            return replace(s, movement=replace(s.movement, com_height_m=float(p[0])))
+
+        def bounds(self, s, step_length_m=0.3):
+            lo, hi = self.limits.com_height_range(step_length_m)
+            return np.array([lo]), np.array([hi])
+
+        def as_dict(self, p):
+            return {"H": float(p[0])}
+
+    PARAMETERIZATIONS["h"] = HeightOnly
+    try:
+        param = make_parameterization("h", CONFIG, limits)
+
+        def predict(p):
+            return fake_prediction((param.apply(p, step()).movement.com_height_m - 0.9) ** 2 + 1)
+
+        lo, hi = param.bounds(step(), 0.3)
+        res = optimize(predict, param.initial(step()), lo, hi, param.labels, CountBudget(30))
+        assert res.cost_opt < res.cost_ref and abs(res.p_opt[0] - 0.9) < 0.01
+    finally:
+        del PARAMETERIZATIONS["h"]
