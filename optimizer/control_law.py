@@ -300,9 +300,7 @@ class ControlLaw:
                     self.min_env_distance_m = float(d[env].min())
                     grad = -2.0 * (w[env] @ res.J_d[env])  # grad H_RCA over v (nv,)
                     J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
-                    _, x_coll, info = dposv(
-                        J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad
-                    )
+                    _, x_coll, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad)
                     if info == 0:
                         rate -= cfg.k_avoid_m2_per_s * x_coll
         if k >= 0:
