@@ -8,8 +8,11 @@ Search:
 
 * State: the pose (x, y, yaw; z = 0, flat floor) of the foot that was placed last, i.e. the
   stance foot of the next step, and which foot it is. The closed set uses a discretised key
-  (``key_resolution_m`` / ``key_resolution_rad``, default 2 cm / 5 deg): the first path to
+  (``key_resolution_m`` / ``key_resolution_rad``, default 5 cm / 15 deg): the first path to
   reach a cell wins. The swing foot's lift-off for the next step is the state's parent.
+  (A 2 cm / 5 deg grid makes the plateaus in front of obstacles, where many nearly equal
+  footstep sequences have the same cost estimate, so large that a plan needs thousands of
+  expansions; 5 cm / 15 deg keeps it to tens or hundreds.)
 * Actions, in the stance foot's sole frame (mirrored for a right foothold): forward
   ``forward_m`` x lateral ``nominal_width + width_offsets_m`` x rotation ``turns_rad``
   (outward positive), all inside :class:`~planner.footstep_plan.FootstepLimits`; longer steps
@@ -25,13 +28,17 @@ Search:
   ``backward_weight`` per m back + ``width_weight`` per m off the nominal width +
   ``turn_weight`` per rad + (step over) ``step_over_cost`` + ``step_over_height_weight`` per
   m of dz above nominal + ``step_over_length_weight`` per m beyond the normal step length +
-  (closing step) ``goal_offset_weight`` per m of goal offset + ``clearance_weight`` * max(0, 1 - d / ``clearance_distance_m``)
-  with d the distance-field clearance of the sole centre.
+  (closing step) ``goal_offset_weight`` per m of goal offset + ``clearance_weight`` *
+  max(0, 1 - d / ``clearance_distance_m``) with d the distance-field clearance of the sole
+  centre.
 * Heuristic (admissible and consistent): ``step_cost + c_min * max(0, |m - goal| - 0.15 m)
-  + turn_weight * max(0, |yaw - goal yaw| - 0.2 rad)`` (the closing step is still to come), where m is the midpoint the feet would
-  have if the swing foot closed beside the stance foot, and ``c_min`` the smallest ratio of
-  (step cost without turn, clearance and height terms) to the advance of that midpoint over
-  every reachable step (evaluated on a dense grid once per configuration).
+  + turn_weight * max(0, |yaw - goal yaw| - 0.2 rad)`` (the closing step is still to come),
+  where m is the midpoint the feet would have if the swing foot closed beside the stance
+  foot, and ``c_min`` the smallest ratio of (step cost without turn, clearance and height
+  terms) to the advance of that midpoint over every reachable step (evaluated on a dense
+  grid once per configuration). With ``grid_heuristic`` the distance is at least the 2-D
+  geodesic around tall obstacles; ``heuristic_weight`` > 1 (default 2) trades optimality
+  for speed (weighted A*).
 * Goal: a step that closes the feet (parallel at nominal width beside the stance foot) with
   ``goal_reached`` true (0.15 m, 0.2 rad); the closing step is part of the plan, as in the
   free-space generator.
@@ -74,13 +81,19 @@ from planner.footstep_plan import (
     step_is_reachable,
     wrap_angle,
 )
-from planner.step_over import MAX_STEP_OVER_LENGTH_M, design_step_over_batch, swing_samples
+from planner.step_over import (
+    MAX_DYNAMIC_STEP_OVER_LENGTH_M,
+    design_step_over_batch,
+    swing_samples,
+)
 from scenes import Obstacle, Pose2D
 
 GOAL_TOL_M = 0.15  # goal_reached's default position tolerance [m]
 GOAL_TOL_RAD = 0.2  # goal_reached's default yaw tolerance [rad]
 _SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 _SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
+_GEODESIC_CELL_M = 0.05  # raster of the grid heuristic [m]
+_CACHE_SIZE = 20000  # expansions kept for the next plans
 
 
 @dataclass(frozen=True)
@@ -119,6 +132,11 @@ class AStarConfig:
         stop_at_horizon: End the search at the first expanded state ``max_steps`` steps
             deep (reason "horizon"; it is replanned before every step anyway) instead of
             searching on to the goal and cutting the plan.
+        grid_heuristic: Use the 2-D geodesic distance around tall obstacles (a coarse
+            raster, :meth:`~planner.foothold_validity.ObstacleMap.geodesic`) instead of the
+            straight distance where it is longer. It guides the search around walls; it is
+            a close under-estimate but not a strict bound (the midpoint may pass closer to
+            an obstacle than a foot centre), so the cost test uses False.
         max_expansions: Most expanded states per plan.
         max_time_s: Most wall time per plan [s] (ignored when ``deterministic``).
         deterministic: Only the expansion limit applies: same input, same plan anywhere.
@@ -131,16 +149,19 @@ class AStarConfig:
     """
 
     forward_m: tuple[float, ...] = (-0.1, 0.0, 0.1, 0.2, 0.3)
-    width_offsets_m: tuple[float, ...] = (-0.04, 0.0, 0.05)
+    width_offsets_m: tuple[float, ...] = (-0.04, 0.0, 0.06, 0.14)
     turns_rad: tuple[float, ...] = (-0.1, 0.0, 0.15, 0.3)
     step_over_forward_m: tuple[float, ...] | None = None
-    max_step_over_length_m: float = MAX_STEP_OVER_LENGTH_M
+    max_step_over_length_m: float = MAX_DYNAMIC_STEP_OVER_LENGTH_M
     step_cost: float = 1.0
     comfort_step_m: float = 0.2
     long_step_weight: float = 1.0
     backward_weight: float = 2.0
-    width_weight: float = 2.0
-    turn_weight: float = 0.5
+    width_weight: float = 4.0
+    turn_weight: float = 1.0
+    heading_weight: float = 2.0
+    goal_blend_m: float = 0.5
+    nominal_actions: bool = True
     step_over_cost: float = 0.3
     step_over_length_weight: float = 3.0
     goal_offset_weight: float = 2.0
@@ -148,10 +169,11 @@ class AStarConfig:
     clearance_weight: float = 0.3
     clearance_distance_m: float = 0.25
     swing_samples: int = 8
-    key_resolution_m: float = 0.02
-    key_resolution_rad: float = math.radians(5.0)
+    key_resolution_m: float = 0.05
+    key_resolution_rad: float = math.radians(15.0)
     heuristic_weight: float = 2.0
     stop_at_horizon: bool = True
+    grid_heuristic: bool = True
     max_expansions: int = 3000
     max_time_s: float = 0.2
     deterministic: bool = False
@@ -181,6 +203,8 @@ class AStarConfig:
             "backward_weight",
             "width_weight",
             "turn_weight",
+            "heading_weight",
+            "goal_blend_m",
             "step_over_cost",
             "step_over_length_weight",
             "goal_offset_weight",
@@ -285,6 +309,7 @@ class AStarFootsteps:
         self.last_stats: SearchStats | None = None
         self._excluded: list[tuple[Foothold | None, Foothold]] = []
         self._map_cache: tuple[tuple, ObstacleMap] | None = None
+        self._cache: tuple[tuple, dict] | None = None
         self._free_space = FreeSpaceFootsteps(self.limits)
         self._build_actions()
         self._line, self._vertical, self._sagittal = swing_samples(self.config.swing_samples)
@@ -301,7 +326,7 @@ class AStarFootsteps:
                     rows.append((f, lim.nominal_width_m + dw, turn, 0.0))
         if cfg.step_over_forward_m is None:
             longest = cfg.max_step_over_length_m
-            over = np.arange(lim.max_step_length_m + 0.05, longest + 1e-9, 0.05).tolist()
+            over = np.arange(lim.max_step_length_m + 0.025, longest + 1e-9, 0.025).tolist()
         else:
             over = list(cfg.step_over_forward_m)
         for f in over:
@@ -322,6 +347,7 @@ class AStarFootsteps:
                     f"the limits: {why}"
                 )
         self._actions = actions  # (n, 4): forward, lateral, outward turn, step-over only
+        self._actions_far = actions[actions[:, 3] == 0.0]  # no obstacle to step over near
         self._c_min = self._heuristic_rate()
 
     def _base_cost(self, forward, lateral, turn) -> np.ndarray:
@@ -365,6 +391,20 @@ class AStarFootsteps:
         self._map_cache = ((self.scene_obstacles,), built)
         return built
 
+    def _expansion_cache(self, obstacle_map: ObstacleMap, goal: Pose2D) -> dict:
+        """Expansions (children before the search area and exclusions) for this map and
+        goal, kept from plan to plan: replanning from a foothold of the last plan finds
+        most of its states already expanded."""
+        key = (goal.x, goal.y, goal.yaw)
+        if (
+            self._cache is None
+            or self._cache[0][0] is not obstacle_map
+            or self._cache[0][1] != key
+            or len(self._cache[1]) > _CACHE_SIZE
+        ):
+            self._cache = ((obstacle_map, key), {})
+        return self._cache[1]
+
     # ----------------------------------------------------------------------------------
     # Public interface
 
@@ -372,6 +412,7 @@ class AStarFootsteps:
         """Replace the obstacles (e.g. new positions of moving ones) for the next plans."""
         self.scene_obstacles = tuple(obstacles)
         self._map_cache = None
+        self._cache = None
 
     def exclude(self, item: Foothold | tuple[Foothold, Foothold]) -> None:
         """Make later plans avoid a foothold, or a transition ``(stance, foothold)``.
@@ -456,28 +497,33 @@ class AStarFootsteps:
     # ----------------------------------------------------------------------------------
     # Graph, public for tests
 
-    def heuristic(self, state: Foothold, goal: Pose2D) -> float:
-        """Admissible estimate of the cost from ``state`` (the last placed foot) to the goal."""
-        side = -1.0 if state.foot == "left" else 1.0  # the other foot's side
-        half = 0.5 * side * self.limits.nominal_width_m
-        mx = state.x - half * math.sin(state.yaw)
-        my = state.y + half * math.cos(state.yaw)
-        d = math.hypot(mx - goal.x, my - goal.y)
-        turn = abs(wrap_angle(state.yaw - goal.yaw))
-        # At least the closing step is still to come.
-        return (
-            self.config.step_cost
-            + self._c_min * max(0.0, d - GOAL_TOL_M)
-            + self.config.turn_weight * max(0.0, turn - GOAL_TOL_RAD)
+    def heuristic(self, state: Foothold, goal: Pose2D, obstacle_map=None) -> float:
+        """Estimate of the cost from ``state`` (the last placed foot) to the goal: the
+        module docstring's formula; with an ``obstacle_map`` (``grid_heuristic``) the
+        midpoint distance is at least the 2-D geodesic around obstacles."""
+        return float(
+            self.heuristics(
+                np.array([state.x]),
+                np.array([state.y]),
+                np.array([state.yaw]),
+                state.foot,
+                goal,
+                obstacle_map,
+            )[0]
         )
 
-    def heuristics(self, x, y, yaw, foot: str, goal: Pose2D) -> np.ndarray:
+    def heuristics(self, x, y, yaw, foot: str, goal: Pose2D, obstacle_map=None) -> np.ndarray:
         """:meth:`heuristic` for many states of ``foot`` at (x, y, yaw) (k,)."""
         side = -1.0 if foot == "left" else 1.0
         half = 0.5 * side * self.limits.nominal_width_m
         mx = x - half * np.sin(yaw)
         my = y + half * np.cos(yaw)
         d = np.hypot(mx - goal.x, my - goal.y)
+        if obstacle_map is not None:
+            geo = obstacle_map.geodesic_at((goal.x, goal.y), mx, my, _GEODESIC_CELL_M)
+            # 8-connected paths are up to 8.2 % long; two cells of slack for the raster.
+            geo = np.where(np.isfinite(geo), geo / 1.0824 - 2.0 * _GEODESIC_CELL_M, d)
+            d = np.maximum(d, geo)
         turn = np.abs((yaw - goal.yaw + math.pi) % (2.0 * math.pi) - math.pi)
         return (
             self.config.step_cost
@@ -543,6 +589,7 @@ class _Search:
         self.t0 = t0
         self.region = region or _region([stance, swing], goal, planner.scene_obstacles, self.cfg)
         self.map = planner._obstacle_map(self.region)
+        self.cache = planner._expansion_cache(self.map, goal)
         self.expansions = 0
         self.generated = 0
 
@@ -559,20 +606,80 @@ class _Search:
             steps.append(Step(foothold, float(cost), float(dz), float(dy), bool(closes)))
         return steps
 
+    def reference_headings(self, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
+        """Path heading [rad] at midpoints (mx, my) (k,): the geodesic's direction
+        (:meth:`~planner.foothold_validity.ObstacleMap.path_headings`), turned towards the
+        goal yaw within ``goal_blend_m`` of the goal."""
+        goal, cfg = self.goal, self.cfg
+        ref = self.map.path_headings((goal.x, goal.y), mx, my, _GEODESIC_CELL_M)
+        if cfg.goal_blend_m > 0.0:
+            d = np.hypot(mx - goal.x, my - goal.y)
+            blend = np.clip(1.0 - d / cfg.goal_blend_m, 0.0, 1.0)
+            ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
+        return ref
+
     def expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
-        """Valid children as arrays (x, y, yaw, cost, dz, dy, closes_at_goal), each (k,)."""
+        """Valid children as arrays (x, y, yaw, cost, dz, dy, closes_at_goal), each (k,),
+        inside the search area and not excluded."""
+        key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw)
+        out = self.cache.get(key)
+        if out is None:
+            out = self._expand(x, y, yaw, foot, lift)
+            self.cache[key] = out
+        cx, cy, cyaw = out[0], out[1], out[2]
+        r = self.region
+        keep = (cx >= r[0]) & (cx <= r[2]) & (cy >= r[1]) & (cy <= r[3])
+        if self.exclusions:
+            keep &= self._not_excluded(foot, x, y, yaw, other_foot(foot), cx, cy, cyaw)
+        if keep.all():
+            return out
+        return tuple(v[keep] for v in out)
+
+    def _nominal(self, x, y, yaw, c, s, side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The nominal steps (forward, left, turn) (k,) in the stance frame: the midpoint
+        advances along the path heading, the new foot at nominal width turned to it; as long
+        as the limits allow, and also the length that ends at the goal."""
+        lim = self.p.limits
+        half = 0.5 * side * lim.nominal_width_m
+        m0x, m0y = x - half * s, y + half * c  # closed stance of the stance foot
+        ref = float(self.reference_headings(np.array([m0x]), np.array([m0y]))[0])
+        shrink = 1.0 - 1e-6
+        if side > 0:
+            lo, hi = -lim.max_inward_turn_rad * shrink, lim.max_turn_rad * shrink
+        else:
+            lo, hi = -lim.max_turn_rad * shrink, lim.max_inward_turn_rad * shrink
+        dpsi = min(max(wrap_angle(ref - yaw), lo), hi)
+        phi = 0.5 * dpsi  # direction of the midpoint's advance in the stance frame
+        # Stance frame: forward = a + b L, side * left = e + q L for an advance L [m].
+        a, b = -half * math.sin(dpsi), math.cos(phi)
+        e = 0.5 * lim.nominal_width_m * (1.0 + math.cos(dpsi))
+        q = side * math.sin(phi)
+        longest = (lim.max_step_length_m * shrink - a) / b
+        if q > 1e-12:
+            longest = min(longest, (lim.max_width_m * shrink - e) / q)
+        elif q < -1e-12:
+            longest = min(longest, (e - lim.min_width_m / shrink) / -q)
+        if longest <= 1e-3 or e < lim.min_width_m:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        lengths = [longest]
+        to_goal = math.hypot(self.goal.x - m0x, self.goal.y - m0y)
+        if to_goal < longest - 1e-3:
+            lengths.append(to_goal)
+        length = np.array(lengths)
+        return a + b * length, side * (e + q * length), np.full(len(length), dpsi)
+
+    def _expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
         p, cfg, lim = self.p, self.cfg, self.p.limits
         new_foot = other_foot(foot)
         side = 1.0 if new_foot == "left" else -1.0
-        acts = p._actions
-        if self.map.clearance(np.array([x]), np.array([y]))[0] > cfg.max_step_over_length_m + 0.5:
-            acts = acts[acts[:, 3] == 0.0]  # no obstacle within reach: no step-over steps
+        far = self.map.clearance(np.array([x]), np.array([y]))[0] > cfg.max_step_over_length_m + 0.5
+        acts = p._actions_far if far else p._actions
         fwd, lat, turn = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
-        c, s = math.cos(yaw), math.sin(yaw)
-        cx = x + c * fwd - s * lat
-        cy = y + s * fwd + c * lat
-        cyaw = yaw + turn
         only_over = acts[:, 3] > 0.0
+        c, s = math.cos(yaw), math.sin(yaw)
+        extra = []
+        if cfg.nominal_actions:
+            extra.append(self._nominal(x, y, yaw, c, s, side))
         # The exact goal foothold, near the goal.
         half = -0.5 * side * lim.nominal_width_m
         mid_x, mid_y = x - half * s, y + half * c
@@ -581,23 +688,16 @@ class _Search:
             here = Foothold(foot, x, y, 0.0, yaw)
             if step_is_reachable(here, target, lim)[0]:
                 f, l_, t_ = step_in_stance_frame(here, target)
-                fwd = np.append(fwd, f)
-                lat = np.append(lat, l_)
-                turn = np.append(turn, t_)
-                cx = np.append(cx, target.x)
-                cy = np.append(cy, target.y)
-                cyaw = np.append(cyaw, yaw + t_)
-                only_over = np.append(only_over, False)
-        keep = (
-            (cx >= self.region[0])
-            & (cx <= self.region[2])
-            & (cy >= self.region[1])
-            & (cy <= self.region[3])
-        )
-        if self.exclusions:
-            keep &= self._not_excluded(foot, x, y, yaw, new_foot, cx, cy, cyaw)
-        keep &= self.map.footholds_free(cx, cy, cyaw)
-        idx = np.flatnonzero(keep)
+                extra.append((np.array([f]), np.array([l_]), np.array([t_])))
+        if extra:
+            fwd = np.concatenate([fwd] + [v[0] for v in extra])
+            lat = np.concatenate([lat] + [v[1] for v in extra])
+            turn = np.concatenate([turn] + [v[2] for v in extra])
+            only_over = np.concatenate([only_over, np.zeros(len(fwd) - len(only_over), bool)])
+        cx = x + c * fwd - s * lat
+        cy = y + s * fwd + c * lat
+        cyaw = yaw + turn
+        idx = np.flatnonzero(self.map.footholds_free(cx, cy, cyaw))
         fwd, lat, turn, cx, cy, cyaw, only_over = (
             v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
         )
@@ -638,6 +738,13 @@ class _Search:
         cost = cost + cfg.clearance_weight * np.maximum(
             0.0, 1.0 - clearance / cfg.clearance_distance_m
         )
+        if cfg.heading_weight > 0.0:
+            half_new = 0.5 * side * lim.nominal_width_m
+            ref = self.reference_headings(
+                cx + half_new * np.sin(cyaw), cy - half_new * np.cos(cyaw)
+            )
+            deviation = np.abs((cyaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
+            cost = cost + cfg.heading_weight * deviation
         closes = (
             (np.abs(fwd) < _SIDE_BY_SIDE_TOL)
             & (np.abs(side * lat - lim.nominal_width_m) < _SIDE_BY_SIDE_TOL)
@@ -735,8 +842,10 @@ class _Search:
         if not reachable:
             budget = min(budget, cfg.unreachable_expansions)
         weight = cfg.heuristic_weight
-        open_heap = [(weight * p.heuristic(s, self.goal), 0.0, 0, 0)]
+        hmap = self.map if cfg.grid_heuristic else None
+        open_heap = [(weight * p.heuristic(s, self.goal, hmap), 0.0, 0, 0)]
         closed: set[tuple] = set()
+        best_g: dict[tuple, float] = {}  # cheapest path pushed per cell
         best, best_h = 0, open_heap[0][0]
         counter = 1
         while open_heap:
@@ -751,7 +860,7 @@ class _Search:
             if horizon is not None and n.depth >= horizon and reachable:
                 return nodes, i, "horizon"
             here = Foothold(n.foot, n.x, n.y, 0.0, n.yaw)
-            h = p.heuristic(here, self.goal)
+            h = p.heuristic(here, self.goal, hmap)
             if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
                 best, best_h = i, h
             if self.expansions >= budget or (
@@ -767,7 +876,8 @@ class _Search:
             cx, cy, cyaw, cost, dz, dy, closes = self.expand(n.x, n.y, n.yaw, n.foot, lift)
             if len(cx) == 0:
                 continue
-            hh = np.where(closes, 0.0, p.heuristics(cx, cy, cyaw, other_foot(n.foot), self.goal))
+            hh = p.heuristics(cx, cy, cyaw, other_foot(n.foot), self.goal, hmap)
+            hh = np.where(closes, 0.0, hh)
             g = n.g + cost
             f_values = g + weight * hh
             new_foot = other_foot(n.foot)
@@ -781,8 +891,10 @@ class _Search:
                 strict=True,
             )
             for k, (kx, ky, kyaw, goal_k) in enumerate(keys):
-                if (new_foot, kx, ky, kyaw, goal_k) in closed:
+                key_k = (new_foot, kx, ky, kyaw, goal_k)
+                if key_k in closed or best_g.get(key_k, math.inf) <= g[k]:
                     continue
+                best_g[key_k] = g[k]
                 xk, yk, yawk = float(cx[k]), float(cy[k]), float(cyaw[k])
                 nodes.append(
                     _Node(

@@ -39,7 +39,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
+from scipy import ndimage, sparse
+from scipy.sparse import csgraph
 
 from planner.step_over import (
     MAX_SWING_SOLE_HEIGHT_M,
@@ -55,6 +56,11 @@ FOOTHOLD_COLUMN_HEIGHT_M = 0.505  # ankle 0.085 m + shank 0.42 m above the sole 
 LOWER_LEG_HEIGHT_M = 0.505  # top of the swept lower-leg column above the sole [m]
 SWING_MARGIN_M = 0.01  # margin of the swept sole [m]
 DEFAULT_CELL_M = 0.02  # distance field resolution [m]
+# The point between the feet stays about this far from a wall it walks along: half the
+# nominal width 0.095 m + half a sole 0.06 m + the sole margin 0.02 m + 0.025 m for the swing.
+MIDPOINT_CLEARANCE_M = 0.2
+# The 16-connected geodesic is at most this much longer than the straight distance.
+GEODESIC_STRETCH = 1.028
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
 
 SOLE_HALF_LENGTH_M = 0.5 * (SOLE_BACK_M + SOLE_FRONT_M)
@@ -307,12 +313,11 @@ class ObstacleMap:
         h = self.cell_m
         nx, ny = self.shape_cells
         occupied = np.zeros((nx, ny), dtype=bool)  # foothold-blocking obstacles, conservative
+        swept = np.zeros((nx, ny), dtype=bool)  # every obstacle (the swing test), conservative
         wall = np.zeros((nx, ny), dtype=bool)  # where a foot centre can never be
         half_diag = 0.5 * math.sqrt(2.0) * h
         foot_reach = SOLE_HALF_WIDTH_M - half_diag
         for shape, blocks in zip(self.shapes, self._blocks_foothold, strict=True):
-            if not blocks:
-                continue
             lo = np.floor((np.array(shape.bbox[:2]) - h - self.origin) / h).astype(int)
             hi = np.ceil((np.array(shape.bbox[2:]) + h - self.origin) / h).astype(int)
             lo, hi = np.maximum(lo, 0), np.minimum(hi, (nx, ny))
@@ -321,6 +326,9 @@ class ObstacleMap:
             ix, iy = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
             centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], 1) + 0.5) * h
             d = points_shape_distance(centres, shape).reshape(ix.shape)
+            swept[ix, iy] |= d < half_diag
+            if not blocks:
+                continue
             occupied[ix, iy] |= d < half_diag
             # A foot centre within half a sole width of an obstacle that neither the
             # foothold nor the swing can pass (its top above the highest swing sole):
@@ -333,6 +341,11 @@ class ObstacleMap:
         else:
             self._distance = np.full((nx, ny), np.inf)
         self._wall = wall
+        if swept.any():
+            self._swept_distance = ndimage.distance_transform_edt(~swept, sampling=h)
+        else:
+            self._swept_distance = np.full((nx, ny), np.inf)
+        self._labels: np.ndarray | None = None  # connectivity labels, on first use
 
     def _cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ix = np.floor((np.asarray(x) - self.origin[0]) / self.cell_m).astype(int)
@@ -356,8 +369,9 @@ class ObstacleMap:
         """Whether a foot centre could get from ``starts_xy`` (n, 2) to within ``radius_m``
         [m] of ``goal_xy``. Conservative: False only when every cell near the goal is cut
         off from the starts by cells that a sole (half width 0.06 m) can never touch."""
-        free = ~self._wall
-        labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=int))
+        if self._labels is None:
+            self._labels = ndimage.label(~self._wall, structure=np.ones((3, 3), dtype=int))[0]
+        labels = self._labels
         ix, iy, _ = self._cells(starts_xy[:, 0], starts_xy[:, 1])
         start_labels = {int(v) for v in labels[ix, iy] if v > 0}
         if not start_labels:
@@ -374,6 +388,121 @@ class ObstacleMap:
         near = np.hypot(centres[..., 0] - goal_xy[0], centres[..., 1] - goal_xy[1]) <= radius_m + h
         return bool(np.isin(labels[x0:x1, y0:y1][near], list(start_labels)).any())
 
+    def geodesic(self, goal_xy: tuple[float, float], cell_m: float = 0.05) -> np.ndarray:
+        """Shortest 16-connected path length [m] from every cell of a coarse raster (cells of
+        ``cell_m``, same origin) to the goal's cell, avoiding cells whose centre is closer
+        than :data:`MIDPOINT_CLEARANCE_M` to an obstacle that neither a foothold nor a swing
+        can pass; inf where cut off. Paths are at most :data:`GEODESIC_STRETCH` times the
+        straight distance in free space. Cached per goal. Returns the (nx, ny) array; look
+        it up with :meth:`geodesic_at`."""
+        key = (round(goal_xy[0], 6), round(goal_xy[1], 6), cell_m)
+        cached = getattr(self, "_geodesic_cache", None)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        nx = int(math.ceil(self.shape_cells[0] * self.cell_m / cell_m))
+        ny = int(math.ceil(self.shape_cells[1] * self.cell_m / cell_m))
+        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        centres = self.origin + (np.stack([ii.ravel(), jj.ravel()], 1) + 0.5) * cell_m
+        blocked = np.zeros(nx * ny, dtype=bool)
+        reach = MIDPOINT_CLEARANCE_M
+        for shape in self.shapes:
+            if shape.z_low >= FOOTHOLD_COLUMN_HEIGHT_M or shape.z_high <= MAX_SWING_SOLE_HEIGHT_M:
+                continue
+            x0, y0, x1, y1 = shape.bbox
+            near = (
+                (centres[:, 0] > x0 - reach)
+                & (centres[:, 0] < x1 + reach)
+                & (centres[:, 1] > y0 - reach)
+                & (centres[:, 1] < y1 + reach)
+            )
+            idx = np.flatnonzero(near)
+            if len(idx):
+                blocked[idx] |= points_shape_distance(centres[idx], shape) < reach
+        blocked = blocked.reshape(nx, ny)
+        index = np.arange(nx * ny).reshape(nx, ny)
+        rows, cols, weights = [], [], []
+        # Moves (di, dj) and the cells they pass through besides their ends.
+        moves = {
+            (1, 0): (),
+            (0, 1): (),
+            (1, 1): (),
+            (1, -1): (),
+            (1, 2): ((0, 1), (1, 1)),
+            (2, 1): ((1, 0), (1, 1)),
+            (2, -1): ((1, 0), (1, -1)),
+            (1, -2): ((0, -1), (1, -1)),
+        }
+        for (di, dj), via in moves.items():
+            j0, j1 = max(0, -dj), ny - max(0, dj)  # source columns with the target inside
+
+            def window(oi: int, oj: int, di=di, j0=j0, j1=j1) -> np.ndarray:
+                return blocked[oi : nx - di + oi, j0 + oj : j1 + oj]
+
+            bad = window(0, 0) | window(di, dj)
+            for oi, oj in via:
+                bad = bad | window(oi, oj)
+            a = index[0 : nx - di, j0:j1][~bad]
+            b = index[di:nx, j0 + dj : j1 + dj][~bad]
+            rows.append(a)
+            cols.append(b)
+            weights.append(np.full(len(a), math.hypot(di, dj) * cell_m))
+        graph = sparse.coo_matrix(
+            (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(nx * ny, nx * ny),
+        ).tocsr()
+        gi = int(np.clip((goal_xy[0] - self.origin[0]) // cell_m, 0, nx - 1))
+        gj = int(np.clip((goal_xy[1] - self.origin[1]) // cell_m, 0, ny - 1))
+        dist = csgraph.dijkstra(graph, directed=False, indices=int(index[gi, gj]))
+        dist = dist.reshape(nx, ny)
+        self._geodesic_cache = (key, dist, cell_m)
+        self._heading_cache = None
+        return dist
+
+    def geodesic_at(self, goal_xy, x: np.ndarray, y: np.ndarray, cell_m: float = 0.05):
+        """:meth:`geodesic` looked up at points (n,); inf outside the raster."""
+        dist = self.geodesic(goal_xy, cell_m)
+        ix = np.floor((np.asarray(x) - self.origin[0]) / cell_m).astype(int)
+        iy = np.floor((np.asarray(y) - self.origin[1]) / cell_m).astype(int)
+        inside = (ix >= 0) & (iy >= 0) & (ix < dist.shape[0]) & (iy < dist.shape[1])
+        ix, iy = np.clip(ix, 0, dist.shape[0] - 1), np.clip(iy, 0, dist.shape[1] - 1)
+        return np.where(inside, dist[ix, iy], np.inf)
+
+    def path_headings(self, goal_xy, x: np.ndarray, y: np.ndarray, cell_m: float = 0.05):
+        """Direction [rad] in which the shortest path around tall obstacles leaves the
+        points (x, y) (n,) for the goal: straight at the goal where the geodesic is about as
+        long as the straight line (within its raster stretch), the smoothed downhill
+        direction of :meth:`geodesic` where it detours, blended in between; straight at the
+        goal where the geodesic is undefined (cut off, outside the raster)."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        dist = self.geodesic(goal_xy, cell_m)
+        cached = getattr(self, "_heading_cache", None)
+        if cached is None:
+            finite = np.isfinite(dist)
+            top = float(dist[finite].max()) + 1.0 if finite.any() else 1.0
+            filled = np.where(finite, dist, top)
+            gx, gy = np.gradient(filled, cell_m)
+            norm = np.maximum(np.hypot(gx, gy), 1e-12)
+            ux = ndimage.gaussian_filter(-gx / norm, 1.5, mode="nearest")
+            uy = ndimage.gaussian_filter(-gy / norm, 1.5, mode="nearest")
+            cached = self._heading_cache = (ux, uy)
+        ux, uy = cached
+        ix = np.floor((x - self.origin[0]) / cell_m).astype(int)
+        iy = np.floor((y - self.origin[1]) / cell_m).astype(int)
+        inside = (ix >= 0) & (iy >= 0) & (ix < dist.shape[0]) & (iy < dist.shape[1])
+        ix, iy = np.clip(ix, 0, dist.shape[0] - 1), np.clip(iy, 0, dist.shape[1] - 1)
+        geo = dist[ix, iy]
+        cx = self.origin[0] + (ix + 0.5) * cell_m
+        cy = self.origin[1] + (iy + 0.5) * cell_m
+        straight = np.hypot(goal_xy[0] - cx, goal_xy[1] - cy)
+        excess = (geo - straight) / np.maximum(straight, 0.2)
+        detour = np.clip((excess - (GEODESIC_STRETCH - 1.0)) / 0.05, 0.0, 1.0)
+        detour = np.where(inside & np.isfinite(geo), detour, 0.0)
+        dx, dy = goal_xy[0] - x, goal_xy[1] - y
+        d = np.maximum(np.hypot(dx, dy), 1e-9)
+        vx = (1.0 - detour) * dx / d + detour * ux[ix, iy]
+        vy = (1.0 - detour) * dy / d + detour * uy[ix, iy]
+        return np.arctan2(vy, vx)
+
     # ----------------------------------------------------------------------------------
     # Checks
 
@@ -386,35 +515,71 @@ class ObstacleMap:
         z_low: np.ndarray | None,
         z_high: np.ndarray | None,
         candidates: np.ndarray,
+        field: np.ndarray | None,
     ) -> np.ndarray:
         """(n, n_shapes) bool: sole rectangle of frame (x, y, yaw) within ``margin`` of a
-        shape (among ``candidates`` (n_shapes,) bool), with z-overlap when z is given."""
+        shape (among ``candidates`` (n_shapes,) bool), with z-overlap when z is given.
+
+        ``field`` is the distance field of the candidates' raster: soles whose centre it
+        puts farther than the circumradius plus margin (less the raster's error, one cell
+        diagonal) from every candidate are free without an exact test; None: test all."""
         n = len(x)
         out = np.zeros((n, len(self.shapes)), dtype=bool)
         if n == 0 or not candidates.any():
             return out
         cx, cy = sole_centres(x, y, yaw)
         reach = SOLE_CIRCUMRADIUS_M + margin
-        for j in np.flatnonzero(candidates):
-            shape = self.shapes[j]
-            x0, y0, x1, y1 = self._bbox[j]
-            near = (cx + reach > x0) & (cx - reach < x1) & (cy + reach > y0) & (cy - reach < y1)
-            if z_low is not None:
-                tol = fp.TOLERANCE_M
-                near &= (shape.z_high > z_low + tol) & (shape.z_low < z_high - tol)
-            idx = np.flatnonzero(near)
-            if len(idx) == 0:
-                continue
-            d = rectangles_shape_distance(
-                cx[idx], cy[idx], yaw[idx], SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, shape
+        if field is not None:
+            ix, iy, inside = self._cells(cx, cy)
+            near_any = inside & (field[ix, iy] < reach + math.sqrt(2.0) * self.cell_m)
+        if field is not None and not near_any.all():
+            rows = np.flatnonzero(near_any)
+            if len(rows) == 0:
+                return out
+            sub = self._collisions(
+                x[rows],
+                y[rows],
+                yaw[rows],
+                margin,
+                None if z_low is None else z_low[rows],
+                None if z_high is None else z_high[rows],
+                candidates,
+                None,
             )
-            out[idx, j] = d < shape.radius + margin
+            out[rows] = sub
+            return out
+        box = self._bbox  # (m, 4)
+        near = (cx[:, None] + reach > box[None, :, 0]) & (cx[:, None] - reach < box[None, :, 2])
+        near &= (cy[:, None] + reach > box[None, :, 1]) & (cy[:, None] - reach < box[None, :, 3])
+        near &= candidates[None, :]
+        if z_low is not None:
+            tol = fp.TOLERANCE_M
+            near &= (self._z[None, :, 1] > z_low[:, None] + tol) & (
+                self._z[None, :, 0] < z_high[:, None] - tol
+            )
+        for j in np.flatnonzero(near.any(axis=0)):
+            shape = self.shapes[j]
+            idx = np.flatnonzero(near[:, j])
+            # The sole lies inside its circumcircle and contains the circle of its half
+            # width: the centre's distance settles most cases without the exact test.
+            d_centre = points_shape_distance(np.stack([cx[idx], cy[idx]], axis=1), shape)
+            hit = d_centre < SOLE_HALF_WIDTH_M + margin
+            unsure = ~hit & (d_centre < SOLE_CIRCUMRADIUS_M + margin)
+            if unsure.any():
+                k = idx[unsure]
+                d = rectangles_shape_distance(
+                    cx[k], cy[k], yaw[k], SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, shape
+                )
+                hit[unsure] = d < shape.radius + margin
+            out[idx, j] = hit
         return out
 
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:
         """(n, n_shapes) bool: which obstacles block each foothold (sole plus margin)."""
         x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
-        return self._collisions(x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold)
+        return self._collisions(
+            x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold, self._distance
+        )
 
     def footholds_free(self, x, y, yaw) -> np.ndarray:
         """(n,) bool: the soles at sole frames (x, y, yaw) [m, m, rad] lie on free floor."""
@@ -429,11 +594,14 @@ class ObstacleMap:
         """
         x, y, yaw, z = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw, z_sole))
         every = np.ones(len(self.shapes), dtype=bool)
-        return self._collisions(x, y, yaw, self.swing_margin_m, z, z + LOWER_LEG_HEIGHT_M, every)
+        return self._collisions(
+            x, y, yaw, self.swing_margin_m, z, z + LOWER_LEG_HEIGHT_M, every, self._swept_distance
+        )
 
 
 __all__ = [
     "DEFAULT_CELL_M",
+    "GEODESIC_STRETCH",
     "FOOTHOLD_COLUMN_HEIGHT_M",
     "LOWER_LEG_HEIGHT_M",
     "SWING_MARGIN_M",

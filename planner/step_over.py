@@ -29,9 +29,11 @@ upright, all in the sagittal plane of each leg):
 * Longest step (:data:`MAX_STEP_LENGTH_KINEMATIC_M`): both soles flat on the floor, the hip
   midway between them, the torso height again chosen for the CoM at 0.88 m; bisection on
   the distance between the sole frames until a joint leaves its range: **0.8061 m** (both
-  knees reach their lower bound, ~0.5 deg, i.e. straight; hip flexion +-29 deg). Step-over
-  steps are planned up to :data:`MAX_STEP_OVER_LENGTH_M` = that length minus the safety
-  margin, **0.7561 m**.
+  knees reach their lower bound, ~0.5 deg, i.e. straight; hip flexion +-29 deg). That
+  length minus the safety margin, :data:`MAX_STEP_OVER_LENGTH_M` = **0.7561 m**, is the
+  static bound. A static posture with straight knees cannot be walked through, so the
+  planner caps step-over steps at :data:`MAX_DYNAMIC_STEP_OVER_LENGTH_M` = **0.55 m**
+  (stance to foothold).
 * Deepest obstacle (:data:`MAX_STEP_OVER_DEPTH_M`): the obstacle must fit between the toe
   of the stance foot and the heel of the landing foot of the longest step, each with the
   sole margin (0.02 m): 0.7561 - 0.26 (sole length) - 2 x 0.02 = **0.4561 m**.
@@ -43,10 +45,13 @@ recomputes them with :func:`derive_step_over_limits`.
 Swing design (:func:`design_step_over`): the unit-swing profile of the walking pattern
 (:data:`planner.swing_spline.DEFAULT_SWING_SPLINE` with the control-point factors of
 :class:`planner.walking_pattern.WalkingConfig`) is linear in dz and dy, so for a given dy
-the smallest dz that keeps the sole :data:`STEP_OVER_MARGIN_M` above the obstacle's top
-wherever the foot (with its sole margin) is over the obstacle is one division. dy is chosen
-among a few candidates (zero and the one that centres the foot over the obstacle at
-mid-swing) for the smallest dz. The step is rejected when the swing peak would exceed
+the smallest dz that keeps the sole :data:`STEP_OVER_MARGIN_M` (0.03 m) above the
+obstacle's top wherever the foot (with its sole margin) is over the obstacle is one
+division, and dz is at least the top plus :data:`STEP_OVER_CLEARANCE_M` (0.05 m): dz is
+the clearance the obstacle needs, not the largest the leg can do. dy is
+chosen on a 2.5 cm grid up to :data:`MAX_SAGITTAL_OFFSET_M` (and at most
+:data:`MAX_SAGITTAL_RATIO` of the swing length, so the foot always moves forward) for the
+smallest dz, the smallest |dy| on a tie. The step is rejected when the swing peak would exceed
 :data:`MAX_SWING_SOLE_HEIGHT_M`.
 """
 
@@ -62,7 +67,14 @@ from planner.swing_spline import DEFAULT_SWING_SPLINE
 COM_HEIGHT_M = 0.88  # nominal walking CoM height (paper Fig. 10) [m]
 JOINT_MARGIN_RAD = math.radians(5.0)  # the controller keeps joints this far inside [rad]
 SAFETY_MARGIN_M = 0.05  # subtracted from the kinematic extremes [m]
-STEP_OVER_MARGIN_M = 0.03  # sole above an obstacle's top while passing it [m]
+STEP_OVER_MARGIN_M = 0.03  # least sole height above an obstacle's top (kinematic limit) [m]
+# The swing design's dz is at least the obstacle's top plus this [m] (the sole itself keeps
+# STEP_OVER_MARGIN_M above the top wherever it is over the obstacle).
+STEP_OVER_CLEARANCE_M = 0.05
+# Longest step-over step the planner uses, stance to foothold [m]: the kinematic limit
+# MAX_STEP_OVER_LENGTH_M (0.7561 m) is a static double-support posture with straight knees,
+# far too long to walk through dynamically; 0.55 m leaves room for the CoM shift.
+MAX_DYNAMIC_STEP_OVER_LENGTH_M = 0.55
 
 # Results of derive_step_over_limits() (see the module docstring), recomputed in the tests.
 WALKING_HIP_HEIGHT_M = 0.8220
@@ -83,7 +95,14 @@ MAX_STEP_OVER_DEPTH_M = MAX_STEP_OVER_LENGTH_M - (SOLE_BACK_M + SOLE_FRONT_M) - 
 VERTICAL_FACTORS = (0.8, 1.0, 0.8)
 SAGITTAL_FACTORS = (0.5, 1.0, 0.5)
 NOMINAL_CLEARANCE_M = 0.03
-MAX_SAGITTAL_OFFSET_M = 0.15  # largest |dy| the design uses [m]
+MAX_SAGITTAL_OFFSET_M = 0.3  # largest |dy| the design uses [m]
+# |dy| at most this fraction of the swing length keeps the foot moving forward all the
+# swing (the profile's limit is 0.409).
+MAX_SAGITTAL_RATIO = 0.4
+# dy candidates of the design [m], smallest |dy| first (the first smallest dz wins).
+_DY_CANDIDATES = tuple(
+    sorted(np.round(np.arange(-12, 13) * 0.025, 6).tolist(), key=lambda v: (abs(v), v))
+)
 
 _PROFILE_SAMPLES = 101
 _LEG_JOINTS = ("hip_flexion", "knee", "ankle_flexion")
@@ -342,14 +361,10 @@ def design_step_over(
     for start, end, top in intervals:
         if top > MAX_STEP_OVER_HEIGHT_M or end - start > MAX_STEP_OVER_DEPTH_M:
             return None
-    centre = 0.5 * (min(i[0] for i in intervals) + max(i[1] for i in intervals))
-    # dy that puts the sole centre over the obstacles' centre at mid-swing.
-    mid = _PROFILE_SAMPLES // 2
-    dy_centre = centre - 0.5 * (SOLE_FRONT_M - SOLE_BACK_M) - LINE_PROFILE[mid] * swing_length_m
-    dy_centre /= SAGITTAL_PROFILE[mid]
-    dy_centre = float(np.clip(dy_centre, -MAX_SAGITTAL_OFFSET_M, MAX_SAGITTAL_OFFSET_M))
     best: StepOverDesign | None = None
-    for dy in (0.0, 0.5 * dy_centre, dy_centre):
+    for dy in _DY_CANDIDATES:
+        if abs(dy) > MAX_SAGITTAL_RATIO * swing_length_m + 1e-12:
+            continue
         s = LINE_PROFILE * swing_length_m + SAGITTAL_PROFILE * dy  # sole frame along the step
         dz = NOMINAL_CLEARANCE_M
         for start, end, top in intervals:
@@ -362,7 +377,7 @@ def design_step_over(
             if lowest <= 1e-6:  # the foot is over the obstacle at lift-off or touch-down
                 dz = math.inf
                 break
-            dz = max(dz, (top + STEP_OVER_MARGIN_M) / lowest)
+            dz = max(dz, (top + STEP_OVER_MARGIN_M) / lowest, top + STEP_OVER_CLEARANCE_M)
         if dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M and (best is None or dz < best.dz_m):
             best = StepOverDesign(float(dz), float(dy))
     return best
@@ -370,6 +385,7 @@ def design_step_over(
 
 __all__ = [
     "MAX_CLEARANCE_M",
+    "MAX_DYNAMIC_STEP_OVER_LENGTH_M",
     "MAX_STEP_LENGTH_KINEMATIC_M",
     "MAX_STEP_OVER_DEPTH_M",
     "MAX_STEP_OVER_HEIGHT_M",
@@ -380,6 +396,7 @@ __all__ = [
     "SOLE_FRONT_M",
     "SOLE_MARGIN_M",
     "SOLE_WIDTH_M",
+    "STEP_OVER_CLEARANCE_M",
     "StepOverDesign",
     "StepOverLimits",
     "derive_step_over_limits",
@@ -410,28 +427,26 @@ def design_step_over_batch(
     big = np.where(hit, 1.0, 0.0)
     too_high = np.any(hit & (top_m > MAX_STEP_OVER_HEIGHT_M), axis=1)
     too_deep = np.any(hit & (end_m - start_m > MAX_STEP_OVER_DEPTH_M), axis=1)
-    lo = np.where(hit, start_m, np.inf).min(axis=1)
-    hi = np.where(hit, end_m, -np.inf).max(axis=1)
-    mid = _PROFILE_SAMPLES // 2
-    dy_c = 0.5 * (lo + hi) - 0.5 * (SOLE_FRONT_M - SOLE_BACK_M) - LINE_PROFILE[mid] * length[:, 0]
-    dy_c = np.clip(dy_c / SAGITTAL_PROFILE[mid], -MAX_SAGITTAL_OFFSET_M, MAX_SAGITTAL_OFFSET_M)
-    dy_c = np.where(np.isfinite(dy_c), dy_c, 0.0)
-    dys = np.stack([np.zeros_like(dy_c), 0.5 * dy_c, dy_c], axis=1)  # (k, 3)
+    dys = np.broadcast_to(np.asarray(_DY_CANDIDATES)[None, :], (len(length), len(_DY_CANDIDATES)))
+    allowed = np.abs(dys) <= MAX_SAGITTAL_RATIO * length + 1e-12  # (k, c)
     s = LINE_PROFILE[None, None, :] * length[:, :, None] + SAGITTAL_PROFILE * dys[:, :, None]
-    s = s[:, :, :, None]  # (k, 3, P, 1)
+    s = s[:, :, :, None]  # (k, c, P, 1)
     over = (s + SOLE_FRONT_M + SOLE_MARGIN_M > start_m[:, None, None, :]) & (
         s - SOLE_BACK_M - SOLE_MARGIN_M < end_m[:, None, None, :]
     )
-    over &= hit[:, None, None, :]  # (k, 3, P, m)
-    vert = np.where(over, VERTICAL_PROFILE[None, None, :, None], np.inf).min(axis=2)  # (k, 3, m)
+    over &= hit[:, None, None, :]  # (k, c, P, m)
+    vert = np.where(over, VERTICAL_PROFILE[None, None, :, None], np.inf).min(axis=2)  # (k, c, m)
     need = np.where(
         np.isfinite(vert),
-        (top_m[:, None, :] + STEP_OVER_MARGIN_M) / np.maximum(vert, 1e-12),
+        np.maximum(
+            (top_m[:, None, :] + STEP_OVER_MARGIN_M) / np.maximum(vert, 1e-12),
+            top_m[:, None, :] + STEP_OVER_CLEARANCE_M,
+        ),
         0.0,
     )
     need = np.where(np.isfinite(vert) & (vert <= 1e-6), np.inf, need)
-    dz = np.maximum(need.max(axis=2), NOMINAL_CLEARANCE_M)  # (k, 3)
-    dz = np.where(dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M, dz, np.inf)
+    dz = np.maximum(need.max(axis=2), NOMINAL_CLEARANCE_M)  # (k, c)
+    dz = np.where((dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M) & allowed, dz, np.inf)
     best = np.argmin(dz, axis=1)
     rows = np.arange(len(dz))
     dz_best, dy_best = dz[rows, best], dys[rows, best]
