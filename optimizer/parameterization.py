@@ -11,11 +11,13 @@ A third one only has to implement the `Parameterization` protocol and be registe
 
 Bounds from the kinematics (`KinematicBounds.from_robot`), for a step of length L:
 - H in [H_min(L), H_max(L)]: the CoM height at which, in double support with the feet L
-  apart, both knees stay between `knee_min_deg` (away from the stretched-knee singularity
-  where the damped inverse loses accuracy) and `knee_max_deg`;
-- vertical offsets in [dz_min, dz_max]: dz_min = 0.02 m is not kinematic but a margin
-  (the swing sole must stay clear of the floor it is not checked against, with room for
-  the real robot's tracking error); dz_max is the sole height the swing foot reaches at
+  apart, both knees stay between `knee_min_deg` = 50 (away from the stretched-knee
+  singularity where the damped inverse loses accuracy and the stabiliser its room; it
+  gives H_max = 0.89 m for 0.3 m steps, near the paper's 0.885 m) and `knee_max_deg`;
+- vertical offsets in [dz_min, dz_max]: dz_min = 0.03 m, the nominal clearance, is not
+  kinematic but a margin: the floor is not in the collision model, and with 2 cm the
+  optimiser (whose cost falls with the swing height) made the simulated feet scuff and
+  stumble; dz_max is the sole height the swing foot reaches at
   mid-swing with the stance leg at the nominal H, the swing knee at `knee_max_deg` and the
   thigh horizontal at most;
 - sagittal offsets within +-`dy_fraction` x L (the control points stay between lift-off and
@@ -42,10 +44,10 @@ class KinematicBounds:
     shank_m: float
     ankle_height_m: float
     com_above_hip_m: float  # CoM height above the hip joints in `home`
-    knee_min_deg: float = 45.0
+    knee_min_deg: float = 50.0
     knee_max_deg: float = 100.0
     dy_fraction: float = 0.4
-    min_clearance_m: float = 0.02
+    min_clearance_m: float = 0.03
 
     @classmethod
     def from_robot(cls, model: pin.Model | None = None) -> KinematicBounds:

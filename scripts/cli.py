@@ -198,6 +198,14 @@ def build_parser() -> argparse.ArgumentParser:
     from scripts.bench import add_bench_parser
 
     add_bench_parser(sub)
+
+    from scripts.suite import add_suite_parser
+
+    add_suite_parser(sub)
+
+    from scripts.generate import add_generate_parser
+
+    add_generate_parser(sub)
     return parser
 
 

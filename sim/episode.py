@@ -50,6 +50,10 @@ FALL_TILT_RAD = math.radians(45.0)
 STILL_SPEED_MPS = 0.02
 STILL_TIME_S = 1.0
 VIDEO_FPS = 30
+#: How often the planner is asked again for a step whose parameters cannot be repaired.
+MAX_REPLANS = 2
+#: A replanned step is adopted only if it brings its foot at least this much nearer the goal.
+MIN_REPLAN_PROGRESS_M = 0.25
 VIDEO_SIZE = (640, 480)
 
 
@@ -106,6 +110,14 @@ class EpisodeResult:
         if s.get("expect") == "unreachable":
             return s["stop_reason"] == "unreachable"
         return bool(s["reached_goal"])
+
+
+def _progress_m(feet: dict, foothold: Foothold, goal) -> float:
+    """How much closer to the goal the foot gets with this foothold [m]."""
+    before = feet[foothold.foot]
+    return math.hypot(goal.x - before.x, goal.y - before.y) - math.hypot(
+        goal.x - foothold.x, goal.y - foothold.y
+    )
 
 
 def default_time_limit_s(scene: Scene) -> float:
@@ -249,6 +261,36 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             }
             if step_optimizer is not None:
                 opt = step_optimizer.run(controller.q, state, plan)
+                replans = 0
+                # eq. (2)'s last resort: no adapted set is feasible -> ask the planner again
+                # without that transition (a bounded number of times)
+                while (
+                    options.optimizer.optimize
+                    and not opt.result.feasible_opt
+                    and hasattr(footsteps, "exclude")
+                    and replans < MAX_REPLANS
+                ):
+                    stance_now = state.feet[other_foot(f.foot)]
+                    footsteps.exclude((stance_now, plan.params[0].foothold))
+                    replans += 1
+                    alternative = unit.plan(state, swing_foot, goal)
+                    if alternative.is_stop or alternative.params[0].foothold.foot != f.foot:
+                        break
+                    alt = step_optimizer.run(controller.q, state, alternative)
+                    # adopt it only if it is feasible and still heads for the goal (a shuffle
+                    # in place would only meet the same obstacle again next step)
+                    if alt.result.feasible_opt and _progress_m(
+                        state.feet, alternative.params[0].foothold, goal
+                    ) >= MIN_REPLAN_PROGRESS_M:
+                        plan, opt = alternative, alt
+                        f = plan.params[0].foothold
+                        record["target"] = [f.x, f.y, f.z, f.yaw]
+                        record["step_time_s"] = plan.params[0].step_time_s
+                if replans:
+                    # exclusions hold for this step's question only; when nothing feasible was
+                    # found the original (best predicted) set is executed
+                    footsteps.clear_exclusions()
+                record["replans"] = replans
                 pattern = opt.pattern
                 r = opt.result
                 k = ("left", "right").index(f.foot)
