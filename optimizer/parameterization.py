@@ -179,7 +179,10 @@ class ControlPointParameterization:
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
         r = self.limits.ranges(step_length_m, self.config.com_height_m)
-        return _box(r, ("vertical",) * 3 + ("sagittal",) * 3 + ("H",))
+        lo, hi = _box(r, ("vertical",) * 3 + ("sagittal",) * 3 + ("H",))
+        # the floor margin applies to the middle point; the outer ones keep their factors
+        lo[0:3] *= np.asarray(self.config.vertical_factors)
+        return lo, hi
 
     def as_dict(self, p: np.ndarray) -> dict:
         return {
