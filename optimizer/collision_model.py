@@ -83,6 +83,14 @@ GROUPS = (ENV, SELF)
 LEG_PARTS = ("foot", "toe", "ankle", "shank", "thigh")
 #: Arm geoms (per side) checked against the trunk and the thighs.
 ARM_PARTS = ("upper_arm", "forearm")
+#: Upper-body geoms checked against the obstacles ("body" pairs: kept clear in the
+#: nullspace, since the swing-foot avoidance cannot move them).
+BODY_GEOMS = tuple(f"{side}_{arm}" for side in ("left", "right") for arm in ARM_PARTS) + (
+    "torso",
+    "shoulders",
+    "pelvis",
+)
+BODY = "body"
 TRUNK_GEOMS = ("torso", "shoulders", "pelvis", "left_thigh", "right_thigh")
 
 _GEOM = mujoco.mjtGeom
@@ -311,6 +319,11 @@ class CollisionModel:
         for leg_geom in legs["left"] + legs["right"]:
             for obstacle in self.obstacle_names:
                 pairs.append((gid[leg_geom], gid[obstacle], 0))
+        n_leg_env = len(pairs)
+        for body_geom in BODY_GEOMS:
+            for obstacle in self.obstacle_names:
+                pairs.append((gid[body_geom], gid[obstacle], 0))
+        n_env = len(pairs)
         adjacent = self._adjacent_body_names(mj, collision_geoms)
         self_candidates = [(a, b) for a in legs["left"] for b in legs["right"]]
         self_candidates += [
@@ -342,9 +355,12 @@ class CollisionModel:
         self._g1 = np.array([p[0] for p in pairs], dtype=np.intp)
         self._g2 = np.array([p[1] for p in pairs], dtype=np.intp)
         self._group = np.array([p[2] for p in pairs], dtype=np.intp)
+        is_body = np.zeros(n_pairs, dtype=bool)
+        is_body[n_leg_env:n_env] = True
         self._group_masks = {
-            ENV: self._group == 0,
+            ENV: (self._group == 0) & ~is_body,
             SELF: self._group == 1,
+            BODY: is_body,
             ALL: np.ones(n_pairs, dtype=bool),
         }
         parent_joint = np.array([g.parentJoint for g in gm.geometryObjects], dtype=np.intp)
@@ -400,7 +416,7 @@ class CollisionModel:
             key: object = pairs
             if key not in self._group_masks:
                 raise ValueError(
-                    f"unknown pairs {pairs!r}; valid: {(ENV, SELF, ALL)} or a boolean mask"
+                    f"unknown pairs {pairs!r}; valid: {(ENV, SELF, BODY, ALL)} or a boolean mask"
                 )
         else:
             pairs = np.asarray(pairs)
@@ -435,7 +451,9 @@ class CollisionModel:
             side: With group "env": "left" or "right" keeps that leg's pairs (the swing leg).
         """
         if group not in self._group_masks:
-            raise ValueError(f"unknown pair group {group!r}; valid groups: {(ENV, SELF, ALL)}")
+            raise ValueError(
+                f"unknown pair group {group!r}; valid groups: {(ENV, SELF, BODY, ALL)}"
+            )
         mask = self._group_masks[group].copy()
         if side is not None:
             if group != ENV:

@@ -58,6 +58,8 @@ class ControlConfig:
         k_avoid_m2_per_s: Gain of xd_coll: the swing reference moves by
             k * xd_coll per second, xd_coll = [(S* J_w)^#]^T grad H_RCA [1/m].
         k_self_collision: Weight of the self-collision criterion in H_y.
+        k_body_collision: Weight of the upper body's (arms, trunk) obstacle potential in
+            H_y (with `avoidance`): the swing-foot term cannot move those links.
         offset_return_s: Time constant with which the swing reference returns to w_d
             when nothing pushes it [s].
         pull_back_phase: From this fraction of the swing on, the reference's offset is
@@ -74,6 +76,7 @@ class ControlConfig:
     activation_distance_m: float = 0.05
     k_avoid_m2_per_s: float = 0.3
     k_self_collision: float = 0.002
+    k_body_collision: float = 0.02
     offset_return_s: float = 0.3
     pull_back_phase: float = 0.8
 
@@ -143,13 +146,17 @@ class ControlLaw:
         if collision is not None:
             env = [collision.pair_mask("env", side=foot) for foot in FEET]
             slf = collision.pair_mask("self")
+            body = collision.pair_mask("body")
             self._is_self_pair = slf
+            self._is_body_pair = body
             self._pair_masks = {}
             for swing in (-1, 0, 1):
                 for with_self in (False, True):
                     m = env[swing].copy() if swing >= 0 else np.zeros_like(slf)
                     if with_self:
                         m |= slf
+                    if config.avoidance:
+                        m |= body
                     self._pair_masks[(swing, with_self)] = m if m.any() else None
         self.data = self.model.createData()
         m = self.model
@@ -290,14 +297,19 @@ class ControlLaw:
             if res.distance_m.size:
                 d = res.distance_m
                 is_self = self._is_self_pair[res.pair_index]
+                is_body = self._is_body_pair[res.pair_index]
                 w = (d_a - d) / d_a**2  # (k,)
                 self.h_coll = float(np.sum((d_a - d) ** 2)) / d_a**2
                 if is_self.any():
                     self.min_self_distance_m = float(d[is_self].min())
                     self.grad_h -= (2.0 * cfg.k_self_collision) * (w[is_self] @ res.J_d[is_self])
-                env = ~is_self
-                if env.any():
-                    self.min_env_distance_m = float(d[env].min())
+                if is_body.any():
+                    # upper body near an obstacle: pushed away in the nullspace
+                    self.min_env_distance_m = float(d[is_body].min())
+                    self.grad_h -= (2.0 * cfg.k_body_collision) * (w[is_body] @ res.J_d[is_body])
+                env = ~is_self & ~is_body
+                if env.any() and k >= 0:
+                    self.min_env_distance_m = min(self.min_env_distance_m, float(d[env].min()))
                     grad = -2.0 * (w[env] @ res.J_d[env])  # grad H_RCA over v (nv,)
                     J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
                     _, x_coll, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad)

@@ -697,7 +697,12 @@ class _Search:
         cx = x + c * fwd - s * lat
         cy = y + s * fwd + c * lat
         cyaw = yaw + turn
-        idx = np.flatnonzero(self.map.footholds_free(cx, cy, cyaw))
+        # the foothold's sole on free floor, and the upper body (over the point between the
+        # stance foot and the new foothold) clear of tall obstacles
+        idx = np.flatnonzero(
+            self.map.footholds_free(cx, cy, cyaw)
+            & self.map.upper_body_free(0.5 * (x + cx), 0.5 * (y + cy))
+        )
         fwd, lat, turn, cx, cy, cyaw, only_over = (
             v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
         )

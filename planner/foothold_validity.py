@@ -59,6 +59,13 @@ DEFAULT_CELL_M = 0.02  # distance field resolution [m]
 # The point between the feet stays about this far from a wall it walks along: half the
 # nominal width 0.095 m + half a sole 0.06 m + the sole margin 0.02 m + 0.025 m for the swing.
 MIDPOINT_CLEARANCE_M = 0.2
+# Upper body: the arms hang 0.23 m + 0.045 m (forearm capsule) to each side of the body
+# axis, which stands over the point between the feet, and swing (angular momentum
+# compensation) and sway with the walk: with 10 cm for that, the point keeps this far from
+# anything that reaches up to the arms (an obstacle whose top is above UPPER_BODY_LOW_M,
+# the forearms' lower end in `home`). 0.3 m let the forearms clip posts in MuJoCo.
+UPPER_BODY_RADIUS_M = 0.38
+UPPER_BODY_LOW_M = 0.6
 # The 16-connected geodesic is at most this much longer than the straight distance.
 GEODESIC_STRETCH = 1.028
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
@@ -341,6 +348,22 @@ class ObstacleMap:
         else:
             self._distance = np.full((nx, ny), np.inf)
         self._wall = wall
+        body = np.zeros((nx, ny), dtype=bool)  # obstacles that reach the arms and trunk
+        for shape in self.shapes:
+            if shape.z_high <= UPPER_BODY_LOW_M:
+                continue
+            lo = np.floor((np.array(shape.bbox[:2]) - h - self.origin) / h).astype(int)
+            hi = np.ceil((np.array(shape.bbox[2:]) + h - self.origin) / h).astype(int)
+            lo, hi = np.maximum(lo, 0), np.minimum(hi, (nx, ny))
+            if np.any(hi <= lo):
+                continue
+            ix, iy = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+            centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], 1) + 0.5) * h
+            body[ix, iy] |= points_shape_distance(centres, shape).reshape(ix.shape) < half_diag
+        if body.any():
+            self._body_distance = ndimage.distance_transform_edt(~body, sampling=h)
+        else:
+            self._body_distance = np.full((nx, ny), np.inf)
         if swept.any():
             self._swept_distance = ndimage.distance_transform_edt(~swept, sampling=h)
         else:
@@ -362,6 +385,12 @@ class ObstacleMap:
         (distance field, about one cell accurate; large outside the grid)."""
         ix, iy, inside = self._cells(x, y)
         return np.where(inside, self._distance[ix, iy], 10.0)
+
+    def upper_body_free(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether the upper body standing over the points (x, y) [m] keeps clear of tall
+        obstacles (`UPPER_BODY_RADIUS_M` from anything reaching above `UPPER_BODY_LOW_M`)."""
+        ix, iy, inside = self._cells(x, y)
+        return ~inside | (self._body_distance[ix, iy] >= UPPER_BODY_RADIUS_M)
 
     def connected(
         self, starts_xy: np.ndarray, goal_xy: tuple[float, float], radius_m: float
