@@ -433,10 +433,13 @@ class ObstacleMap:
         ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
         centres = self.origin + (np.stack([ii.ravel(), jj.ravel()], 1) + 0.5) * cell_m
         blocked = np.zeros(nx * ny, dtype=bool)
-        reach = MIDPOINT_CLEARANCE_M
         for shape in self.shapes:
             if shape.z_low >= FOOTHOLD_COLUMN_HEIGHT_M or shape.z_high <= MAX_SWING_SOLE_HEIGHT_M:
                 continue
+            # the upper body's corridor around what reaches the arms (see upper_body_free)
+            reach = MIDPOINT_CLEARANCE_M
+            if shape.z_high > UPPER_BODY_LOW_M:
+                reach = max(reach, UPPER_BODY_RADIUS_M)
             x0, y0, x1, y1 = shape.bbox
             near = (
                 (centres[:, 0] > x0 - reach)
