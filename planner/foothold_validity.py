@@ -322,6 +322,7 @@ class ObstacleMap:
         occupied = np.zeros((nx, ny), dtype=bool)  # foothold-blocking obstacles, conservative
         swept = np.zeros((nx, ny), dtype=bool)  # every obstacle (the swing test), conservative
         wall = np.zeros((nx, ny), dtype=bool)  # where a foot centre can never be
+        body = np.zeros((nx, ny), dtype=bool)  # obstacles that reach the arms and trunk
         half_diag = 0.5 * math.sqrt(2.0) * h
         foot_reach = SOLE_HALF_WIDTH_M - half_diag
         for shape, blocks in zip(self.shapes, self._blocks_foothold, strict=True):
@@ -334,6 +335,8 @@ class ObstacleMap:
             centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], 1) + 0.5) * h
             d = points_shape_distance(centres, shape).reshape(ix.shape)
             swept[ix, iy] |= d < half_diag
+            if shape.z_high > UPPER_BODY_LOW_M:
+                body[ix, iy] |= d < half_diag
             if not blocks:
                 continue
             occupied[ix, iy] |= d < half_diag
@@ -348,18 +351,6 @@ class ObstacleMap:
         else:
             self._distance = np.full((nx, ny), np.inf)
         self._wall = wall
-        body = np.zeros((nx, ny), dtype=bool)  # obstacles that reach the arms and trunk
-        for shape in self.shapes:
-            if shape.z_high <= UPPER_BODY_LOW_M:
-                continue
-            lo = np.floor((np.array(shape.bbox[:2]) - h - self.origin) / h).astype(int)
-            hi = np.ceil((np.array(shape.bbox[2:]) + h - self.origin) / h).astype(int)
-            lo, hi = np.maximum(lo, 0), np.minimum(hi, (nx, ny))
-            if np.any(hi <= lo):
-                continue
-            ix, iy = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
-            centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], 1) + 0.5) * h
-            body[ix, iy] |= points_shape_distance(centres, shape).reshape(ix.shape) < half_diag
         if body.any():
             self._body_distance = ndimage.distance_transform_edt(~body, sampling=h)
         else:
