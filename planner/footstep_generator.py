@@ -34,6 +34,7 @@ the feet: both stand parallel at nominal width about the goal pose.
 
 from __future__ import annotations
 
+import abc
 import math
 from dataclasses import dataclass, field
 
@@ -66,15 +67,15 @@ _END_SNAP = 1e-9
 _NEGLIGIBLE = 1e-9
 
 
-class _Segment:
+class _Segment(abc.ABC):
     """A piece of the midpoint path, parameterised by t in [0, 1]."""
 
     dt: float  # nominal advance of t per step, in (0, 1]
     length: float  # size used to drop empty segments: [m] of path plus [rad] of turn
 
+    @abc.abstractmethod
     def pose(self, t: float) -> tuple[float, float, float]:
         """Midpoint (x [m], y [m], yaw [rad], yaw continuous along the path) at ``t``."""
-        raise NotImplementedError
 
 
 class _Blend(_Segment):

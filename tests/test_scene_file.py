@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import pathlib
 
 import numpy as np
@@ -661,7 +660,6 @@ def test_absolute_mesh_path_outside_the_folder(tmp_path):
     scene_error(path, "obstacles[0].file", "outside the scene's folder")
 
 
-@pytest.mark.skipif(not hasattr(os, "symlink"), reason="needs symlinks")
 def test_mesh_symlink_pointing_outside_the_folder(tmp_path):
     scene_folder = tmp_path / "scene"
     scene_folder.mkdir()
