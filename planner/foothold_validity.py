@@ -62,10 +62,12 @@ MIDPOINT_CLEARANCE_M = 0.2
 # Upper body: the arms hang 0.23 m + 0.045 m (forearm capsule) to each side of the body
 # axis, which stands over the point between the feet, and swing (angular momentum
 # compensation) and sway with the walk: with 10 cm for that, the point keeps this far from
-# anything that reaches up to the arms (an obstacle whose top is above UPPER_BODY_LOW_M,
-# the forearms' lower end in `home`). 0.3 m let the forearms clip posts in MuJoCo.
+# anything that reaches up to the thighs and arms (an obstacle whose top is above
+# UPPER_BODY_LOW_M, the knees' height while walking). 0.3 m let the forearms clip posts in
+# MuJoCo; with 0.6 m instead of the knee height a thigh hit the 0.6 m box of
+# paper_experiment.
 UPPER_BODY_RADIUS_M = 0.38
-UPPER_BODY_LOW_M = 0.6
+UPPER_BODY_LOW_M = 0.45
 # The 16-connected geodesic is at most this much longer than the straight distance.
 GEODESIC_STRETCH = 1.028
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
