@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from optimizer.gradient import fd_gradient
 from optimizer.line_search import ArmijoConfig, armijo
 from optimizer.prediction import Prediction
 
@@ -146,12 +147,7 @@ def optimize(
             if not budget.allows(cost_n + 1):  # a gradient and at least one line search step
                 break
             if gradient is None:
-                grad = np.empty(n)
-                for j in range(n):
-                    e = np.zeros(n)
-                    step = config.fd_step if p[j] + config.fd_step <= hi[j] else -config.fd_step
-                    e[j] = step
-                    grad[j] = (run(np.clip(p + e, lo, hi)).cost - pred.cost) / step
+                grad = fd_gradient(lambda x: run(x).cost, p, lo, hi, config.fd_step, pred.cost)
             else:
                 est = gradient(p, pred.cost, lo, hi)
                 grad = est.grad

@@ -417,9 +417,9 @@ class StepPattern:
                 yaw[early, k] = f.yaw
         return pos, vel, acc, yaw, yaw_rate, yaw_acc, contact
 
-    def _legs(self, t: np.ndarray):
-        """Leg mass positions, velocities, accelerations (n, 2, 3) from the feet."""
-        pos, vel, acc, yaw, yr, ya, _ = self._feet(t)
+    def _legs(self, feet):
+        """Leg mass positions, velocities, accelerations (n, 2, 3) from `_feet(t)`'s result."""
+        pos, vel, acc, yaw, yr, ya, _ = feet
         o = np.asarray(self.masses.leg_point_sole_m)
         c, s = np.cos(yaw), np.sin(yaw)
         off = np.stack([c * o[0] - s * o[1], s * o[0] + c * o[1], np.full_like(c, o[2])], -1)
@@ -447,11 +447,12 @@ class StepPattern:
         knots = self._knots()
         self.knots_s = knots
         model = self.masses.three_mass()
-        leg_pos, leg_vel, leg_acc = self._legs(knots)
+        feet = self._feet(knots)
+        leg_pos, leg_vel, leg_acc = self._legs(feet)
         z = self._height.evaluate(knots)
         cop = np.zeros((knots.size, 3))
         cop[:, :2] = self._cop(knots)
-        cop[:, 2] = self._support_height(knots)
+        cop[:, 2] = self._support_height(feet)
         start_pos = trunk_from_com(model, state.com_pos_m[:2], leg_pos[0, :, :2])
         start_vel = trunk_from_com(model, state.com_vel_mps[:2], leg_vel[0, :, :2])
         end_pos, end_vel = natural_end_state(model, cop[-1], leg_pos[-1], leg_vel[-1])
@@ -469,9 +470,10 @@ class StepPattern:
             end_vel=end_vel,
         )
 
-    def _support_height(self, t: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _support_height(feet) -> np.ndarray:
         """Height of the reference CoP's plane: the lower of the supporting soles [m]."""
-        pos, *_, contact = self._feet(t)
+        pos, *_, contact = feet
         z = np.where(contact, pos[..., 2], np.inf)
         return np.min(z, axis=1)
 
@@ -480,8 +482,9 @@ class StepPattern:
         """References at episode times `t_s` (n,) [s]."""
         t = np.atleast_1d(np.asarray(t_s, float))
         t = np.clip(t, self.state.time_s, self.t_horizon_end_s)
-        pos, vel, acc, yaw, yr, _ya, contact = self._feet(t)
-        leg_pos, leg_vel, leg_acc = self._legs(t)
+        feet = self._feet(t)
+        pos, vel, acc, yaw, yr, _ya, contact = feet
+        leg_pos, leg_vel, leg_acc = self._legs(feet)
         com = self._solution.com(
             t, leg_pos=leg_pos[..., :2], leg_vel=leg_vel[..., :2], leg_acc=leg_acc[..., :2]
         )

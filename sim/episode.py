@@ -214,6 +214,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         renderer = SceneRenderer(model, *VIDEO_SIZE)
 
     torso = sm.robot_id(mujoco.mjtObj.mjOBJ_BODY, "torso")
+    sole_sites = [sm.robot_id(mujoco.mjtObj.mjOBJ_SITE, f"{f}_sole") for f in ("left", "right")]
     torso_z0 = float(data.xpos[torso][2])
     pushes = [
         (p.time_s, p.time_s + p.duration_s, np.asarray(p.force_n, float)) for p in scene.pushes
@@ -393,8 +394,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                     cop_ref=samples.cop_m[i],
                     left_force=readings.force_n[0],
                     right_force=readings.force_n[1],
-                    left_sole=data.site("lola/left_sole").xpos,
-                    right_sole=data.site("lola/right_sole").xpos,
+                    left_sole=data.site_xpos[sole_sites[0]],
+                    right_sole=data.site_xpos[sole_sites[1]],
                 )
             if renderer is not None and data.time >= next_frame_t:
                 frames.append(renderer.render(data, camera="track"))
