@@ -19,7 +19,8 @@ Search:
   ``step_over_forward_m`` (up to :data:`planner.step_over.MAX_STEP_OVER_LENGTH_M`) that are
   only allowed as steps over an obstacle; and, near the goal, a step to the exact goal
   foothold. The feet alternate.
-* A child is valid when its sole lies on free floor and the swept foot and lower leg of the
+* A child is valid when its sole lies on free floor, keeps ``FOOT_GAP_M`` from the stance
+  sole (and its nominal swing ``SWING_FOOT_GAP_M``), and the swept foot and lower leg of the
   nominal swing (lift-off -> touch-down, dz = 0.03 m, dy = 0) miss every obstacle
   (:class:`planner.foothold_validity.ObstacleMap`). When only low, shallow obstacles are hit,
   the swing is raised over them (:func:`planner.step_over.design_step_over`): the step then
@@ -51,6 +52,17 @@ Search:
 
 Plans longer than ``max_steps`` are cut (reason "horizon"), as the free-space generator does.
 
+Commitment (replanning before every step without dithering): the search runs to the goal,
+not to a fixed depth (a depth-limited weighted A* prefers short shuffles that postpone the
+hard step, e.g. a step over, beyond its horizon at every replan). A plan that reaches the
+goal is *committed*. Before every step the search runs again from the current feet; when it
+reaches the goal its plan replaces the committed one, when it runs out of expansions or
+time (or finds no way on with its discrete actions from feet that a committed step put
+between them) the rest of the committed plan is used if it still holds from the current feet
+(:meth:`_Search.committed_remainder`: same goal, the stance foot on one of its footholds,
+every remaining step valid with the current obstacles and exclusions), else the best
+partial plan. The first plan (the robot still standing) has ``first_plan_time_s``.
+
 Step-over steps may be longer than ``limits.max_step_length_m``: they satisfy
 :func:`~planner.footstep_plan.step_is_reachable` with :attr:`AStarFootsteps.step_over_limits`
 (the same limits with the kinematic step-over length). All other steps satisfy ``limits``.
@@ -66,7 +78,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from planner.foothold_validity import ObstacleMap, sole_centres
+from planner.foothold_validity import (
+    FOOT_GAP_M,
+    SWING_FOOT_GAP_M,
+    ObstacleMap,
+    sole_centres,
+    soles_apart,
+)
 from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import (
     DEFAULT_CLEARANCE_M,
@@ -138,7 +156,11 @@ class AStarConfig:
             a close under-estimate but not a strict bound (the midpoint may pass closer to
             an obstacle than a foot centre), so the cost test uses False.
         max_expansions: Most expanded states per plan.
+        first_plan_expansions: Most expanded states of the first plan (see
+            ``first_plan_time_s``).
         max_time_s: Most wall time per plan [s] (ignored when ``deterministic``).
+        first_plan_time_s: Most wall time of the first plan, while the robot still stands
+            (or after :meth:`AStarFootsteps.forget_plan`) [s].
         deterministic: Only the expansion limit applies: same input, same plan anywhere.
         unreachable_expansions: Expansions for the best partial plan towards a goal that the
             connectivity test shows unreachable.
@@ -146,6 +168,9 @@ class AStarConfig:
             [m]; states outside are not expanded.
         exclusion_tol_m: An excluded foothold or transition covers poses within this [m] ...
         exclusion_tol_rad: ... and this [rad].
+        commit_tol_m: The committed plan continues from a stance foot within this [m] of
+            one of its footholds ...
+        commit_tol_rad: ... and this [rad] (see :meth:`AStarFootsteps.plan`).
     """
 
     forward_m: tuple[float, ...] = (-0.1, 0.0, 0.1, 0.2, 0.3)
@@ -171,16 +196,20 @@ class AStarConfig:
     swing_samples: int = 8
     key_resolution_m: float = 0.05
     key_resolution_rad: float = math.radians(15.0)
-    heuristic_weight: float = 2.0
-    stop_at_horizon: bool = True
+    heuristic_weight: float = 3.0
+    stop_at_horizon: bool = False
     grid_heuristic: bool = True
-    max_expansions: int = 3000
-    max_time_s: float = 0.2
+    max_expansions: int = 1500
+    first_plan_expansions: int = 6000
+    max_time_s: float = 0.3
+    first_plan_time_s: float = 10.0
     deterministic: bool = False
     unreachable_expansions: int = 200
     search_padding_m: float = 1.0
     exclusion_tol_m: float = 0.03
     exclusion_tol_rad: float = 0.1
+    commit_tol_m: float = 0.05
+    commit_tol_rad: float = 0.15
 
     def __post_init__(self) -> None:
         for name in ("forward_m", "width_offsets_m", "turns_rad"):
@@ -215,11 +244,19 @@ class AStarConfig:
             "search_padding_m",
             "exclusion_tol_m",
             "exclusion_tol_rad",
+            "first_plan_time_s",
+            "commit_tol_m",
+            "commit_tol_rad",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"AStarConfig.{name} must be finite and >= 0, got {value!r}")
-        for name in ("swing_samples", "max_expansions", "unreachable_expansions"):
+        for name in (
+            "swing_samples",
+            "max_expansions",
+            "first_plan_expansions",
+            "unreachable_expansions",
+        ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"AStarConfig.{name} must be an integer >= 1, got {value!r}")
@@ -235,6 +272,7 @@ class SearchStats:
         cost: Path cost of the returned plan (before cutting to ``max_steps``).
         elapsed_s: Wall time [s].
         reason: The plan's reason.
+        committed: The plan is the rest of the committed plan (the search ran out).
     """
 
     expansions: int
@@ -242,6 +280,7 @@ class SearchStats:
     cost: float
     elapsed_s: float
     reason: str
+    committed: bool = False
 
 
 @dataclass(slots=True)
@@ -308,6 +347,8 @@ class AStarFootsteps:
         self.swing_params: dict[int, tuple[float, float]] = {}
         self.last_stats: SearchStats | None = None
         self._excluded: list[tuple[Foothold | None, Foothold]] = []
+        self._committed: _Committed | None = None
+        self._planned = False  # has planned since construction or forget_plan()
         self._map_cache: tuple[tuple, ObstacleMap] | None = None
         self._cache: tuple[tuple, dict] | None = None
         self._free_space = FreeSpaceFootsteps(self.limits)
@@ -409,10 +450,18 @@ class AStarFootsteps:
     # Public interface
 
     def update_obstacles(self, obstacles: Iterable[Obstacle]) -> None:
-        """Replace the obstacles (e.g. new positions of moving ones) for the next plans."""
+        """Replace the obstacles (e.g. new positions of moving ones) for the next plans.
+
+        The committed plan is kept: it is checked against the new obstacles before it is
+        used again."""
         self.scene_obstacles = tuple(obstacles)
         self._map_cache = None
         self._cache = None
+
+    def forget_plan(self) -> None:
+        """Drop the committed plan (the next plan searches with the first plan's limits)."""
+        self._committed = None
+        self._planned = False
 
     def exclude(self, item: Foothold | tuple[Foothold, Foothold]) -> None:
         """Make later plans avoid a foothold, or a transition ``(stance, foothold)``.
@@ -466,7 +515,11 @@ class AStarFootsteps:
             self.last_stats = SearchStats(0, 0, 0.0, time.perf_counter() - t0, "goal")
             return FootstepPlan((), True, "goal")
         exclusions = self._excluded + [_exclusion(item) for item in excluded]
-        search = _Search(self, stance, swing, goal, exclusions, t0, max_steps=max_steps)
+        first = not self._planned
+        self._planned = True
+        search = _Search(
+            self, stance, swing, goal, exclusions, t0, max_steps=max_steps, first=first
+        )
         nodes, end, reason = search.run()
         path: list[_Node] = []
         i = end
@@ -475,11 +528,17 @@ class AStarFootsteps:
             i = nodes[i].parent
         path.reverse()
         z = stance.z
-        footholds = []
-        for k, n in enumerate(path):
-            over = n.dz > DEFAULT_CLEARANCE_M + 1e-9 or n.dy != 0.0
-            footholds.append(Foothold(n.foot, n.x, n.y, z, n.yaw, n.dz if over else None))
-            self.swing_params[k] = (n.dz, n.dy)
+        steps = [
+            (Foothold(n.foot, n.x, n.y, z, n.yaw, _clearance(n.dz, n.dy)), n.dz, n.dy) for n in path
+        ]
+        if reason == "goal":
+            self._committed = _Committed(goal, stance, tuple(steps), tuple(n.g for n in path))
+        elif self._committed is not None:  # "limit", or a dead end of the action set
+            kept = search.committed_remainder(self._committed, stance, swing)
+            if kept is not None:
+                steps, reason = kept, "goal"
+        footholds = [f for f, _, _ in steps]
+        self.swing_params = {k: (dz, dy) for k, (_, dz, dy) in enumerate(steps)}
         reached = reason == "goal"
         if reason == "horizon" or (reached and len(footholds) > max_steps):
             reached, reason = False, "horizon"
@@ -488,9 +547,10 @@ class AStarFootsteps:
         self.last_stats = SearchStats(
             search.expansions,
             search.generated,
-            nodes[end].g,
+            nodes[end].g if search.kept_committed is None else search.kept_committed,
             time.perf_counter() - t0,
             reason,
+            search.kept_committed is not None,
         )
         return FootstepPlan(tuple(footholds), reached, reason)
 
@@ -539,6 +599,29 @@ class AStarFootsteps:
         return search.children(stance.x, stance.y, stance.yaw, stance.foot, lift_off)
 
 
+@dataclass(frozen=True)
+class _Committed:
+    """The last plan that reached the goal: from ``stance``, the steps (foothold, dz, dy)."""
+
+    goal: Pose2D
+    stance: Foothold
+    steps: tuple[tuple[Foothold, float, float], ...]
+    g: tuple[float, ...]  # path cost up to and including each step
+
+
+def _clearance(dz: float, dy: float) -> float | None:
+    """A foothold's ``clearance_m``: dz for a raised (step-over) swing, else None."""
+    return dz if dz > DEFAULT_CLEARANCE_M + 1e-9 or dy != 0.0 else None
+
+
+def _same_pose(a: Foothold, b: Foothold, tol_m: float, tol_rad: float) -> bool:
+    return (
+        a.foot == b.foot
+        and math.hypot(a.x - b.x, a.y - b.y) <= tol_m
+        and abs(wrap_angle(a.yaw - b.yaw)) <= tol_rad
+    )
+
+
 def _exclusion(item) -> tuple[Foothold | None, Foothold]:
     if isinstance(item, Foothold):
         return None, item
@@ -578,8 +661,13 @@ class _Search:
         t0: float,
         region=None,
         max_steps: int | None = None,
+        first: bool = False,
     ) -> None:
         self.max_steps = max_steps
+        self.first = first
+        cfg = planner.config
+        self.time_limit_s = cfg.first_plan_time_s if first else cfg.max_time_s
+        self.kept_committed: float | None = None  # cost of the kept committed remainder
         self.p = planner
         self.cfg = planner.config
         self.goal = goal
@@ -699,10 +787,12 @@ class _Search:
         cyaw = yaw + turn
         # the foothold's sole on free floor, and the upper body (over the point between the
         # stance foot and the new foothold) clear of tall obstacles
-        idx = np.flatnonzero(
-            self.map.footholds_free(cx, cy, cyaw)
-            & self.map.upper_body_free(0.5 * (x + cx), 0.5 * (y + cy))
-        )
+        keep = self.map.footholds_free(cx, cy, cyaw)
+        keep &= self._upper_body_clear(x, y, cx, cy)
+        # ... and apart from the stance foot, also on the way there
+        keep &= soles_apart(cx, cy, cyaw, (x, y, yaw), FOOT_GAP_M)
+        keep[keep] = self._swing_clears_stance(lift, cx[keep], cy[keep], cyaw[keep], (x, y, yaw))
+        idx = np.flatnonzero(keep)
         fwd, lat, turn, cx, cy, cyaw, only_over = (
             v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
         )
@@ -764,6 +854,114 @@ class _Search:
                 offset = math.hypot(mid.x - self.goal.x, mid.y - self.goal.y)
                 cost[i] += cfg.goal_offset_weight * offset
         return cx, cy, cyaw, cost, dz, dy, closes
+
+    def committed_remainder(
+        self, committed: _Committed, stance: Foothold, swing: Foothold
+    ) -> list[tuple[Foothold, float, float]] | None:
+        """The rest of the committed plan from the current feet, if it still holds.
+
+        It holds when the same goal is planned for, the current stance foot is (within
+        ``commit_tol_m`` / ``commit_tol_rad``) one of its footholds followed by a step of the
+        current swing foot, and every remaining step is still valid with the current
+        obstacles and exclusions (the first one from the real feet). Sets
+        :attr:`kept_committed` to the remainder's cost."""
+        goal, cfg = self.goal, self.cfg
+        if (committed.goal.x, committed.goal.y, committed.goal.yaw) != (goal.x, goal.y, goal.yaw):
+            return None
+        seq = [committed.stance] + [f for f, _, _ in committed.steps]
+        start = None
+        for j in range(1, len(seq)):
+            if seq[j].foot == swing.foot and _same_pose(
+                seq[j - 1], stance, cfg.commit_tol_m, cfg.commit_tol_rad
+            ):
+                start = j - 1
+                break
+        if start is None:
+            return None
+        rest = list(committed.steps[start:])
+        here, lift = stance, swing
+        for k, (f, dz, dy) in enumerate(rest):
+            # the first step starts from the real feet, up to the tolerance off the plan: its
+            # reach may exceed the limits by as much (the gap and obstacle checks stay)
+            if not self.transition_valid(here, lift, f, dz, dy, slack=k == 0):
+                return None
+            here, lift = f, here
+        before = committed.g[start - 1] if start > 0 else 0.0
+        self.kept_committed = committed.g[-1] - before
+        return rest
+
+    def transition_valid(
+        self,
+        stance: Foothold,
+        lift: Foothold,
+        target: Foothold,
+        dz: float,
+        dy: float,
+        slack: bool = False,
+    ) -> bool:
+        """Is the step from ``stance`` with the swing foot at ``lift`` to ``target`` with
+        swing parameters (dz, dy) valid: the checks of the search's children (with
+        ``slack``, the reach limits grown by the commitment tolerances)."""
+        p, cfg = self.p, self.cfg
+        if target.foot == stance.foot or lift.foot != target.foot:
+            return False
+        raised = _clearance(dz, dy) is not None
+        reach = p.step_over_limits if raised else p.limits
+        if slack:
+            tm, tr = cfg.commit_tol_m, cfg.commit_tol_rad
+            reach = replace(
+                reach,
+                max_step_length_m=reach.max_step_length_m + tm,
+                max_backward_m=reach.max_backward_m + tm,
+                max_width_m=reach.max_width_m + tm,
+                max_turn_rad=reach.max_turn_rad + tr,
+                max_inward_turn_rad=reach.max_inward_turn_rad + tr,
+            )
+        if not step_is_reachable(stance, target, reach)[0]:
+            return False
+        cx, cy, cyaw = (np.array([v]) for v in (target.x, target.y, target.yaw))
+        ok = self.map.footholds_free(cx, cy, cyaw)
+        ok &= self._upper_body_clear(stance.x, stance.y, cx, cy)
+        ok &= soles_apart(cx, cy, cyaw, (stance.x, stance.y, stance.yaw), FOOT_GAP_M)
+        if not ok[0]:
+            return False
+        if not self._swing_clears_stance(lift, cx, cy, cyaw, (stance.x, stance.y, stance.yaw))[0]:
+            return False
+        dyaw = np.array([wrap_angle(target.yaw - lift.yaw)])
+        hits = self._swing_hits(
+            lift.x, lift.y, lift.yaw, cx - lift.x, cy - lift.y, dyaw, np.array([dz]), np.array([dy])
+        )
+        if hits.any():
+            return False
+        if self.exclusions:
+            keep = self._not_excluded(
+                stance.foot, stance.x, stance.y, stance.yaw, target.foot, cx, cy, cyaw
+            )
+            return bool(keep[0])
+        return True
+
+    def _upper_body_clear(self, x: float, y: float, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+        """(k,) bool: the upper body clear of tall obstacles during the step from the stance
+        foot at (x, y) to footholds (cx, cy) (k,): over the point between the feet and where
+        it sways to in single support, halfway from there to the stance foot (the CoM's
+        lateral swing is about a quarter of the step width)."""
+        mx, my = 0.5 * (x + cx), 0.5 * (y + cy)
+        ok = self.map.upper_body_free(mx, my)
+        ok &= self.map.upper_body_free(0.5 * (mx + x), 0.5 * (my + y))
+        return ok
+
+    def _swing_clears_stance(self, lift: Foothold, cx, cy, cyaw, stance) -> np.ndarray:
+        """(k,) bool: the nominal swing sole from ``lift`` to (cx, cy, cyaw) (k,) keeps
+        :data:`~planner.foothold_validity.SWING_FOOT_GAP_M` from the stance sole."""
+        if len(cx) == 0:
+            return np.zeros(0, dtype=bool)
+        line = self.p._line[None, :]
+        dyaw = (cyaw - lift.yaw + math.pi) % (2.0 * math.pi) - math.pi
+        sx = lift.x + line * (cx - lift.x)[:, None]
+        sy = lift.y + line * (cy - lift.y)[:, None]
+        syaw = lift.yaw + line * dyaw[:, None]
+        apart = soles_apart(sx.ravel(), sy.ravel(), syaw.ravel(), stance, SWING_FOOT_GAP_M)
+        return apart.reshape(len(cx), -1).all(axis=1)
 
     def _swing_hits(self, lx, ly, lyaw, ex, ey, dyaw, dz, dy) -> np.ndarray:
         """(k, n_shapes) bool: obstacles met by the swings from the lift-off (lx, ly, lyaw)
@@ -833,7 +1031,7 @@ class _Search:
         s = self.stance
         nodes = [_Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, DEFAULT_CLEARANCE_M, 0.0, False, 0)]
         horizon = self.max_steps if cfg.stop_at_horizon and self.max_steps is not None else None
-        budget = cfg.max_expansions
+        budget = cfg.first_plan_expansions if self.first else cfg.max_expansions
         reachable = self.map.connected(
             np.array(
                 [
@@ -869,7 +1067,7 @@ class _Search:
             if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
                 best, best_h = i, h
             if self.expansions >= budget or (
-                not cfg.deterministic and time.perf_counter() - self.t0 > cfg.max_time_s
+                not cfg.deterministic and time.perf_counter() - self.t0 > self.time_limit_s
             ):
                 return nodes, best, "limit" if reachable else "unreachable"
             self.expansions += 1

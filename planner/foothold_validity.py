@@ -55,6 +55,13 @@ from scenes import footprint as fp
 FOOTHOLD_COLUMN_HEIGHT_M = 0.505  # ankle 0.085 m + shank 0.42 m above the sole [m]
 LOWER_LEG_HEIGHT_M = 0.505  # top of the swept lower-leg column above the sole [m]
 SWING_MARGIN_M = 0.01  # margin of the swept sole [m]
+# The feet themselves: a foothold's sole keeps this gap to the stance sole, and the swept
+# swing sole the same [m]. The controller's self-collision criterion acts within the
+# activation distance (5 cm) and then pulls the swing foot off its reference (the
+# prediction's task error); with 2.5 / 2 cm turning steps grazed the stance foot's toe in
+# MuJoCo. 4 cm still admits the parallel stance at 0.16 m between the sole frames.
+FOOT_GAP_M = 0.04
+SWING_FOOT_GAP_M = 0.04
 DEFAULT_CELL_M = 0.02  # distance field resolution [m]
 # The point between the feet stays about this far from a wall it walks along: half the
 # nominal width 0.095 m + half a sole 0.06 m + the sole margin 0.02 m + 0.025 m for the swing.
@@ -248,6 +255,36 @@ def points_shape_distance(points: np.ndarray, shape: ObstacleShape) -> np.ndarra
         inside = np.all(points @ shape.normals.T <= shape.extent[:, 1][None, :], axis=1)
         d = np.where(inside, 0.0, d)
     return d - shape.radius
+
+
+def soles_apart(
+    x: np.ndarray, y: np.ndarray, yaw: np.ndarray, stance: tuple[float, float, float], gap_m: float
+) -> np.ndarray:
+    """(n,) bool: the soles of sole frames (x, y, yaw) (n,) lie outside the stance sole
+    (sole frame ``stance`` = (x, y, yaw)) grown by ``gap_m`` on every side.
+
+    A separating-axis test of two rectangles (the grown one with square corners, so at the
+    corners it asks up to 0.41 ``gap_m`` more than the gap): four projections per sole."""
+    sx, sy, syaw = stance
+    cs, ss = math.cos(syaw), math.sin(syaw)
+    # sole centres in the stance sole's centred frame
+    cx, cy = sole_centres(x, y, yaw)
+    scx = sx + SOLE_CENTRE_FORWARD_M * cs
+    scy = sy + SOLE_CENTRE_FORWARD_M * ss
+    dx, dy = cx - scx, cy - scy
+    px = cs * dx + ss * dy
+    py = -ss * dx + cs * dy
+    rel = yaw - syaw
+    c, s = np.abs(np.cos(rel)), np.abs(np.sin(rel))
+    a, b = SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M
+    big_a, big_b = a + gap_m, b + gap_m
+    apart = np.abs(px) >= big_a + a * c + b * s
+    apart |= np.abs(py) >= big_b + a * s + b * c
+    pu = np.cos(rel) * px + np.sin(rel) * py  # along the sole's own axes
+    pv = -np.sin(rel) * px + np.cos(rel) * py
+    apart |= np.abs(pu) >= a + big_a * c + big_b * s
+    apart |= np.abs(pv) >= b + big_a * s + big_b * c
+    return apart
 
 
 def sole_centres(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -628,6 +665,8 @@ __all__ = [
     "DEFAULT_CELL_M",
     "GEODESIC_STRETCH",
     "FOOTHOLD_COLUMN_HEIGHT_M",
+    "FOOT_GAP_M",
+    "SWING_FOOT_GAP_M",
     "LOWER_LEG_HEIGHT_M",
     "SWING_MARGIN_M",
     "ObstacleMap",
@@ -637,4 +676,5 @@ __all__ = [
     "rectangles_shape_distance",
     "sole_centres",
     "sole_polygon",
+    "soles_apart",
 ]

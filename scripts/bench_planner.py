@@ -1,9 +1,17 @@
 """Benchmark of the A* footstep planner: a 10-step horizon in a course of 10 obstacles.
 
-Plans from >= 30 start poses along the course (each as the walking controller would ask
-before a step: stance and swing foot side by side) to the course's goal, with a 10-step
-horizon, and prints the machine, the median and 95th percentile planning time [ms] and the
-expansions. Run: ``python scripts/bench_planner.py [--runs N] [--deterministic]``.
+Three measurements, each printed as median and 95th percentile planning time [ms] and
+expansions:
+
+* ``horizon``: plans from >= 30 start poses along the course (stance and swing foot side
+  by side) that stop at the first state 10 steps deep (``stop_at_horizon``);
+* ``to goal``: the same start poses, each a first plan (fresh planner) searched to the
+  goal, as the episode's first plan is;
+* ``replan``: walking the course as the episode does: a plan before every step from the
+  landed foot (1 cm and 0.02 rad off the plan, as localisation moves it), each searched to
+  the goal with the replanning budget, the committed plan kept when the search runs out.
+
+Run: ``python scripts/bench_planner.py [--runs N] [--deterministic]``.
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from tqdm import tqdm
 
 from planner.astar_footsteps import AStarConfig, AStarFootsteps
 from planner.footstep_plan import FootstepLimits, foothold_at
@@ -92,16 +101,36 @@ def machine() -> str:
     )
 
 
+def _stats(name: str, times_ms: list[float], expansions: list[int], reasons: dict) -> None:
+    print(
+        f"{name}: planning time [ms] median {statistics.median(times_ms):.1f}, 95th percentile "
+        f"{float(np.percentile(times_ms, 95)):.1f}, max {max(times_ms):.1f}; expansions "
+        f"median {statistics.median(expansions):.0f}, 95th percentile "
+        f"{float(np.percentile(expansions, 95)):.0f}; {len(times_ms)} plans; {reasons}"
+    )
+
+
+def _timed_plan(planner, stance, swing, goal, steps, out) -> object:
+    t0 = time.perf_counter()
+    plan = planner.plan(stance, swing, goal, steps)
+    out[0].append(1e3 * (time.perf_counter() - t0))
+    out[1].append(planner.last_stats.expansions)
+    key = plan.reason + (" (committed)" if planner.last_stats.committed else "")
+    out[2][key] = out[2].get(key, 0) + 1
+    return plan
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=40, help="start poses (>= 30)")
+    parser.add_argument("--runs", type=int, default=30, help="start poses (>= 30)")
+    parser.add_argument("--goal-runs", type=int, default=10, help="start poses to the goal")
     parser.add_argument("--deterministic", action="store_true", help="expansion limit only")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         scene = parse_scene(COURSE, source="bench", folder=pathlib.Path(folder))
     limits = FootstepLimits()
-    config = replace(AStarConfig(), deterministic=args.deterministic)
-    planner = AStarFootsteps(scene.obstacles, limits, config)
+    base = replace(AStarConfig(), deterministic=args.deterministic)
+    planner = AStarFootsteps(scene.obstacles, limits, replace(base, stop_at_horizon=True))
     # Start poses along the course: free stances between 0 and 5.5 m, some off-centre.
     rng = np.random.default_rng(0)
     starts = []
@@ -111,29 +140,39 @@ def main() -> None:
         obstacle_map = planner._obstacle_map((-1.0, -2.0, 8.0, 2.0))
         if all(obstacle_map.footholds_free(f.x, f.y, f.yaw)[0] for f in feet):
             starts.append(feet)
-    planner.plan(*starts[0], scene.goal, HORIZON_STEPS)  # warm-up (distance field, caches)
-    times_ms, expansions, reasons = [], [], {}
-    for stance, swing in starts:
-        t0 = time.perf_counter()
-        plan = planner.plan(stance, swing, scene.goal, HORIZON_STEPS)
-        times_ms.append(1e3 * (time.perf_counter() - t0))
-        expansions.append(planner.last_stats.expansions)
-        reasons[plan.reason] = reasons.get(plan.reason, 0) + 1
     print(f"machine: {machine()}")
     print(
-        f"course: {len(scene.obstacles)} obstacles, goal {scene.goal.x:g} m ahead; horizon "
-        f"{HORIZON_STEPS} steps; {len(starts)} start poses; deterministic={args.deterministic}"
+        f"course: {len(scene.obstacles)} obstacles, goal {scene.goal.x:g} m ahead; "
+        f"deterministic={args.deterministic}"
     )
-    p95 = float(np.percentile(times_ms, 95))
-    print(
-        f"planning time [ms]: median {statistics.median(times_ms):.1f}, 95th percentile "
-        f"{p95:.1f}, max {max(times_ms):.1f}"
+    planner.plan(*starts[0], scene.goal, HORIZON_STEPS)  # warm-up (distance field, caches)
+    out = ([], [], {})
+    for stance, swing in tqdm(starts, desc="horizon", leave=False):
+        planner.forget_plan()
+        _timed_plan(planner, stance, swing, scene.goal, HORIZON_STEPS, out)
+    _stats(f"horizon ({HORIZON_STEPS} steps)", *out)
+    out = ([], [], {})
+    for stance, swing in tqdm(starts[: args.goal_runs], desc="to goal", leave=False):
+        planner = AStarFootsteps(scene.obstacles, limits, base)
+        _timed_plan(planner, stance, swing, scene.goal, HORIZON_STEPS, out)
+    _stats("to goal (first plan)", *out)
+    out = ([], [], {})
+    planner = AStarFootsteps(scene.obstacles, limits, base)
+    stance, swing = (
+        foothold_at(scene.start, "right", limits.nominal_width_m),
+        foothold_at(scene.start, "left", limits.nominal_width_m),
     )
-    print(
-        f"expansions: median {statistics.median(expansions):.0f}, 95th percentile "
-        f"{float(np.percentile(expansions, 95)):.0f}, max {max(expansions)}"
-    )
-    print(f"reasons: {reasons}")
+    first = _timed_plan(planner, stance, swing, scene.goal, HORIZON_STEPS, ([], [], {}))
+    plan, steps = first, 0
+    with tqdm(total=60, desc="replan", leave=False) as bar:
+        while plan.footholds and steps < 60:
+            f = plan.footholds[0]
+            landed = replace(f, x=f.x + 0.01, y=f.y - 0.005, yaw=f.yaw + 0.02)
+            stance, swing = landed, stance
+            plan = _timed_plan(planner, stance, swing, scene.goal, HORIZON_STEPS, out)
+            steps += 1
+            bar.update()
+    _stats(f"replan (walking the course, {steps} steps)", *out)
 
 
 if __name__ == "__main__":

@@ -12,9 +12,16 @@ import pytest
 from planner import step_over
 from planner.astar_footsteps import AStarConfig, AStarFootsteps
 from planner.foothold_validity import (
+    FOOT_GAP_M,
     FOOTHOLD_COLUMN_HEIGHT_M,
+    SOLE_HALF_LENGTH_M,
+    SOLE_HALF_WIDTH_M,
     ObstacleMap,
+    obstacle_shape,
+    rectangles_shape_distance,
+    sole_centres,
     sole_polygon,
+    soles_apart,
 )
 from planner.footstep_plan import (
     DEFAULT_CLEARANCE_M,
@@ -69,11 +76,54 @@ def check_plan(planner: AStarFootsteps, stance: Foothold, swing: Foothold, plan,
                 f"foothold {index} {f} overlaps {o.name}"
             )
         stance_now = previous[other_foot(f.foot)]
+        gap = soles_gap_m(stance_now, f)
+        assert gap >= FOOT_GAP_M - 1e-9, f"foothold {index} {f} {gap:.3f} m from the stance"
         over = f.clearance_m is not None and f.clearance_m > DEFAULT_CLEARANCE_M
         reach = planner.step_over_limits if over else planner.limits
         ok, why = step_is_reachable(stance_now, f, reach)
         assert ok, f"step {index} to {f}: {why}"
         previous[f.foot] = f
+
+
+def soles_gap_m(a: Foothold, b: Foothold) -> float:
+    """Exact horizontal distance between two soles (the obstacle-footprint routine)."""
+    centre = sole_centres(np.array([a.x]), np.array([a.y]), np.array([a.yaw]))
+    sole = obstacle_shape(
+        Obstacle(
+            name="sole",
+            shape="box",
+            pos=(float(centre[0][0]), float(centre[1][0]), 0.05),
+            size=(2 * SOLE_HALF_LENGTH_M, 2 * SOLE_HALF_WIDTH_M, 0.1),
+            yaw=a.yaw,
+        )
+    )
+    cx, cy = sole_centres(np.array([b.x]), np.array([b.y]), np.array([b.yaw]))
+    d = rectangles_shape_distance(
+        cx, cy, np.array([b.yaw]), SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, sole
+    )
+    return float(d[0])
+
+
+def test_soles_apart_against_the_exact_distance() -> None:
+    """The separating-axis test never calls soles closer than the gap apart, and calls
+    every pair apart that is farther than the gap times sqrt(2) (its square corners)."""
+    rng = np.random.default_rng(3)
+    stance = Foothold("right", 0.2, -0.1, 0.0, 0.4)
+    n = 3000
+    x = stance.x + rng.uniform(-0.5, 0.5, n)
+    y = stance.y + rng.uniform(-0.5, 0.5, n)
+    yaw = rng.uniform(-math.pi, math.pi, n)
+    gap = 0.025
+    apart = soles_apart(x, y, yaw, (stance.x, stance.y, stance.yaw), gap)
+    exact = np.array(
+        [
+            soles_gap_m(stance, Foothold("left", a, b, 0.0, c))
+            for a, b, c in zip(x, y, yaw, strict=True)
+        ]
+    )
+    assert not np.any(apart & (exact < gap - 1e-12))
+    assert np.all(apart[exact > math.sqrt(2.0) * gap + 1e-12])
+    assert 100 < apart.sum() < n - 100  # both outcomes are exercised
 
 
 # --------------------------------------------------------------------------------------
@@ -219,6 +269,9 @@ def test_astar_cost_equals_brute_force_dijkstra(tmp_path) -> None:
         width_offsets_m=(0.0, 0.1),
         turns_rad=(0.0,),
         step_over_forward_m=(),
+        # the lattice only: the path-following extra action turns the feet, and then the
+        # swing-past-stance check depends on the lift-off, which the state does not hold
+        nominal_actions=False,
         heuristic_weight=1.0,
         grid_heuristic=False,
         stop_at_horizon=False,
@@ -468,3 +521,29 @@ def test_paper_simulation_bar_is_stepped_over_once_per_foot() -> None:
             assert abs(f.yaw) < 1e-9 and abs(f.y) < 0.1  # straight on, no side step
         feet[f.foot] = f
     assert sorted(over) == ["left", "right"]
+
+
+def test_committed_plan_is_kept_when_the_search_runs_out(tmp_path) -> None:
+    """Replanning with too few expansions to reach the goal keeps the committed plan's rest
+    (no dithering), unless a moved obstacle now blocks it."""
+    scene = make_scene(tmp_path, [box((1.5, 0.0), (0.05, 3.0, 0.08), name="bar")])
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance, swing = start_feet(scene.start)
+    full = planner.plan(stance, swing, scene.goal, 40)
+    assert full.reached_goal and not planner.last_stats.committed
+    planner.config = replace(DETERMINISTIC, max_expansions=3)
+    # the next step from the first foothold, landed 1 cm off
+    landed = replace(full.footholds[0], x=full.footholds[0].x + 0.01)
+    again = planner.plan(landed, stance, scene.goal, 40)
+    assert again.reached_goal and planner.last_stats.committed
+    assert again.footholds == full.footholds[1:]
+    assert planner.swing_params[0] == pytest.approx(
+        (full.footholds[1].clearance_m or DEFAULT_CLEARANCE_M, planner.swing_params[0][1])
+    )
+    check_plan(planner, landed, stance, again, scene.obstacles)
+    # an obstacle on a committed foothold: the rest no longer holds
+    f = full.footholds[3]
+    crate = make_scene(tmp_path, [box((f.x, f.y), (0.1, 0.1, 0.5), name="crate")]).obstacles
+    planner.update_obstacles([*scene.obstacles, *crate])
+    blocked = planner.plan(landed, stance, scene.goal, 40)
+    assert not planner.last_stats.committed and not blocked.reached_goal
