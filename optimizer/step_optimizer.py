@@ -83,6 +83,13 @@ class StepOptimizer:
             config.parameterization, walking, KinematicBounds.from_robot(law.model)
         )
 
+    @property
+    def law(self) -> ControlLaw:
+        """The prediction's control law. Its ``collision`` model is the prediction's view of
+        the obstacles: the episode puts moving obstacles there where they are when the step
+        is planned (a snapshot; the prediction does not extrapolate their motion)."""
+        return self.predictor.law
+
     def budget(self, step_time_s: float, already_used_s: float):
         if self.config.deterministic:
             return CountBudget(self.config.max_integrations)

@@ -8,6 +8,7 @@ pattern from `traj` (eq. 1) over the horizon.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -58,6 +59,18 @@ class PlanningUnit:
         self.t_max = step_time_max_s
         self.velocity_mps = velocity_mps
         self.dt = control_period_s
+
+    def set_velocity(self, velocity_mps: float) -> None:
+        """Change the desired mean speed v_des [m/s] that eq. (9) uses from the next plan on
+        (a scene's ``[[commands]]`` velocity).
+
+        Raises:
+            ValueError: ``velocity_mps`` is not a finite number > 0.
+        """
+        v = float(velocity_mps)
+        if not (math.isfinite(v) and v > 0.0):
+            raise ValueError(f"velocity_mps must be a finite speed > 0 m/s, got {velocity_mps!r}")
+        self.velocity_mps = v
 
     def step_params(self, stance: Foothold, foothold: Foothold, dy_m: float = 0.0) -> StepParams:
         """p_wp of one step: eq. (9) step time (on the control grid) and the initial p_mv.

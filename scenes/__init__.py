@@ -4,6 +4,7 @@ from scenes.exceptions import SceneError
 from scenes.scene_file import (
     FEET,
     SHAPES,
+    Command,
     Footstep,
     ModelError,
     Obstacle,
@@ -21,6 +22,7 @@ from scenes.scene_file import (
 __all__ = [
     "FEET",
     "SHAPES",
+    "Command",
     "Footstep",
     "ModelError",
     "Obstacle",

@@ -19,6 +19,7 @@ is a :class:`SceneError` naming the file, the key path and the valid alternative
     size = [0.1, 1.0, 0.12]         # box: full extents x, y, z [m]
     pos = [1.6, 0.0, 0.06]          # centre [m]
     yaw = 0.0                       # [rad], optional
+    velocity = [0.0, 0.0]           # optional [vx, vy] [m/s], |v| <= 2; moves from t = 0
     [[footsteps]]                   # optional explicit footsteps
     foot = "left"                   # left | right
     pose = [0.3, 0.1, 0.0]          # x [m], y [m], yaw [rad]
@@ -29,6 +30,10 @@ is a :class:`SceneError` naming the file, the key path and the valid alternative
     duration = 0.1                  # [s], in (0, 5]
     [model_error]                   # optional
     upper_body_mass_scale = 1.0     # in [0.5, 2.0]
+    [[commands]]                    # optional changes of the goal or speed during the walk
+    time = 5.0                      # sim time [s], >= 0; applied before the next step's plan
+    goal = [4.0, 1.0, 0.5]          # optional new goal x [m], y [m], yaw [rad]
+    velocity = 0.2                  # optional new desired mean speed [m/s], in (0, 2]
 
 Cylinders and capsules take ``radius`` and ``length`` [m] and an optional ``axis``; spheres
 take ``radius``; meshes take ``file`` (relative to the scene file, inside its folder) and an
@@ -37,6 +42,7 @@ optional ``scale``. See :class:`Obstacle` for the frames.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import pathlib
@@ -63,6 +69,7 @@ MAX_OBSTACLE_SIZE_M = 100.0
 MAX_CLEARANCE_M = 0.5
 MAX_PUSH_FORCE_N = 2000.0
 MAX_PUSH_DURATION_S = 5.0
+MAX_OBSTACLE_SPEED_MPS = 2.0
 UPPER_BODY_MASS_SCALE_RANGE = (0.5, 2.0)
 
 TOP_LEVEL_KEYS = (
@@ -76,12 +83,14 @@ TOP_LEVEL_KEYS = (
     "footsteps",
     "pushes",
     "model_error",
+    "commands",
 )
 START_KEYS = ("pose",)
 GOAL_KEYS = ("pose", "velocity", "expect")
 EXPECTATIONS = ("reached", "unreachable")
 WALKING_KEYS = ("step_time",)
 OBSTACLE_COMMON_KEYS = ("name", "shape", "pos", "yaw")
+OBSTACLE_MOTION_KEYS = ("velocity",)  # any shape; listed after the shape's own keys
 SHAPE_KEYS = {
     "box": ("size",),
     "cylinder": ("radius", "length", "axis"),
@@ -99,6 +108,7 @@ SHAPE_REQUIRED_KEYS = {
 FOOTSTEP_KEYS = ("foot", "pose", "clearance")
 PUSH_KEYS = ("time", "force", "duration")
 MODEL_ERROR_KEYS = ("upper_body_mass_scale",)
+COMMAND_KEYS = ("time", "goal", "velocity")
 
 # Optional Obstacle fields that each shape needs (all others must stay None).
 _SHAPE_FIELDS = {
@@ -152,6 +162,7 @@ _VELOCITY = _Range(0.0, MAX_VELOCITY_MPS, lo_open=True, unit="m/s")
 _STEP_TIME = _Range(0.0, MAX_STEP_TIME_S, lo_open=True, unit="s")
 _CLEARANCE = _Range(0.0, MAX_CLEARANCE_M, unit="m")
 _PUSH_TIME = _Range(0.0, unit="s")
+_COMMAND_TIME = _Range(0.0, unit="s")
 _PUSH_FORCE = _Range(-MAX_PUSH_FORCE_N, MAX_PUSH_FORCE_N, unit="N")
 _PUSH_DURATION = _Range(0.0, MAX_PUSH_DURATION_S, lo_open=True, unit="s")
 _MASS_SCALE = _Range(*UPPER_BODY_MASS_SCALE_RANGE)
@@ -230,7 +241,7 @@ def load_mesh(path: pathlib.Path) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """A rigid obstacle fixed in the world.
+    """A rigid obstacle, fixed in the world or moving at a constant velocity.
 
     Frames: ``pos`` is the obstacle's centre in world coordinates [m] (for a mesh: where
     the mesh file's origin goes; the mesh is not re-centred). ``yaw`` [rad] rotates the
@@ -238,6 +249,10 @@ class Obstacle:
     the symmetry axis given in world coordinates *before* the yaw is applied, so the world
     axis is ``Rz(yaw) @ axis``; with the default vertical axis the yaw has no effect. For
     meshes, a vertex ``v`` of the file goes to ``pos + Rz(yaw) @ (scale * v)``.
+
+    Motion: ``pos`` is where the obstacle is at sim time 0; it translates at the constant
+    horizontal ``velocity`` (no rotation), so at time ``t`` it is at :meth:`pos_at` and
+    :meth:`at_time` gives that snapshot as an obstacle of its own.
 
     Attributes:
         name: Unique name in the scene; "floor" is reserved.
@@ -250,6 +265,8 @@ class Obstacle:
         axis: Unit symmetry axis of a cylinder or capsule (normalised on construction).
         mesh_file: Absolute, resolved path of the mesh file; mesh only.
         scale: Per-axis scale of the mesh file's vertices (unitless).
+        velocity: Constant horizontal velocity (vx, vy) in [m/s], world; (0, 0) is static;
+            its magnitude is at most :data:`MAX_OBSTACLE_SPEED_MPS`.
     """
 
     name: str
@@ -262,6 +279,7 @@ class Obstacle:
     axis: tuple[float, float, float] = _VERTICAL
     mesh_file: pathlib.Path | None = None
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    velocity: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         owner = f"Obstacle {self.name!r}"
@@ -299,6 +317,32 @@ class Obstacle:
             if not mesh_file.is_absolute():
                 raise SceneError(f"{owner}: mesh_file must be absolute, got {mesh_file}")
             set_(self, "mesh_file", mesh_file)
+        velocity = _check_vector(owner, "velocity", self.velocity, 2, _ANY)
+        speed = math.hypot(*velocity)
+        if speed > MAX_OBSTACLE_SPEED_MPS:
+            raise SceneError(
+                f"{owner}: velocity {list(velocity)} has a speed of {speed:g} m/s; "
+                f"|v| must be <= {MAX_OBSTACLE_SPEED_MPS:g} m/s"
+            )
+        set_(self, "velocity", velocity)
+
+    @property
+    def moving(self) -> bool:
+        """Whether the obstacle has a non-zero velocity."""
+        return self.velocity != (0.0, 0.0)
+
+    def pos_at(self, t_s: float) -> tuple[float, float, float]:
+        """Centre at sim time ``t_s`` [s]: ``pos + (vx, vy, 0) t`` in [m], world."""
+        vx, vy = self.velocity
+        x, y, z = self.pos
+        return (x + vx * t_s, y + vy * t_s, z)
+
+    def at_time(self, t_s: float) -> Obstacle:
+        """The obstacle where it stands at sim time ``t_s`` [s] (a snapshot: ``pos`` moved to
+        :meth:`pos_at`, same velocity); itself when it does not move."""
+        if not self.moving:
+            return self
+        return dataclasses.replace(self, pos=self.pos_at(t_s))
 
     def axis_world(self) -> np.ndarray:
         """Unit symmetry axis in world coordinates, ``Rz(yaw) @ axis``. # (3,)"""
@@ -452,6 +496,39 @@ class ModelError:
 
 
 @dataclass(frozen=True)
+class Command:
+    """A change of the goal and/or the desired speed during the walk.
+
+    The episode applies it before the first step planned at a sim time >= ``time_s``
+    (commands in time order; equal times in file order). It stays in force until a later
+    command replaces it.
+
+    Attributes:
+        time_s: Sim time from which the command holds, in [s], >= 0.
+        goal: New goal pose of the point midway between the feet, or None to keep the goal.
+        velocity_mps: New desired mean speed v_des in [m/s], in (0, 2], or None to keep it.
+    """
+
+    time_s: float
+    goal: Pose2D | None = None
+    velocity_mps: float | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "time_s", _check("Command", "time_s", self.time_s, _COMMAND_TIME))
+        if self.goal is None and self.velocity_mps is None:
+            raise SceneError("Command needs a goal, a velocity_mps or both")
+        if self.goal is not None and not isinstance(self.goal, Pose2D):
+            raise SceneError(f"Command.goal must be a Pose2D or None, got {self.goal!r}")
+        if self.velocity_mps is not None:
+            set_(
+                self,
+                "velocity_mps",
+                _check("Command", "velocity_mps", self.velocity_mps, _VELOCITY),
+            )
+
+
+@dataclass(frozen=True)
 class Scene:
     """A validated scene. Variants by ``dataclasses.replace(scene, seed=...)``.
 
@@ -470,6 +547,8 @@ class Scene:
         pushes: External pushes.
         model_error: Model errors of the simulated robot.
         expect: What `lola run --check` expects: "reached" (default) or "unreachable".
+        commands: Changes of the goal or speed during the walk, in file order (the episode
+            applies them in time order); ``goal`` and ``velocity_mps`` hold from t = 0.
     """
 
     name: str
@@ -486,6 +565,7 @@ class Scene:
     pushes: tuple[Push, ...] = ()
     model_error: ModelError = field(default_factory=ModelError)
     expect: str = "reached"
+    commands: tuple[Command, ...] = ()
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -502,8 +582,11 @@ class Scene:
             raise SceneError(f"Scene.step_time_min_s {t_min} s is above step_time_max_s {t_max} s")
         set_(self, "step_time_min_s", t_min)
         set_(self, "step_time_max_s", t_max)
-        for name in ("obstacles", "footsteps", "pushes"):
+        for name in ("obstacles", "footsteps", "pushes", "commands"):
             set_(self, name, tuple(getattr(self, name)))
+        for command in self.commands:
+            if not isinstance(command, Command):
+                raise SceneError(f"Scene.commands must hold Command objects, got {command!r}")
         names = [o.name for o in self.obstacles]
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
@@ -686,6 +769,10 @@ class _Parser:
                 _MASS_SCALE,
             )
         )
+        commands = tuple(
+            self.command(item, f"commands[{i}]")
+            for i, item in enumerate(self.array_of_tables(data.get("commands", []), "commands"))
+        )
 
         with self.at(""):
             return Scene(
@@ -703,6 +790,7 @@ class _Parser:
                 pushes=pushes,
                 model_error=model_error,
                 expect=expect,
+                commands=commands,
             )
 
     def obstacles(self, value: Any, start: Pose2D) -> tuple[Obstacle, ...]:
@@ -747,7 +835,7 @@ class _Parser:
         shape = self.string(value["shape"], f"{key}.shape")
         if shape not in SHAPES:
             self.fail(f"{key}.shape", f"unknown shape {shape!r}; valid shapes: {shapes}")
-        allowed = OBSTACLE_COMMON_KEYS + SHAPE_KEYS[shape]
+        allowed = OBSTACLE_COMMON_KEYS + SHAPE_KEYS[shape] + OBSTACLE_MOTION_KEYS
         table = self.table(value, key, allowed, f"for a {shape}")
         for name in SHAPE_REQUIRED_KEYS[shape] + ("pos",):
             self.required(table, key, name)
@@ -763,6 +851,8 @@ class _Parser:
             "pos": self.vector(table["pos"], f"{key}.pos", 3, "[x, y, z] in [m]"),
             "yaw": self.number(table.get("yaw", 0.0), f"{key}.yaw"),
         }
+        if "velocity" in table:
+            fields["velocity"] = self.obstacle_velocity(table["velocity"], f"{key}.velocity")
         if shape == "box":
             fields["size"] = self.vector(
                 table["size"], f"{key}.size", 3, "full extents [x, y, z] in [m]", _SIZE
@@ -792,6 +882,17 @@ class _Parser:
                     f"{MAX_OBSTACLE_SIZE_M:g} m limit",
                 )
         return obstacle
+
+    def obstacle_velocity(self, value: Any, key: str) -> tuple[float, float]:
+        velocity = self.vector(value, key, 2, "[vx, vy] in [m/s]")
+        speed = math.hypot(*velocity)
+        if speed > MAX_OBSTACLE_SPEED_MPS:
+            self.fail(
+                key,
+                f"speed |v| = {speed:g} m/s is too fast; must be <= "
+                f"{MAX_OBSTACLE_SPEED_MPS:g} m/s (write [vx, vy] in [m/s])",
+            )
+        return velocity
 
     def scale(self, value: Any, key: str) -> tuple[float, float, float]:
         if isinstance(value, list):
@@ -865,6 +966,24 @@ class _Parser:
         )
         with self.at(key):
             return Push(time_s=time_s, force_n=force, duration_s=duration)
+
+    def command(self, value: Any, key: str) -> Command:
+        table = self.table(value, key, COMMAND_KEYS, "in [[commands]]")
+        time_s = self.number(self.required(table, key, "time"), f"{key}.time", _COMMAND_TIME)
+        if "goal" not in table and "velocity" not in table:
+            self.fail(
+                key,
+                "a command needs goal = [x, y, yaw] (in [m, m, rad]), velocity (desired mean "
+                f"speed {_VELOCITY.text()}) or both",
+            )
+        goal = None
+        if "goal" in table:
+            goal = self.pose(table["goal"], f"{key}.goal")
+        velocity = None
+        if "velocity" in table:
+            velocity = self.number(table["velocity"], f"{key}.velocity", _VELOCITY)
+        with self.at(key):
+            return Command(time_s=time_s, goal=goal, velocity_mps=velocity)
 
 
 # --------------------------------------------------------------------------------------
@@ -965,6 +1084,7 @@ def resolve_scene(arg: str) -> pathlib.Path:
 __all__ = [
     "FEET",
     "SHAPES",
+    "Command",
     "ModelError",
     "Footstep",
     "Obstacle",

@@ -4,13 +4,34 @@ Data flow: scene -> planning unit (footsteps, eq. 9, pattern) -> controller (eq.
 1.5 ms, stabiliser on the simulated sensors) -> MuJoCo (3 physics steps of 0.5 ms per
 tick) -> collision monitor, recording, summary.
 
+Scene commands (`[[commands]]`): before every step's planning, every command whose time has
+come (time <= sim time) and that has not been applied yet is applied, in time order (equal
+times in file order): it replaces the goal used for planning and for the goal checks, and/or
+the desired speed of eq. (9). A command's effect therefore starts with the next step planned
+after its time (standing at a goal, the robot plans again after each stop pattern, 1.7 s).
+summary.json's `commands_applied` lists, per applied command, its time, the sim time it was
+applied at and the index of the first step planned with it (None if no step followed).
+
+Moving obstacles (`velocity` on an obstacle): every control tick (1.5 ms) the obstacle's
+MuJoCo mocap body is put at pos + v t (t: the sim time at the start of the tick) and the
+controller's collision model is told the same pose before the controller's tick, so the
+whole-body avoidance and the collision monitor (which reads MuJoCo's geometry) see where the
+obstacle is. The footstep planner and the prediction see a snapshot: before every step's
+planning they get the obstacles where they are at that sim time, without extrapolating the
+motion over the step. Static scenes are not touched (no planner update, no per-tick moves).
+
 The episode ends
 - with `goal` when the footstep plan has reached the goal, the robot has come to rest and
-  has stood still (CoM speed below 2 cm/s) for 1 s;
+  has stood still (CoM speed below 2 cm/s) for 1 s, and no command is pending (a command
+  still to come keeps the episode going: the robot stands and plans again after every stop
+  pattern until the command's time, then walks on);
 - with `fell` when the upper body drops below 60 % of its nominal height, tilts more than
   45 degrees, or a robot geom other than the soles and toes touches the floor;
 - with `time_limit` at the sim-time limit: 30 s + 3 x (straight distance to the goal) / v_des
-  + 5 s per radian of goal yaw change, unless `--time-limit` says otherwise.
+  + 5 s per radian of goal yaw change, unless `--time-limit` says otherwise; with commands,
+  the largest over the commands of (command time + the same sum over the path start ->
+  goal -> each commanded goal so far, with the slowest v_des so far).
+- `unreachable` (no path to the goal) also waits for pending commands, as `goal` does.
 """
 
 from __future__ import annotations
@@ -36,12 +57,12 @@ from planner.footstep_plan import Foothold, goal_reached, other_foot
 from planner.mass_model import mass_model_from_robot
 from planner.planning_unit import PlanningUnit
 from planner.walking_pattern import WalkingConfig, standing_state, transform_state
-from scenes import Scene
+from scenes import Command, Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.controller import CONTROL_PERIOD_S, WholeBodyController
 from sim.kinematics import load_pin_model, mj_to_pin_q
 from sim.robot_model import UPPER_BODY_BODIES
-from sim.scene_builder import compile_scene, reset
+from sim.scene_builder import ObstacleMotion, compile_scene, reset
 from sim.sensors import Sensors
 from sim.stabilizer import Stabilizer, StabilizerConfig
 
@@ -120,18 +141,81 @@ def _progress_m(feet: dict, foothold: Foothold, goal) -> float:
     )
 
 
+def _step_scalars(record: dict) -> dict[str, float]:
+    """The numbers of a step plotted at `plots/step/<key>` in the recording."""
+    out = {
+        "plan_time_s": record["plan_time_s"],
+        "budget_s": record["budget_s"],
+        "step_time_s": record["step_time_s"],
+    }
+    if "search_expansions" in record:
+        out["search_expansions"] = record["search_expansions"]
+    for key in ("cost_ref", "cost_opt"):
+        if key in record and math.isfinite(record[key]):
+            out[key] = record[key]
+    return out
+
+
+def _step_text(record: dict) -> str:
+    """One line on a step for the recording's `log/steps`."""
+    f = record["target"]
+
+    def params(p: dict) -> str:
+        return ", ".join(
+            f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {[round(x, 3) for x in v]}"
+            for k, v in p.items()
+        )
+
+    text = (
+        f"{record['swing_foot']} foot to ({f[0]:.3f}, {f[1]:.3f}) m, yaw {f[3]:.3f} rad; "
+        f"T_step {record['step_time_s']:.3f} s; plan {record['plan_time_s']:.3f} s of "
+        f"{record['budget_s']:.3f} s"
+    )
+    if "search_expansions" in record:
+        text += f"; A* {record['search_expansions']} expansions"
+        if record.get("search_committed"):
+            text += " (committed plan kept)"
+    text += f"; params_ref {{{params(record['params_ref'])}}}"
+    if "params_opt" in record:
+        text += (
+            f"; params_opt {{{params(record['params_opt'])}}}; feasible_ref "
+            f"{record['feasible_ref']} ({record['reason_ref']}), reinit {record['reinit']}, "
+            f"accepted {record['accepted_steps']}"
+        )
+    return text
+
+
+def commands_in_time_order(scene: Scene) -> list[Command]:
+    """The scene's commands sorted by time (stable: equal times keep the file's order)."""
+    return sorted(scene.commands, key=lambda c: c.time_s)
+
+
 def default_time_limit_s(scene: Scene) -> float:
+    """The sim-time limit [s] (module docstring): 30 s + 3 x distance / v_des + 5 s per radian
+    of turn, for the scene's goal, and from each command's time on for the goals so far."""
     dist = math.hypot(scene.goal.x - scene.start.x, scene.goal.y - scene.start.y)
     dyaw = abs(math.remainder(scene.goal.yaw - scene.start.yaw, 2 * math.pi))
-    return 30.0 + 3.0 * dist / scene.velocity_mps + 5.0 * dyaw
+    limit = 30.0 + 3.0 * dist / scene.velocity_mps + 5.0 * dyaw
+    goal, v_min = scene.goal, scene.velocity_mps
+    for c in commands_in_time_order(scene):
+        if c.goal is not None:
+            dist += math.hypot(c.goal.x - goal.x, c.goal.y - goal.y)
+            dyaw += abs(math.remainder(c.goal.yaw - goal.yaw, 2 * math.pi))
+            goal = c.goal
+        if c.velocity_mps is not None:
+            v_min = min(v_min, c.velocity_mps)
+        limit = max(limit, c.time_s + 30.0 + 3.0 * dist / v_min + 5.0 * dyaw)
+    return limit
 
 
-def _first_swing_foot(scene: Scene) -> str:
-    """Lead with the foot on the side the robot goes to (left when straight ahead)."""
+def _first_swing_foot(scene: Scene, goal=None) -> str:
+    """Lead with the foot on the side the robot goes to (left when straight ahead); `goal`:
+    the goal of the first plan (default: the scene's)."""
+    goal = scene.goal if goal is None else goal
     c, s = math.cos(scene.start.yaw), math.sin(scene.start.yaw)
-    dx, dy = scene.goal.x - scene.start.x, scene.goal.y - scene.start.y
+    dx, dy = goal.x - scene.start.x, goal.y - scene.start.y
     lateral = -s * dx + c * dy
-    dyaw = math.remainder(scene.goal.yaw - scene.start.yaw, 2 * math.pi)
+    dyaw = math.remainder(goal.yaw - scene.start.yaw, 2 * math.pi)
     if abs(lateral) > 0.05:
         return "left" if lateral > 0 else "right"
     if abs(dyaw) > 0.05:
@@ -222,8 +306,15 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     time_limit = options.time_limit_s or default_time_limit_s(scene)
     ref = TaskReference.zeros()
     state = standing_state(0.0, law.com_m.copy(), feet, config)
-    swing_foot = _first_swing_foot(scene)
     goal = scene.goal
+    # commands: pending in time order; the first plan already uses those at t = 0
+    pending = commands_in_time_order(scene)
+    commands_applied: list[dict] = []
+    swing_foot = _first_swing_foot(
+        scene, next((c.goal for c in reversed(pending) if c.time_s <= 0.0 and c.goal), None)
+    )
+    # moving obstacles: mocap bodies driven to pos + v t (see the module docstring)
+    motion = ObstacleMotion(sm, data)
 
     steps_out: list[dict] = []
     step_details: list[StepDetail] = []
@@ -244,9 +335,30 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     )
     step_index = 0
     while stop_reason is None:
+        # --- what the next step's planning sees: due commands, obstacles where they are now
+        while pending and pending[0].time_s <= data.time:
+            command = pending.pop(0)
+            if command.goal is not None:
+                goal = command.goal
+            if command.velocity_mps is not None:
+                unit.set_velocity(command.velocity_mps)
+            commands_applied.append(
+                {
+                    "time_s": command.time_s,
+                    "applied_at_s": round(float(data.time), 4),
+                    "step_index": step_index,
+                }
+            )
+        if motion.active:
+            # a snapshot at planning time, not extrapolated over the step
+            if hasattr(footsteps, "update_obstacles"):
+                footsteps.update_obstacles(motion.snapshot(float(data.time)))
+            if step_optimizer is not None:
+                motion.move(data, float(data.time), (step_optimizer.law.collision,))
         plan = unit.plan(state, swing_foot, goal)
         pattern = plan.pattern
         if not plan.is_stop:
+            still_since = None  # walking (again, after a command): a new rest must be seen
             f = plan.params[0].foothold
             record = {
                 "index": step_index,
@@ -280,9 +392,11 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                     alt = step_optimizer.run(controller.q, state, alternative)
                     # adopt it only if it is feasible and still heads for the goal (a shuffle
                     # in place would only meet the same obstacle again next step)
-                    if alt.result.feasible_opt and _progress_m(
-                        state.feet, alternative.params[0].foothold, goal
-                    ) >= MIN_REPLAN_PROGRESS_M:
+                    if (
+                        alt.result.feasible_opt
+                        and _progress_m(state.feet, alternative.params[0].foothold, goal)
+                        >= MIN_REPLAN_PROGRESS_M
+                    ):
                         plan, opt = alternative, alt
                         f = plan.params[0].foothold
                         record["target"] = [f.x, f.y, f.z, f.yaw]
@@ -339,6 +453,21 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                         "cost_history": r.cost_history,
                     }
                 )
+            stats = getattr(footsteps, "last_stats", None)
+            if stats is not None:
+                record["search_expansions"] = stats.expansions
+                record["search_committed"] = stats.committed
+            if options.optimizer is not None and options.optimizer.budget_s is not None:
+                record["budget_s"] = options.optimizer.budget_s
+            else:
+                record["budget_s"] = record["step_time_s"]
+            if recorder is not None:
+                recorder.log_step(
+                    step_index,
+                    pattern.t_start_s,
+                    _step_text(record),
+                    _step_scalars(record),
+                )
             steps_out.append(record)
         if recorder is not None:
             hs = pattern.horizon_samples()
@@ -360,6 +489,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             fill_reference(samples, i, ref)
             readings = sensors.read(data)
             stabilizer.update(t, ref, samples, i, readings)
+            # moving obstacles to where they are at this tick (MuJoCo and the controller)
+            motion.move(data, float(data.time), (law.collision,))
             w0 = time.perf_counter()
             ctrl = controller.tick(ref)
             tick_times.append(time.perf_counter() - w0)
@@ -417,7 +548,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                 speed = float(np.linalg.norm(data.subtree_linvel[torso][:2]))
                 if speed < STILL_SPEED_MPS:
                     still_since = data.time if still_since is None else still_since
-                    if data.time - still_since >= STILL_TIME_S:
+                    if data.time - still_since >= STILL_TIME_S and not pending:
                         if plan.footsteps.reached_goal:
                             stop_reason = "goal"
                         else:
@@ -458,7 +589,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             step_index += 1
         else:
             state = pattern.end_state()
-            if not plan.footsteps.reached_goal and stop_reason is None:
+            if not plan.footsteps.reached_goal and stop_reason is None and not pending:
                 stop_reason = "unreachable"
                 stop_message = f"goal unreachable ({plan.footsteps.reason})"
     bar.close()
@@ -471,7 +602,11 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         )
         for foot in final
     }
+    # judged against the final goal (the last command's, if any changed it)
     reached = (not fell) and goal_reached(feet_now["left"], feet_now["right"], goal)
+    for entry in commands_applied:
+        if entry["step_index"] >= len(steps_out):
+            entry["step_index"] = None  # no step was planned after it
     wall = time.perf_counter() - wall0
     collisions = [
         {
@@ -492,6 +627,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         "expect": scene.expect,
         "collisions": collisions,
         "steps": steps_out,
+        "commands_applied": commands_applied,
         "sim_time_s": round(float(data.time), 4),
         "wall_time_s": round(wall, 3),
         "stabilizer": options.stabilizer,

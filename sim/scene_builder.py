@@ -249,3 +249,51 @@ def reset(sm: SceneModel, data: mujoco.MjData) -> None:
     data.ctrl[:] = sm.ctrl_home
     data.act[:] = sm.act_home
     mujoco.mj_forward(sm.model, data)
+
+
+class ObstacleMotion:
+    """Drives a scene's moving obstacles (``Obstacle.velocity``) at constant velocity.
+
+    Obstacles are mocap bodies, so MuJoCo does not integrate them: :meth:`move` puts every
+    moving obstacle's mocap body at ``pos + v t`` (for a mesh, whose body sits at the origin
+    with world vertices, at ``v t``) and tells the given collision models (anything with
+    ``set_obstacle_pose(name, pos, yaw)``, e.g. ``optimizer.collision_model.CollisionModel``)
+    the same pose. :meth:`snapshot` gives the obstacles as they stand at a time, for the
+    planner and the prediction (no extrapolation of the motion). Static obstacles are never
+    touched; with no moving obstacle :attr:`active` is False and both are cheap no-ops.
+    """
+
+    def __init__(self, sm: SceneModel, data: mujoco.MjData) -> None:
+        """Read the mocap bodies' positions at t = 0 from `data` (after :func:`reset`)."""
+        self.obstacles = sm.scene.obstacles
+        self.moving = tuple(o for o in self.obstacles if o.moving)
+        model = sm.model
+        ids = [
+            int(model.body_mocapid[model.geom_bodyid[sm.obstacle_geom_ids[k]]])
+            for k, o in enumerate(self.obstacles)
+            if o.moving
+        ]
+        self.mocap_ids = np.array(ids, dtype=int)
+        self.base = np.array(data.mocap_pos[self.mocap_ids]).reshape(-1, 3)  # (m, 3) [m]
+        self.velocity = np.array([[*o.velocity, 0.0] for o in self.moving]).reshape(-1, 3)
+
+    @property
+    def active(self) -> bool:
+        """Whether the scene has a moving obstacle."""
+        return bool(self.moving)
+
+    def move(self, data: mujoco.MjData, t_s: float, collision_models=()) -> None:
+        """Put the moving obstacles where they are at sim time `t_s` [s]: MuJoCo's mocap
+        bodies (geometry follows at the next `mj_step`/`mj_forward`) and `collision_models`."""
+        if not self.moving:
+            return
+        data.mocap_pos[self.mocap_ids] = self.base + self.velocity * t_s
+        for model in collision_models:
+            if model is None:
+                continue
+            for o in self.moving:
+                model.set_obstacle_pose(o.name, o.pos_at(t_s), o.yaw)
+
+    def snapshot(self, t_s: float) -> tuple[Obstacle, ...]:
+        """All obstacles (scene order) as they stand at sim time `t_s` [s]."""
+        return tuple(o.at_time(t_s) for o in self.obstacles)

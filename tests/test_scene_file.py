@@ -12,6 +12,7 @@ import trimesh
 
 from scenes import (
     SHAPES,
+    Command,
     Obstacle,
     Pose2D,
     SceneError,
@@ -327,6 +328,143 @@ def test_toml_syntax_error(tmp_path, text):
 def test_top_level_not_table_inside_parse_scene(tmp_path):
     with pytest.raises(SceneError, match="must be a table"):
         parse_scene([1, 2], source="x.toml", folder=tmp_path)  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------------------
+# Commands and moving obstacles.
+
+BOX = 'shape = "box"\nsize = [0.3, 0.3, 0.4]\npos = [1.5, -0.6, 0.2]\n'
+
+
+def test_commands_and_obstacle_velocity(tmp_path):
+    text = (
+        BASE
+        + "[[obstacles]]\n"
+        + BOX
+        + "velocity = [0.0, 0.14]\n"
+        + "[[obstacles]]\n"
+        + 'shape = "sphere"\nradius = 0.1\npos = [3, 1, 0.1]\n'
+        + "[[commands]]\ntime = 5\ngoal = [2.0, 1.0, 1.5]\n"
+        + "[[commands]]\ntime = 0.5\nvelocity = 0.2\n"
+        + "[[commands]]\ntime = 7.0\ngoal = [1, 1, 0]\nvelocity = 2\n"
+    )
+    scene = load_scene(write(tmp_path, text))
+    box, ball = scene.obstacles
+    assert box.velocity == (0.0, 0.14) and box.moving
+    assert ball.velocity == (0.0, 0.0) and not ball.moving
+    assert box.pos_at(2.0) == pytest.approx((1.5, -0.32, 0.2))
+    moved = box.at_time(2.0)
+    assert moved.pos == pytest.approx((1.5, -0.32, 0.2)) and moved.velocity == box.velocity
+    assert moved.size == box.size and moved.name == box.name
+    assert ball.at_time(3.0) is ball
+    # file order is kept; the episode sorts by time
+    assert [c.time_s for c in scene.commands] == [5.0, 0.5, 7.0]
+    first, second, third = scene.commands
+    assert first.goal == Pose2D(2.0, 1.0, 1.5) and first.velocity_mps is None
+    assert second.goal is None and second.velocity_mps == 0.2
+    assert third.goal == Pose2D(1.0, 1.0, 0.0) and third.velocity_mps == 2.0
+    assert load_scene(write(tmp_path, BASE, "plain.toml")).commands == ()
+
+
+def test_command_and_velocity_dataclasses_validate():
+    with pytest.raises(SceneError, match="needs a goal, a velocity_mps or both"):
+        Command(time_s=1.0)
+    with pytest.raises(SceneError, match="time_s"):
+        Command(time_s=-1.0, velocity_mps=0.3)
+    with pytest.raises(SceneError, match="velocity_mps"):
+        Command(time_s=1.0, velocity_mps=0.0)
+    with pytest.raises(SceneError, match="speed"):
+        Obstacle("a", "sphere", (0, 0, 0), radius=0.1, velocity=(2.0, 0.1))
+    with pytest.raises(SceneError, match="velocity"):
+        Obstacle("a", "sphere", (0, 0, 0), radius=0.1, velocity=(0.1,))
+
+
+@pytest.mark.parametrize(
+    ("body", "key", "expected"),
+    [
+        ("time = 1\nvelocity = 0.3\nspeed = 1\n", "commands[0].speed", "time, goal, velocity"),
+        ('time = "soon"\nvelocity = 0.3\n', "commands[0].time", "must be a number, got string"),
+        ("time = true\nvelocity = 0.3\n", "commands[0].time", "must be a number, got boolean"),
+        ("time = -1\nvelocity = 0.3\n", "commands[0].time", ">= 0 s"),
+        ("time = nan\nvelocity = 0.3\n", "commands[0].time", "must be finite"),
+        ("time = inf\ngoal = [1, 0, 0]\n", "commands[0].time", "must be finite"),
+        ("velocity = 0.3\n", "commands[0].time", "missing required key"),
+        ("time = 1\n", "commands[0]", "goal = [x, y, yaw]"),
+        ("time = 1\nvelocity = 0\n", "commands[0].velocity", "> 0 m/s"),
+        ("time = 1\nvelocity = 2.5\n", "commands[0].velocity", "<= 2 m/s"),
+        ("time = 1\nvelocity = nan\n", "commands[0].velocity", "must be finite"),
+        ('time = 1\nvelocity = "fast"\n', "commands[0].velocity", "must be a number"),
+        ("time = 1\ngoal = [1, 0]\n", "commands[0].goal", "[x, y, yaw]"),
+        ("time = 1\ngoal = [1, nan, 0]\n", "commands[0].goal[1]", "must be finite"),
+        ('time = 1\ngoal = "there"\n', "commands[0].goal", "[x, y, yaw]"),
+    ],
+    ids=[
+        "unknown-key",
+        "time-string",
+        "time-boolean",
+        "negative-time",
+        "nan-time",
+        "inf-time",
+        "missing-time",
+        "neither-goal-nor-velocity",
+        "velocity-zero",
+        "velocity-too-fast",
+        "velocity-nan",
+        "velocity-string",
+        "goal-two-numbers",
+        "goal-nan",
+        "goal-string",
+    ],
+)
+def test_bad_command(tmp_path, body, key, expected):
+    scene_error(write(tmp_path, BASE + "[[commands]]\n" + body), key, expected)
+
+
+def test_command_without_goal_or_velocity_names_both(tmp_path):
+    message = scene_error(
+        write(tmp_path, BASE + "[[commands]]\ntime = 1\n"), "commands[0]", "goal", "velocity"
+    )
+    assert "> 0 m/s and <= 2 m/s" in message
+
+
+def test_commands_must_be_an_array_of_tables(tmp_path):
+    scene_error(write(tmp_path, "commands = 3\n" + BASE), "commands", "array of tables")
+    scene_error(write(tmp_path, "commands = [1]\n" + BASE), "commands[0]", "must be a table")
+
+
+@pytest.mark.parametrize(
+    ("velocity", "key", "expected"),
+    [
+        ("[0.0, 2.5]", "obstacles[0].velocity", "<= 2 m/s"),
+        ("[1.5, 1.5]", "obstacles[0].velocity", "2.12132 m/s is too fast"),
+        ("[0.1]", "obstacles[0].velocity", "[vx, vy] in [m/s] (2 numbers)"),
+        ("[0.1, 0.0, 0.0]", "obstacles[0].velocity", "[vx, vy]"),
+        ("0.1", "obstacles[0].velocity", "[vx, vy]"),
+        ("[nan, 0.0]", "obstacles[0].velocity[0]", "must be finite"),
+        ("[0.0, -inf]", "obstacles[0].velocity[1]", "must be finite"),
+        ('[0.0, "x"]', "obstacles[0].velocity[1]", "must be a number"),
+    ],
+    ids=["too-fast", "too-fast-diagonal", "one", "three", "scalar", "nan", "inf", "string"],
+)
+def test_bad_obstacle_velocity(tmp_path, velocity, key, expected):
+    obstacle_error(tmp_path, BOX + f"velocity = {velocity}\n", key, expected)
+
+
+def test_velocity_is_a_key_of_every_shape(tmp_path):
+    message = obstacle_error(
+        tmp_path, BOX + "velocity = [0, 0]\nspeed = 1\n", "obstacles[0].speed", "velocity"
+    )
+    assert "allowed keys for a box" in message
+
+
+def test_start_overlap_is_checked_at_time_zero(tmp_path):
+    # moving into the start footprint later is allowed (the check is at t = 0) ...
+    later = 'shape = "box"\nsize = [0.2, 0.2, 0.4]\npos = [0.0, -1.0, 0.2]\n'
+    scene = load_scene(write(tmp_path, BASE + "[[obstacles]]\n" + later + "velocity = [0, 0.5]\n"))
+    assert scene.obstacles[0].at_time(2.0).pos == pytest.approx((0.0, 0.0, 0.2))
+    # ... standing on it at t = 0 is not, even when moving away
+    now = 'shape = "box"\nsize = [0.2, 0.2, 0.4]\npos = [0.0, 0.0, 0.2]\nvelocity = [0, 1]\n'
+    obstacle_error(tmp_path, now, "obstacles[0]", "overlaps the robot's standing footprint")
 
 
 # --------------------------------------------------------------------------------------
