@@ -55,13 +55,17 @@ Plans longer than ``max_steps`` are cut (reason "horizon"), as the free-space ge
 Commitment (replanning before every step without dithering): the search runs to the goal,
 not to a fixed depth (a depth-limited weighted A* prefers short shuffles that postpone the
 hard step, e.g. a step over, beyond its horizon at every replan). A plan that reaches the
-goal is *committed*. Before every step the search runs again from the current feet; when it
-reaches the goal its plan replaces the committed one, when it runs out of expansions or
-time (or finds no way on with its discrete actions from feet that a committed step put
-between them) the rest of the committed plan is used if it still holds from the current feet
-(:meth:`_Search.committed_remainder`: same goal, the stance foot on one of its footholds,
-every remaining step valid with the current obstacles and exclusions), else the best
-partial plan. The first plan (the robot still standing) has ``first_plan_time_s``.
+goal is *committed*. Before every step the planner checks, from the current feet, whether
+the rest of the committed plan still holds (:meth:`_Search.committed_remainder`: same goal,
+the stance foot on one of its footholds, every remaining step valid with the current
+obstacles and exclusions, the first from the real feet); if so that is the plan (no search;
+with ``search_when_committed`` it searches anyway and keeps the committed rest only when the
+search runs out). Otherwise (a new goal, a moved obstacle, an excluded transition, the robot
+off the plan) it searches from the current feet: a plan to the goal is committed (unless it
+was asked with exclusions, a question for one step); when the
+search runs out of expansions or time, or finds no way on with its discrete actions, the
+best partial plan is used. The first plan (the robot still standing) has
+``first_plan_expansions`` and ``first_plan_time_s``.
 
 Step-over steps may be longer than ``limits.max_step_length_m``: they satisfy
 :func:`~planner.footstep_plan.step_is_reachable` with :attr:`AStarFootsteps.step_over_limits`
@@ -171,6 +175,9 @@ class AStarConfig:
         commit_tol_m: The committed plan continues from a stance foot within this [m] of
             one of its footholds ...
         commit_tol_rad: ... and this [rad] (see :meth:`AStarFootsteps.plan`).
+        search_when_committed: Search again even while the committed plan still holds
+            (and keep it only when the search runs out); False: a committed plan that still
+            holds is the plan, without a search.
     """
 
     forward_m: tuple[float, ...] = (-0.1, 0.0, 0.1, 0.2, 0.3)
@@ -210,6 +217,7 @@ class AStarConfig:
     exclusion_tol_rad: float = 0.1
     commit_tol_m: float = 0.05
     commit_tol_rad: float = 0.15
+    search_when_committed: bool = False
 
     def __post_init__(self) -> None:
         for name in ("forward_m", "width_offsets_m", "turns_rad"):
@@ -520,23 +528,33 @@ class AStarFootsteps:
         search = _Search(
             self, stance, swing, goal, exclusions, t0, max_steps=max_steps, first=first
         )
-        nodes, end, reason = search.run()
-        path: list[_Node] = []
-        i = end
-        while i > 0:
-            path.append(nodes[i])
-            i = nodes[i].parent
-        path.reverse()
-        z = stance.z
-        steps = [
-            (Foothold(n.foot, n.x, n.y, z, n.yaw, _clearance(n.dz, n.dy)), n.dz, n.dy) for n in path
-        ]
-        if reason == "goal":
-            self._committed = _Committed(goal, stance, tuple(steps), tuple(n.g for n in path))
-        elif self._committed is not None:  # "limit", or a dead end of the action set
+        kept = None
+        if self._committed is not None and not self.config.search_when_committed:
             kept = search.committed_remainder(self._committed, stance, swing)
-            if kept is not None:
-                steps, reason = kept, "goal"
+        if kept is not None:
+            steps, reason, cost = kept, "goal", search.kept_committed
+        else:
+            nodes, end, reason = search.run()
+            path: list[_Node] = []
+            i = end
+            while i > 0:
+                path.append(nodes[i])
+                i = nodes[i].parent
+            path.reverse()
+            z = stance.z
+            steps = [
+                (Foothold(n.foot, n.x, n.y, z, n.yaw, _clearance(n.dz, n.dy)), n.dz, n.dy)
+                for n in path
+            ]
+            cost = nodes[end].g
+            if reason == "goal" and not exclusions:
+                # (a plan asked with exclusions is a question for one step, which the caller
+                # may not take: it does not replace the committed plan)
+                self._committed = _Committed(goal, stance, tuple(steps), tuple(n.g for n in path))
+            elif self._committed is not None:  # "limit", or a dead end of the action set
+                kept = search.committed_remainder(self._committed, stance, swing)
+                if kept is not None:
+                    steps, reason, cost = kept, "goal", search.kept_committed
         footholds = [f for f, _, _ in steps]
         self.swing_params = {k: (dz, dy) for k, (_, dz, dy) in enumerate(steps)}
         reached = reason == "goal"
@@ -547,7 +565,7 @@ class AStarFootsteps:
         self.last_stats = SearchStats(
             search.expansions,
             search.generated,
-            nodes[end].g if search.kept_committed is None else search.kept_committed,
+            cost,
             time.perf_counter() - t0,
             reason,
             search.kept_committed is not None,

@@ -26,13 +26,10 @@ Obstacle names say what they are: ``bar_<i>``, ``passage_left``/``passage_right`
 
 Route check: each course is written only if the A* footstep planner
 (:class:`planner.astar_footsteps.AStarFootsteps` with ``AStarConfig(deterministic=True)``)
-walks it the way an episode does: from the start feet (sole frames at start + R(yaw)
-(0.0156, +-0.095) m), plan ``WalkingConfig().horizon_steps`` footholds, advance the swing
-foot to the first one, swap feet, and replan, until a plan ends with reason "goal" and
-``reached_goal``, for at most :data:`MAX_ROUTE_STEPS` steps. It fails early when a
-stance (both feet and the swing foot) comes back, or when the stance midpoint has not come
-:data:`PROGRESS_M` closer to the goal within :data:`PROGRESS_STEPS` steps (the receding-
-horizon planner can dither in front of an obstacle, as it would in the episode). A course
+finds a plan to the goal from the start feet (sole frames at start + R(yaw)
+(0.0156, +-0.095) m) within its first plan's expansions: the very plan an episode's first
+planning finds and commits to (the planner replans before every step, but keeps a committed
+plan that still holds), at most :data:`MAX_ROUTE_STEPS` steps long. A course
 that fails is drawn again from the next sub-seed (up to :data:`MAX_ATTEMPTS` attempts);
 only if every attempt fails is the last one written with ``expect = "unreachable"``. The
 check runs on the scene as parsed from the written text (rounded numbers), and every file
@@ -56,10 +53,8 @@ import numpy as np
 from scripts.arguments import non_negative_int, positive_int
 
 DIFFICULTIES = ("easy", "medium", "hard")
-MAX_ROUTE_STEPS = 40  # steps of the route check before giving up
+MAX_ROUTE_STEPS = 40  # longest route [steps]
 MAX_ATTEMPTS = 20  # sub-seeds tried per course
-PROGRESS_M = 0.1  # the route check fails when the stance midpoint has not come this much ...
-PROGRESS_STEPS = 10  # ... closer to the goal within this many steps (the planner dithers)
 VELOCITY_MPS = 0.3
 SOLE_OFFSET_M = (0.0156, 0.095)  # sole frame from the stance midpoint at the start [m]
 KEEP_OUT_M = (0.7, 0.8)  # rectangle kept free around start and goal (along, across) [m]
@@ -83,7 +78,7 @@ class GeneratedScene:
         path: The scene file.
         attempt: The sub-seed that was written (0: the first draw).
         reachable: The route check found the goal (False: written with expect "unreachable").
-        route_steps: Steps of the route check's walk (to the goal, or until it gave up).
+        route_steps: Steps of the route check's plan (MAX_ROUTE_STEPS when none was found).
     """
 
     path: Path
@@ -270,39 +265,17 @@ def first_swing_foot(start, goal) -> str:
 
 
 def route_steps(scene, max_steps: int = MAX_ROUTE_STEPS) -> int | None:
-    """Steps the deterministic A* planner needs to bring the robot to the goal, replanning
-    before every step as an episode does (module docstring); None when it does not."""
+    """Steps of the deterministic A* planner's first plan to the goal, as an episode's
+    first planning makes it (module docstring); None when it finds none."""
     from planner.astar_footsteps import AStarConfig, AStarFootsteps
-    from planner.walking_pattern import WalkingConfig
 
     planner = AStarFootsteps(scene.obstacles, config=AStarConfig(deterministic=True))
-    horizon = WalkingConfig().horizon_steps
     left, right = start_feet(scene.start)
     feet = {"left": left, "right": right}
     swing = first_swing_foot(scene.start, scene.goal)
-    seen = set()  # (feet, swing foot) already planned from: a repeat is a loop
-    best_m, best_step = math.inf, 0  # closest approach of the stance midpoint to the goal
-    for step in range(max_steps):
-        stance = "right" if swing == "left" else "left"
-        key = (swing,) + tuple(
-            (round(f.x, 2), round(f.y, 2), round(f.yaw, 2)) for f in feet.values()
-        )
-        mid_x = 0.5 * (feet["left"].x + feet["right"].x)
-        mid_y = 0.5 * (feet["left"].y + feet["right"].y)
-        to_goal = math.hypot(scene.goal.x - mid_x, scene.goal.y - mid_y)
-        if to_goal < best_m - PROGRESS_M:
-            best_m, best_step = to_goal, step
-        if key in seen or step - best_step > PROGRESS_STEPS:
-            return None
-        seen.add(key)
-        plan = planner.plan(feet[stance], feet[swing], scene.goal, horizon)
-        if plan.reason == "goal" and plan.reached_goal:
-            return step + len(plan.footholds)
-        if plan.reason == "unreachable" or not plan.footholds:
-            return None
-        feet[swing] = plan.footholds[0]
-        swing = stance
-    return None
+    stance = "right" if swing == "left" else "left"
+    plan = planner.plan(feet[stance], feet[swing], scene.goal, max_steps)
+    return len(plan.footholds) if plan.reached_goal else None
 
 
 def keep_out_rectangles(scene) -> list[np.ndarray]:

@@ -43,12 +43,14 @@ def crosses_path(obstacle, scene) -> bool:
 
 
 def test_same_seed_gives_byte_identical_files(tmp_path):
-    a = generate.generate(11, "medium", COUNT, tmp_path / "a")
-    b = generate.generate(11, "medium", COUNT, tmp_path / "b")
-    assert [g.path.name for g in a] == [f"gen_medium_11_{k}.toml" for k in range(COUNT)]
+    # (seed 5, as the fixture: its courses pass the route check at the first attempts, so
+    # generating them twice stays quick; a rejected attempt costs a whole first plan)
+    a = generate.generate(5, "medium", COUNT, tmp_path / "a")
+    b = generate.generate(5, "medium", COUNT, tmp_path / "b")
+    assert [g.path.name for g in a] == [f"gen_medium_5_{k}.toml" for k in range(COUNT)]
     for x, y in zip(a, b, strict=True):
         assert x.path.read_bytes() == y.path.read_bytes()
-    c = generate.generate(12, "medium", 1, tmp_path / "c")
+    c = generate.generate(7, "medium", 1, tmp_path / "c")
     assert c[0].path.read_bytes() != a[0].path.read_bytes()
 
 
