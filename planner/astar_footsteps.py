@@ -84,8 +84,10 @@ import numpy as np
 
 from planner.foothold_validity import (
     FOOT_GAP_M,
+    SOLE_CENTRE_FORWARD_M,
     SWING_FOOT_GAP_M,
     ObstacleMap,
+    _soles_apart,
     sole_centres,
     soles_apart,
 )
@@ -590,6 +592,25 @@ class AStarFootsteps:
             )[0]
         )
 
+    def _heuristic_at(self, x: float, y: float, yaw: float, foot: str, goal: Pose2D, hmap) -> float:
+        """:meth:`heuristic` of the state (x, y, yaw, foot): the arithmetic of
+        :meth:`heuristics` on floats."""
+        side = -1.0 if foot == "left" else 1.0
+        half = 0.5 * side * self.limits.nominal_width_m
+        mx = x - half * math.sin(yaw)
+        my = y + half * math.cos(yaw)
+        d = float(np.hypot(mx - goal.x, my - goal.y))
+        if hmap is not None:
+            geo = hmap._geodesic_at((goal.x, goal.y), mx, my, _GEODESIC_CELL_M)
+            geo = geo / 1.0824 - 2.0 * _GEODESIC_CELL_M if math.isfinite(geo) else d
+            d = max(d, geo)
+        turn = abs((yaw - goal.yaw + math.pi) % (2.0 * math.pi) - math.pi)
+        return (
+            self.config.step_cost
+            + self._c_min * max(0.0, d - GOAL_TOL_M)
+            + self.config.turn_weight * max(0.0, turn - GOAL_TOL_RAD)
+        )
+
     def heuristics(self, x, y, yaw, foot: str, goal: Pose2D, obstacle_map=None) -> np.ndarray:
         """:meth:`heuristic` for many states of ``foot`` at (x, y, yaw) (k,)."""
         side = -1.0 if foot == "left" else 1.0
@@ -720,7 +741,17 @@ class _Search:
         ref = self.map.path_headings((goal.x, goal.y), mx, my, _GEODESIC_CELL_M)
         if cfg.goal_blend_m > 0.0:
             d = np.hypot(mx - goal.x, my - goal.y)
-            blend = np.clip(1.0 - d / cfg.goal_blend_m, 0.0, 1.0)
+            blend = np.minimum(1.0, np.maximum(0.0, 1.0 - d / cfg.goal_blend_m))
+            ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
+        return ref
+
+    def _reference_heading_at(self, mx: float, my: float) -> float:
+        """:meth:`reference_headings` at one midpoint (the same arithmetic on floats)."""
+        goal, cfg = self.goal, self.cfg
+        ref = self.map._path_heading_at((goal.x, goal.y), mx, my, _GEODESIC_CELL_M)
+        if cfg.goal_blend_m > 0.0:
+            d = float(np.hypot(mx - goal.x, my - goal.y))
+            blend = min(1.0, max(0.0, 1.0 - d / cfg.goal_blend_m))
             ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
         return ref
 
@@ -748,7 +779,7 @@ class _Search:
         lim = self.p.limits
         half = 0.5 * side * lim.nominal_width_m
         m0x, m0y = x - half * s, y + half * c  # closed stance of the stance foot
-        ref = float(self.reference_headings(np.array([m0x]), np.array([m0y]))[0])
+        ref = self._reference_heading_at(m0x, m0y)
         shrink = 1.0 - 1e-6
         if side > 0:
             lo, hi = -lim.max_inward_turn_rad * shrink, lim.max_turn_rad * shrink
@@ -778,7 +809,7 @@ class _Search:
         p, cfg, lim = self.p, self.cfg, self.p.limits
         new_foot = other_foot(foot)
         side = 1.0 if new_foot == "left" else -1.0
-        far = self.map.clearance(np.array([x]), np.array([y]))[0] > cfg.max_step_over_length_m + 0.5
+        far = self.map._clearance_at(x, y) > cfg.max_step_over_length_m + 0.5
         acts = p._actions_far if far else p._actions
         fwd, lat, turn = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
         only_over = acts[:, 3] > 0.0
@@ -803,27 +834,62 @@ class _Search:
         cx = x + c * fwd - s * lat
         cy = y + s * fwd + c * lat
         cyaw = yaw + turn
-        # the foothold's sole on free floor, and the upper body (over the point between the
-        # stance foot and the new foothold) clear of tall obstacles
-        keep = self.map.footholds_free(cx, cy, cyaw)
-        keep &= self._upper_body_clear(x, y, cx, cy)
-        # ... and apart from the stance foot, also on the way there
-        keep &= soles_apart(cx, cy, cyaw, (x, y, yaw), FOOT_GAP_M)
-        keep[keep] = self._swing_clears_stance(lift, cx[keep], cy[keep], cyaw[keep], (x, y, yaw))
+        # Each check is per candidate, so the cheap ones run first and the exact ones only
+        # on the candidates still left (the same result as testing all).
+        cos_c, sin_c = np.cos(cyaw), np.sin(cyaw)
+        scx = cx + SOLE_CENTRE_FORWARD_M * cos_c  # sole centres (sole_centres)
+        scy = cy + SOLE_CENTRE_FORWARD_M * sin_c
+        # the upper body (over the point between the stance foot and the new foothold) clear
+        # of tall obstacles, the sole apart from the stance foot ...
+        keep = self._upper_body_clear(x, y, cx, cy)
+        keep &= _soles_apart(scx, scy, cyaw, (x, y, yaw), FOOT_GAP_M)
         idx = np.flatnonzero(keep)
-        fwd, lat, turn, cx, cy, cyaw, only_over = (
-            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
+        # ... and on free floor
+        if len(idx):
+            idx = idx[self.map._footholds_free(cx[idx], cy[idx], cyaw[idx], cos_c[idx], sin_c[idx])]
+        # ... and apart from the stance foot on the way there (the nominal swing's samples,
+        # also those of the obstacle test below)
+        lx, ly, lyaw = lift.x, lift.y, lift.yaw
+        line = p._line[None, :]
+        n_line = p._line.size
+        ex, ey = cx[idx] - lx, cy[idx] - ly
+        dyaw = (cyaw[idx] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
+        sx = (lx + line * ex[:, None]).ravel()
+        sy = (ly + line * ey[:, None]).ravel()
+        syaw = (lyaw + line * dyaw[:, None]).ravel()
+        cos_s, sin_s = np.cos(syaw), np.sin(syaw)
+        if len(idx):
+            apart = _soles_apart(
+                sx + SOLE_CENTRE_FORWARD_M * cos_s,
+                sy + SOLE_CENTRE_FORWARD_M * sin_s,
+                syaw,
+                (x, y, yaw),
+                SWING_FOOT_GAP_M,
+            )
+            clear = apart.reshape(len(idx), -1).all(axis=1)
+        else:
+            clear = np.zeros(0, dtype=bool)
+        idx = idx[clear]
+        fwd, lat, turn, cx, cy, cyaw, only_over, scx, scy = (
+            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over, scx, scy)
         )
         k = len(idx)
         dz = np.full(k, DEFAULT_CLEARANCE_M)
         dy = np.zeros(k)
         if k == 0:
             return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool)
-        # Nominal swing from the lift-off to each foothold.
-        lx, ly, lyaw = lift.x, lift.y, lift.yaw
-        ex, ey = cx - lx, cy - ly
-        dyaw = (cyaw - lyaw + math.pi) % (2.0 * math.pi) - math.pi
-        hits = self._swing_hits(lx, ly, lyaw, ex, ey, dyaw, dz, dy)  # (k, n_shapes)
+        # Nominal swing from the lift-off to each foothold (dz nominal, dy = 0).
+        ex, ey, dyaw = ex[clear], ey[clear], dyaw[clear]
+        rows = np.repeat(clear, n_line)
+        hits = self.map._swing_collisions(
+            sx[rows],
+            sy[rows],
+            syaw[rows],
+            np.tile(p._vertical * DEFAULT_CLEARANCE_M, k),
+            cos_s[rows],
+            sin_s[rows],
+        )
+        hits = hits.reshape(k, n_line, -1).any(axis=1)  # (k, n_shapes)
         hit_any = hits.any(axis=1)
         valid = ~(only_over & ~hit_any)  # longer steps only over an obstacle
         over_cost = np.zeros(k)
@@ -843,10 +909,10 @@ class _Search:
             short = fwd[j[ok]] <= lim.max_step_length_m + 1e-9
             over_cost[j[ok][short]] += cfg.step_over_cost  # longer ones carry it in the base
         sel = np.flatnonzero(valid)
-        fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost = (
-            v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost)
+        fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy = (
+            v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy)
         )
-        clearance = self.map.clearance(*sole_centres(cx, cy, cyaw))
+        clearance = self.map.clearance(scx, scy)
         cost = p._base_cost(fwd, side * lat, turn) + cfg.turn_weight * np.abs(turn) + over_cost
         cost = cost + cfg.clearance_weight * np.maximum(
             0.0, 1.0 - clearance / cfg.clearance_distance_m
@@ -964,9 +1030,11 @@ class _Search:
         it sways to in single support, halfway from there to the stance foot (the CoM's
         lateral swing is about a quarter of the step width)."""
         mx, my = 0.5 * (x + cx), 0.5 * (y + cy)
-        ok = self.map.upper_body_free(mx, my)
-        ok &= self.map.upper_body_free(0.5 * (mx + x), 0.5 * (my + y))
-        return ok
+        k = len(mx)
+        ok = self.map.upper_body_free(
+            np.concatenate([mx, 0.5 * (mx + x)]), np.concatenate([my, 0.5 * (my + y)])
+        )
+        return ok[:k] & ok[k:]
 
     def _swing_clears_stance(self, lift: Foothold, cx, cy, cyaw, stance) -> np.ndarray:
         """(k,) bool: the nominal swing sole from ``lift`` to (cx, cy, cyaw) (k,) keeps
@@ -986,15 +1054,19 @@ class _Search:
         by (ex, ey, dyaw) (k,) with offsets dz, dy (k,)."""
         p = self.p
         length = np.hypot(ex, ey)
-        ux = np.where(length > 1e-9, ex / np.maximum(length, 1e-9), 0.0)
-        uy = np.where(length > 1e-9, ey / np.maximum(length, 1e-9), 0.0)
+        moves = length > 1e-9
+        safe = np.maximum(length, 1e-9)
+        ux = np.where(moves, ex / safe, 0.0)
+        uy = np.where(moves, ey / safe, 0.0)
         line = p._line[None, :]
         sag = p._sagittal[None, :] * dy[:, None]
         sx = lx + line * ex[:, None] + sag * ux[:, None]
         sy = ly + line * ey[:, None] + sag * uy[:, None]
-        syaw = lyaw + line * dyaw[:, None]
+        syaw = (lyaw + line * dyaw[:, None]).ravel()
         sz = p._vertical[None, :] * dz[:, None]
-        hits = self.map.swing_collisions(sx.ravel(), sy.ravel(), syaw.ravel(), sz.ravel())
+        hits = self.map._swing_collisions(
+            sx.ravel(), sy.ravel(), syaw, sz.ravel(), np.cos(syaw), np.sin(syaw)
+        )
         return hits.reshape(len(ex), p._line.size, -1).any(axis=1)
 
     def _not_excluded(self, foot, x, y, yaw, new_foot, cx, cy, cyaw) -> np.ndarray:
@@ -1042,7 +1114,7 @@ class _Search:
     def _key(self, x: float, y: float, yaw: float, foot: str, goal: bool) -> tuple:
         r, a = self.cfg.key_resolution_m, self.cfg.key_resolution_rad
         yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
-        return (foot, int(np.round(x / r)), int(np.round(y / r)), int(np.round(yaw / a)), goal)
+        return (foot, round(x / r), round(y / r), round(yaw / a), goal)
 
     def run(self) -> tuple[list[_Node], int, str]:
         cfg, p = self.cfg, self.p
@@ -1069,8 +1141,9 @@ class _Search:
         best_g: dict[tuple, float] = {}  # cheapest path pushed per cell
         best, best_h = 0, open_heap[0][0]
         counter = 1
+        heappush, heappop = heapq.heappush, heapq.heappop
         while open_heap:
-            _, neg_g, _, i = heapq.heappop(open_heap)
+            _, neg_g, _, i = heappop(open_heap)
             n = nodes[i]
             key = self._key(n.x, n.y, n.yaw, n.foot, n.goal)
             if key in closed:
@@ -1080,8 +1153,7 @@ class _Search:
                 return nodes, i, "goal"
             if horizon is not None and n.depth >= horizon and reachable:
                 return nodes, i, "horizon"
-            here = Foothold(n.foot, n.x, n.y, 0.0, n.yaw)
-            h = p.heuristic(here, self.goal, hmap)
+            h = p._heuristic_at(n.x, n.y, n.yaw, n.foot, self.goal, hmap)
             if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
                 best, best_h = i, h
             if self.expansions >= budget or (
@@ -1089,19 +1161,18 @@ class _Search:
             ):
                 return nodes, best, "limit" if reachable else "unreachable"
             self.expansions += 1
-            if n.parent >= 0:
-                q = nodes[n.parent]
-                lift = Foothold(q.foot, q.x, q.y, 0.0, q.yaw)
-            else:
-                lift = self.swing
+            # the lift-off: only its x, y, yaw are used (the parent node has them)
+            lift = nodes[n.parent] if n.parent >= 0 else self.swing
             cx, cy, cyaw, cost, dz, dy, closes = self.expand(n.x, n.y, n.yaw, n.foot, lift)
             if len(cx) == 0:
                 continue
             hh = p.heuristics(cx, cy, cyaw, other_foot(n.foot), self.goal, hmap)
             hh = np.where(closes, 0.0, hh)
             g = n.g + cost
-            f_values = g + weight * hh
+            f_values = (g + weight * hh).tolist()
+            g = g.tolist()
             new_foot = other_foot(n.foot)
+            depth = n.depth + 1
             r, a = cfg.key_resolution_m, cfg.key_resolution_rad
             cyaw = (cyaw + math.pi) % (2.0 * math.pi) - math.pi
             keys = zip(
@@ -1111,29 +1182,17 @@ class _Search:
                 closes.tolist(),
                 strict=True,
             )
+            cx, cy, cyaw, dz, dy = cx.tolist(), cy.tolist(), cyaw.tolist(), dz.tolist(), dy.tolist()
             for k, (kx, ky, kyaw, goal_k) in enumerate(keys):
                 key_k = (new_foot, kx, ky, kyaw, goal_k)
-                if key_k in closed or best_g.get(key_k, math.inf) <= g[k]:
+                gk = g[k]
+                if key_k in closed or best_g.get(key_k, math.inf) <= gk:
                     continue
-                best_g[key_k] = g[k]
-                xk, yk, yawk = float(cx[k]), float(cy[k]), float(cyaw[k])
+                best_g[key_k] = gk
                 nodes.append(
-                    _Node(
-                        xk,
-                        yk,
-                        yawk,
-                        new_foot,
-                        i,
-                        float(g[k]),
-                        float(dz[k]),
-                        float(dy[k]),
-                        goal_k,
-                        n.depth + 1,
-                    )
+                    _Node(cx[k], cy[k], cyaw[k], new_foot, i, gk, dz[k], dy[k], goal_k, depth)
                 )
-                heapq.heappush(
-                    open_heap, (float(f_values[k]), -float(g[k]), counter, len(nodes) - 1)
-                )
+                heappush(open_heap, (f_values[k], -gk, counter, len(nodes) - 1))
                 counter += 1
                 self.generated += 1
         return nodes, best, "unreachable"

@@ -83,6 +83,7 @@ SOLE_HALF_LENGTH_M = 0.5 * (SOLE_BACK_M + SOLE_FRONT_M)
 SOLE_HALF_WIDTH_M = 0.5 * SOLE_WIDTH_M
 SOLE_CENTRE_FORWARD_M = 0.5 * (SOLE_FRONT_M - SOLE_BACK_M)  # sole centre ahead of its frame
 SOLE_CIRCUMRADIUS_M = math.hypot(SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M)
+_CORNER_SIGNS = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)
 _CIRCLE_SEGMENTS = 64
 
 
@@ -171,7 +172,7 @@ def _point_segments_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.
     """Distances from points ``p`` (..., 2) to segments ``a``-``b`` (..., 2), broadcast."""
     ab = b - a
     denom = np.maximum(np.sum(ab * ab, axis=-1), 1e-300)
-    t = np.clip(np.sum((p - a) * ab, axis=-1) / denom, 0.0, 1.0)
+    t = np.minimum(1.0, np.maximum(0.0, np.sum((p - a) * ab, axis=-1) / denom))
     d = p - (a + t[..., None] * ab)
     return np.hypot(d[..., 0], d[..., 1])
 
@@ -194,7 +195,39 @@ def rectangles_shape_distance(
     Returns:
         (n,) distances, 0 where rectangle and polygon overlap.
     """
-    c, s = np.cos(yaw), np.sin(yaw)
+    return _rectangles_shape_distance(
+        cx, cy, np.cos(yaw), np.sin(yaw), half_length, half_width, shape, _shape_edges(shape)
+    )
+
+
+def _shape_edges(shape: ObstacleShape) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The shape's polygon edges a -> b (e, 2) and ab = b - a, |ab|^2 (the edge test's
+    constants); empty for a point."""
+    verts = shape.vertices
+    if len(verts) >= 2:
+        a = verts if len(verts) > 2 else verts[:1]
+        b = np.roll(verts, -1, axis=0) if len(verts) > 2 else verts[1:]
+    else:
+        a = b = np.zeros((0, 2))
+    ab = b - a
+    denom = np.maximum(np.sum(ab * ab, axis=-1), 1e-300)
+    return a, b, ab, denom
+
+
+def _segments_distance_xy(
+    px: np.ndarray, py: np.ndarray, edges: tuple[np.ndarray, ...]
+) -> np.ndarray:
+    """:func:`_point_segments_distance` of points (px, py) (..., 1) to the edges (e,) of
+    :func:`_shape_edges`, (..., e); the same arithmetic, without the (..., 2) stacks."""
+    a, _, ab, denom = edges
+    ax, ay, abx, aby = a[:, 0], a[:, 1], ab[:, 0], ab[:, 1]
+    dx, dy = px - ax, py - ay
+    t = np.minimum(1.0, np.maximum(0.0, (dx * abx + dy * aby) / denom))
+    return np.hypot(px - (ax + t * abx), py - (ay + t * aby))
+
+
+def _rectangles_shape_distance(cx, cy, c, s, half_length, half_width, shape, edges):
+    """:func:`rectangles_shape_distance` with the headings' cos and sin given."""
     verts = shape.vertices  # (k, 2)
     # Polygon vertices in each rectangle's frame, (n, k, 2).
     dx = verts[None, :, 0] - cx[:, None]
@@ -220,10 +253,7 @@ def rectangles_shape_distance(
     dist = np.hypot(ox, oy).min(axis=1)
     # ... and rectangle corners to the polygon's edges.
     if len(verts) >= 2:
-        corners_local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float) * (
-            half_length,
-            half_width,
-        )  # (4, 2)
+        corners_local = _CORNER_SIGNS * (half_length, half_width)  # (4, 2)
         wx = (
             cx[:, None]
             + c[:, None] * corners_local[None, :, 0]
@@ -234,12 +264,25 @@ def rectangles_shape_distance(
             + s[:, None] * corners_local[None, :, 0]
             + c[:, None] * corners_local[None, :, 1]
         )
-        corners = np.stack([wx, wy], axis=-1)  # (n, 4, 2)
-        a = verts if len(verts) > 2 else verts[:1]
-        b = np.roll(verts, -1, axis=0) if len(verts) > 2 else verts[1:]
-        d = _point_segments_distance(corners[:, :, None, :], a[None, None], b[None, None])
+        d = _segments_distance_xy(wx[:, :, None], wy[:, :, None], edges)  # (n, 4, e)
         dist = np.minimum(dist, d.min(axis=(1, 2)))
     return np.where(separated, dist, 0.0)
+
+
+def _points_shape_distance_xy(px, py, shape: ObstacleShape, edges) -> np.ndarray:
+    """:func:`points_shape_distance` of points (px, py) (n,), edges from :func:`_shape_edges`."""
+    verts = shape.vertices
+    if len(verts) == 1:
+        d = np.hypot(px - verts[0, 0], py - verts[0, 1])
+    elif len(verts) == 2:
+        d = _segments_distance_xy(px, py, edges)
+    else:
+        d = _segments_distance_xy(px[:, None], py[:, None], edges).min(axis=1)
+        points = np.empty((len(px), 2))
+        points[:, 0], points[:, 1] = px, py
+        inside = np.all(points @ shape.normals.T <= shape.extent[:, 1][None, :], axis=1)
+        d = np.where(inside, 0.0, d)
+    return d - shape.radius
 
 
 def points_shape_distance(points: np.ndarray, shape: ObstacleShape) -> np.ndarray:
@@ -265,23 +308,29 @@ def soles_apart(
 
     A separating-axis test of two rectangles (the grown one with square corners, so at the
     corners it asks up to 0.41 ``gap_m`` more than the gap): four projections per sole."""
+    cx, cy = sole_centres(x, y, yaw)
+    return _soles_apart(cx, cy, yaw, stance, gap_m)
+
+
+def _soles_apart(cx, cy, yaw, stance: tuple[float, float, float], gap_m: float) -> np.ndarray:
+    """:func:`soles_apart` with the soles' centres (cx, cy) given."""
     sx, sy, syaw = stance
     cs, ss = math.cos(syaw), math.sin(syaw)
     # sole centres in the stance sole's centred frame
-    cx, cy = sole_centres(x, y, yaw)
     scx = sx + SOLE_CENTRE_FORWARD_M * cs
     scy = sy + SOLE_CENTRE_FORWARD_M * ss
     dx, dy = cx - scx, cy - scy
     px = cs * dx + ss * dy
     py = -ss * dx + cs * dy
     rel = yaw - syaw
-    c, s = np.abs(np.cos(rel)), np.abs(np.sin(rel))
+    cos_rel, sin_rel = np.cos(rel), np.sin(rel)
+    c, s = np.abs(cos_rel), np.abs(sin_rel)
     a, b = SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M
     big_a, big_b = a + gap_m, b + gap_m
     apart = np.abs(px) >= big_a + a * c + b * s
     apart |= np.abs(py) >= big_b + a * s + b * c
-    pu = np.cos(rel) * px + np.sin(rel) * py  # along the sole's own axes
-    pv = -np.sin(rel) * px + np.cos(rel) * py
+    pu = cos_rel * px + sin_rel * py  # along the sole's own axes
+    pv = -sin_rel * px + cos_rel * py
     apart |= np.abs(pu) >= a + big_a * c + big_b * s
     apart |= np.abs(pv) >= b + big_a * s + big_b * c
     return apart
@@ -350,6 +399,10 @@ class ObstacleMap:
         self.origin = np.asarray(boxes[0], float) - GRID_PADDING_M  # (2,) cell (0, 0) corner
         top = np.asarray(boxes[1], float) + GRID_PADDING_M
         self.shape_cells = tuple(int(v) for v in np.ceil((top - self.origin) / self.cell_m))
+        self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
+        self._every = np.ones(n, dtype=bool)
+        self._edges = tuple(_shape_edges(s) for s in self.shapes)
+        self._flat_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._build_grids()
 
     # ----------------------------------------------------------------------------------
@@ -401,26 +454,53 @@ class ObstacleMap:
         self._labels: np.ndarray | None = None  # connectivity labels, on first use
 
     def _cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        ix = np.floor((np.asarray(x) - self.origin[0]) / self.cell_m).astype(int)
-        iy = np.floor((np.asarray(y) - self.origin[1]) / self.cell_m).astype(int)
-        inside = (ix >= 0) & (iy >= 0) & (ix < self.shape_cells[0]) & (iy < self.shape_cells[1])
-        return (
-            np.clip(ix, 0, self.shape_cells[0] - 1),
-            np.clip(iy, 0, self.shape_cells[1] - 1),
-            inside,
-        )
+        nx, ny = self.shape_cells
+        ix = np.floor((np.asarray(x) - self._ox) / self.cell_m).astype(int)
+        iy = np.floor((np.asarray(y) - self._oy) / self.cell_m).astype(int)
+        inside = (ix >= 0) & (iy >= 0) & (ix < nx) & (iy < ny)
+        return np.minimum(np.maximum(ix, 0), nx - 1), np.minimum(np.maximum(iy, 0), ny - 1), inside
+
+    def _cell_index(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat index of the (clamped) cells of points (x, y) in the grids, and inside."""
+        ix, iy, inside = self._cells(x, y)
+        return ix * self.shape_cells[1] + iy, inside
+
+    def _flat(self, name: str, grid: np.ndarray, threshold: float | None = None) -> np.ndarray:
+        """``grid`` (or ``grid < threshold``, or ``grid >= -threshold`` for a negative one)
+        flattened for lookups, cached (the grids do not change)."""
+        key = (name, threshold)
+        hit = self._flat_cache.get(key)
+        if hit is None or hit[0] is not grid:
+            if threshold is None:
+                flat = np.ascontiguousarray(grid).ravel()
+            elif threshold >= 0.0:
+                flat = np.ascontiguousarray(grid < threshold).ravel()
+            else:
+                flat = np.ascontiguousarray(grid >= -threshold).ravel()
+            hit = self._flat_cache[key] = (grid, flat)
+        return hit[1]
 
     def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Approximate distance [m] from points to the nearest foothold-blocking obstacle
         (distance field, about one cell accurate; large outside the grid)."""
-        ix, iy, inside = self._cells(x, y)
-        return np.where(inside, self._distance[ix, iy], 10.0)
+        index, inside = self._cell_index(x, y)
+        return np.where(inside, self._flat("distance", self._distance).take(index), 10.0)
+
+    def _clearance_at(self, x: float, y: float) -> float:
+        """:meth:`clearance` at one point (x, y) [m]."""
+        nx, ny = self.shape_cells
+        ix = math.floor((x - self._ox) / self.cell_m)
+        iy = math.floor((y - self._oy) / self.cell_m)
+        if 0 <= ix < nx and 0 <= iy < ny:
+            return float(self._distance[ix, iy])
+        return 10.0
 
     def upper_body_free(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Whether the upper body standing over the points (x, y) [m] keeps clear of tall
         obstacles (`UPPER_BODY_RADIUS_M` from anything reaching above `UPPER_BODY_LOW_M`)."""
-        ix, iy, inside = self._cells(x, y)
-        return ~inside | (self._body_distance[ix, iy] >= UPPER_BODY_RADIUS_M)
+        index, inside = self._cell_index(x, y)
+        free = self._flat("body", self._body_distance, -UPPER_BODY_RADIUS_M)
+        return ~inside | free.take(index)
 
     def connected(
         self, starts_xy: np.ndarray, goal_xy: tuple[float, float], radius_m: float
@@ -523,20 +603,24 @@ class ObstacleMap:
     def geodesic_at(self, goal_xy, x: np.ndarray, y: np.ndarray, cell_m: float = 0.05):
         """:meth:`geodesic` looked up at points (n,); inf outside the raster."""
         dist = self.geodesic(goal_xy, cell_m)
-        ix = np.floor((np.asarray(x) - self.origin[0]) / cell_m).astype(int)
-        iy = np.floor((np.asarray(y) - self.origin[1]) / cell_m).astype(int)
-        inside = (ix >= 0) & (iy >= 0) & (ix < dist.shape[0]) & (iy < dist.shape[1])
-        ix, iy = np.clip(ix, 0, dist.shape[0] - 1), np.clip(iy, 0, dist.shape[1] - 1)
-        return np.where(inside, dist[ix, iy], np.inf)
+        nx, ny = dist.shape
+        ix = np.floor((np.asarray(x) - self._ox) / cell_m).astype(int)
+        iy = np.floor((np.asarray(y) - self._oy) / cell_m).astype(int)
+        inside = (ix >= 0) & (iy >= 0) & (ix < nx) & (iy < ny)
+        index = np.minimum(np.maximum(ix, 0), nx - 1) * ny + np.minimum(np.maximum(iy, 0), ny - 1)
+        return np.where(inside, self._flat("geodesic", dist).take(index), np.inf)
 
-    def path_headings(self, goal_xy, x: np.ndarray, y: np.ndarray, cell_m: float = 0.05):
-        """Direction [rad] in which the shortest path around tall obstacles leaves the
-        points (x, y) (n,) for the goal: straight at the goal where the geodesic is about as
-        long as the straight line (within its raster stretch), the smoothed downhill
-        direction of :meth:`geodesic` where it detours, blended in between; straight at the
-        goal where the geodesic is undefined (cut off, outside the raster)."""
-        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    def _geodesic_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
+        """:meth:`geodesic_at` at one point."""
         dist = self.geodesic(goal_xy, cell_m)
+        ix = math.floor((x - self._ox) / cell_m)
+        iy = math.floor((y - self._oy) / cell_m)
+        if 0 <= ix < dist.shape[0] and 0 <= iy < dist.shape[1]:
+            return float(dist[ix, iy])
+        return math.inf
+
+    def _headings(self, dist: np.ndarray, cell_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """The smoothed downhill direction (ux, uy) of the geodesic ``dist``, cached."""
         cached = getattr(self, "_heading_cache", None)
         if cached is None:
             finite = np.isfinite(dist)
@@ -547,23 +631,58 @@ class ObstacleMap:
             ux = ndimage.gaussian_filter(-gx / norm, 1.5, mode="nearest")
             uy = ndimage.gaussian_filter(-gy / norm, 1.5, mode="nearest")
             cached = self._heading_cache = (ux, uy)
-        ux, uy = cached
-        ix = np.floor((x - self.origin[0]) / cell_m).astype(int)
-        iy = np.floor((y - self.origin[1]) / cell_m).astype(int)
-        inside = (ix >= 0) & (iy >= 0) & (ix < dist.shape[0]) & (iy < dist.shape[1])
-        ix, iy = np.clip(ix, 0, dist.shape[0] - 1), np.clip(iy, 0, dist.shape[1] - 1)
-        geo = dist[ix, iy]
-        cx = self.origin[0] + (ix + 0.5) * cell_m
-        cy = self.origin[1] + (iy + 0.5) * cell_m
+        return cached
+
+    def path_headings(self, goal_xy, x: np.ndarray, y: np.ndarray, cell_m: float = 0.05):
+        """Direction [rad] in which the shortest path around tall obstacles leaves the
+        points (x, y) (n,) for the goal: straight at the goal where the geodesic is about as
+        long as the straight line (within its raster stretch), the smoothed downhill
+        direction of :meth:`geodesic` where it detours, blended in between; straight at the
+        goal where the geodesic is undefined (cut off, outside the raster)."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        dist = self.geodesic(goal_xy, cell_m)
+        ux, uy = self._headings(dist, cell_m)
+        nx, ny = dist.shape
+        ix = np.floor((x - self._ox) / cell_m).astype(int)
+        iy = np.floor((y - self._oy) / cell_m).astype(int)
+        inside = (ix >= 0) & (iy >= 0) & (ix < nx) & (iy < ny)
+        ix, iy = np.minimum(np.maximum(ix, 0), nx - 1), np.minimum(np.maximum(iy, 0), ny - 1)
+        index = ix * ny + iy
+        geo = self._flat("geodesic", dist).take(index)
+        cx = self._ox + (ix + 0.5) * cell_m
+        cy = self._oy + (iy + 0.5) * cell_m
         straight = np.hypot(goal_xy[0] - cx, goal_xy[1] - cy)
         excess = (geo - straight) / np.maximum(straight, 0.2)
-        detour = np.clip((excess - (GEODESIC_STRETCH - 1.0)) / 0.05, 0.0, 1.0)
+        detour = np.minimum(1.0, np.maximum(0.0, (excess - (GEODESIC_STRETCH - 1.0)) / 0.05))
         detour = np.where(inside & np.isfinite(geo), detour, 0.0)
         dx, dy = goal_xy[0] - x, goal_xy[1] - y
         d = np.maximum(np.hypot(dx, dy), 1e-9)
-        vx = (1.0 - detour) * dx / d + detour * ux[ix, iy]
-        vy = (1.0 - detour) * dy / d + detour * uy[ix, iy]
+        vx = (1.0 - detour) * dx / d + detour * self._flat("heading_x", ux).take(index)
+        vy = (1.0 - detour) * dy / d + detour * self._flat("heading_y", uy).take(index)
         return np.arctan2(vy, vx)
+
+    def _path_heading_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
+        """:meth:`path_headings` at one point (the same arithmetic on floats)."""
+        dist = self.geodesic(goal_xy, cell_m)
+        ux, uy = self._headings(dist, cell_m)
+        nx, ny = dist.shape
+        ix = math.floor((x - self._ox) / cell_m)
+        iy = math.floor((y - self._oy) / cell_m)
+        inside = 0 <= ix < nx and 0 <= iy < ny
+        ix, iy = min(max(ix, 0), nx - 1), min(max(iy, 0), ny - 1)
+        geo = float(dist[ix, iy])
+        cx = self._ox + (ix + 0.5) * cell_m
+        cy = self._oy + (iy + 0.5) * cell_m
+        straight = float(np.hypot(goal_xy[0] - cx, goal_xy[1] - cy))
+        detour = 0.0
+        if inside and math.isfinite(geo):
+            excess = (geo - straight) / max(straight, 0.2)
+            detour = min(1.0, max(0.0, (excess - (GEODESIC_STRETCH - 1.0)) / 0.05))
+        dx, dy = goal_xy[0] - x, goal_xy[1] - y
+        d = max(float(np.hypot(dx, dy)), 1e-9)
+        vx = (1.0 - detour) * dx / d + detour * float(ux[ix, iy])
+        vy = (1.0 - detour) * dy / d + detour * float(uy[ix, iy])
+        return math.atan2(vy, vx)
 
     # ----------------------------------------------------------------------------------
     # Checks
@@ -578,38 +697,35 @@ class ObstacleMap:
         z_high: np.ndarray | None,
         candidates: np.ndarray,
         field: np.ndarray | None,
+        cos_sin: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """(n, n_shapes) bool: sole rectangle of frame (x, y, yaw) within ``margin`` of a
         shape (among ``candidates`` (n_shapes,) bool), with z-overlap when z is given.
 
         ``field`` is the distance field of the candidates' raster: soles whose centre it
         puts farther than the circumradius plus margin (less the raster's error, one cell
-        diagonal) from every candidate are free without an exact test; None: test all."""
+        diagonal) from every candidate are free without an exact test; None: test all.
+        ``cos_sin``: cos and sin of ``yaw`` when already known."""
         n = len(x)
         out = np.zeros((n, len(self.shapes)), dtype=bool)
         if n == 0 or not candidates.any():
             return out
-        cx, cy = sole_centres(x, y, yaw)
+        c, s = cos_sin if cos_sin is not None else (np.cos(yaw), np.sin(yaw))
+        cx = x + SOLE_CENTRE_FORWARD_M * c
+        cy = y + SOLE_CENTRE_FORWARD_M * s
         reach = SOLE_CIRCUMRADIUS_M + margin
+        rows = None
         if field is not None:
-            ix, iy, inside = self._cells(cx, cy)
-            near_any = inside & (field[ix, iy] < reach + math.sqrt(2.0) * self.cell_m)
-        if field is not None and not near_any.all():
-            rows = np.flatnonzero(near_any)
-            if len(rows) == 0:
-                return out
-            sub = self._collisions(
-                x[rows],
-                y[rows],
-                yaw[rows],
-                margin,
-                None if z_low is None else z_low[rows],
-                None if z_high is None else z_high[rows],
-                candidates,
-                None,
-            )
-            out[rows] = sub
-            return out
+            index, inside = self._cell_index(cx, cy)
+            threshold = reach + math.sqrt(2.0) * self.cell_m
+            near_any = inside & self._flat(f"near{id(field)}", field, threshold).take(index)
+            if not near_any.all():
+                rows = np.flatnonzero(near_any)
+                if len(rows) == 0:
+                    return out
+                c, s, cx, cy = c[rows], s[rows], cx[rows], cy[rows]
+                if z_low is not None:
+                    z_low, z_high = z_low[rows], z_high[rows]
         box = self._bbox  # (m, 4)
         near = (cx[:, None] + reach > box[None, :, 0]) & (cx[:, None] - reach < box[None, :, 2])
         near &= (cy[:, None] + reach > box[None, :, 1]) & (cy[:, None] - reach < box[None, :, 3])
@@ -620,20 +736,20 @@ class ObstacleMap:
                 self._z[None, :, 0] < z_high[:, None] - tol
             )
         for j in np.flatnonzero(near.any(axis=0)):
-            shape = self.shapes[j]
+            shape, edges = self.shapes[j], self._edges[j]
             idx = np.flatnonzero(near[:, j])
             # The sole lies inside its circumcircle and contains the circle of its half
             # width: the centre's distance settles most cases without the exact test.
-            d_centre = points_shape_distance(np.stack([cx[idx], cy[idx]], axis=1), shape)
+            d_centre = _points_shape_distance_xy(cx[idx], cy[idx], shape, edges)
             hit = d_centre < SOLE_HALF_WIDTH_M + margin
             unsure = ~hit & (d_centre < SOLE_CIRCUMRADIUS_M + margin)
             if unsure.any():
                 k = idx[unsure]
-                d = rectangles_shape_distance(
-                    cx[k], cy[k], yaw[k], SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, shape
+                d = _rectangles_shape_distance(
+                    cx[k], cy[k], c[k], s[k], SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, shape, edges
                 )
                 hit[unsure] = d < shape.radius + margin
-            out[idx, j] = hit
+            out[idx if rows is None else rows[idx], j] = hit
         return out
 
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:
@@ -647,6 +763,12 @@ class ObstacleMap:
         """(n,) bool: the soles at sole frames (x, y, yaw) [m, m, rad] lie on free floor."""
         return ~self.foothold_collisions(x, y, yaw).any(axis=1)
 
+    def _footholds_free(self, x, y, yaw, c, s) -> np.ndarray:
+        """:meth:`footholds_free` of float arrays (n,), with cos and sin of ``yaw`` given."""
+        return ~self._collisions(
+            x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold, self._distance, (c, s)
+        ).any(axis=1)
+
     def swing_collisions(self, x, y, yaw, z_sole) -> np.ndarray:
         """(n, n_shapes) bool: obstacles met by the swept foot and lower leg.
 
@@ -655,9 +777,29 @@ class ObstacleMap:
             z_sole: Sole height at each sample [m], (n,).
         """
         x, y, yaw, z = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw, z_sole))
-        every = np.ones(len(self.shapes), dtype=bool)
         return self._collisions(
-            x, y, yaw, self.swing_margin_m, z, z + LOWER_LEG_HEIGHT_M, every, self._swept_distance
+            x,
+            y,
+            yaw,
+            self.swing_margin_m,
+            z,
+            z + LOWER_LEG_HEIGHT_M,
+            self._every,
+            self._swept_distance,
+        )
+
+    def _swing_collisions(self, x, y, yaw, z, c, s) -> np.ndarray:
+        """:meth:`swing_collisions` of float arrays (n,), with cos and sin of ``yaw`` given."""
+        return self._collisions(
+            x,
+            y,
+            yaw,
+            self.swing_margin_m,
+            z,
+            z + LOWER_LEG_HEIGHT_M,
+            self._every,
+            self._swept_distance,
+            (c, s),
         )
 
 
