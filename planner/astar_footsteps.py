@@ -618,8 +618,15 @@ class AStarFootsteps:
         mx = x - half * np.sin(yaw)
         my = y + half * np.cos(yaw)
         d = np.hypot(mx - goal.x, my - goal.y)
+        geo = None
         if obstacle_map is not None:
             geo = obstacle_map.geodesic_at((goal.x, goal.y), mx, my, _GEODESIC_CELL_M)
+        return self._heuristics_mid(yaw, d, geo, goal)
+
+    def _heuristics_mid(self, yaw, d, geo, goal: Pose2D) -> np.ndarray:
+        """:meth:`heuristics` from the yaws, the midpoints' straight distances ``d`` to the
+        goal and their geodesic distances ``geo`` (None without the grid heuristic)."""
+        if geo is not None:
             # 8-connected paths are up to 8.2 % long; two cells of slack for the raster.
             geo = np.where(np.isfinite(geo), geo / 1.0824 - 2.0 * _GEODESIC_CELL_M, d)
             d = np.maximum(d, geo)
@@ -758,6 +765,11 @@ class _Search:
     def expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
         """Valid children as arrays (x, y, yaw, cost, dz, dy, closes_at_goal), each (k,),
         inside the search area and not excluded."""
+        return self._children_arrays(x, y, yaw, foot, lift)[:7]
+
+    def _children_arrays(self, x, y, yaw, foot: str, lift) -> tuple:
+        """:meth:`expand` and the children's heuristics (the 8th array, see
+        :meth:`AStarFootsteps.heuristics`); cached per state and lift-off."""
         key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw)
         out = self.cache.get(key)
         if out is None:
@@ -877,7 +889,7 @@ class _Search:
         dz = np.full(k, DEFAULT_CLEARANCE_M)
         dy = np.zeros(k)
         if k == 0:
-            return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool)
+            return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
         # Nominal swing from the lift-off to each foothold (dz nominal, dy = 0).
         ex, ey, dyaw = ex[clear], ey[clear], dyaw[clear]
         rows = np.repeat(clear, n_line)
@@ -917,13 +929,27 @@ class _Search:
         cost = cost + cfg.clearance_weight * np.maximum(
             0.0, 1.0 - clearance / cfg.clearance_distance_m
         )
+        # The midpoints of the closed stances beside the new footholds: the reference
+        # heading's and the heuristic's (AStarFootsteps.heuristics for new_foot), one
+        # raster lookup for both.
+        goal = self.goal
+        hmap = self.map if cfg.grid_heuristic else None
+        half_new = 0.5 * side * lim.nominal_width_m
+        sin_f, cos_f = sin_c[idx][sel], cos_c[idx][sel]
+        mx, my = cx + half_new * sin_f, cy - half_new * cos_f
+        d_goal = np.hypot(mx - goal.x, my - goal.y)
         if cfg.heading_weight > 0.0:
-            half_new = 0.5 * side * lim.nominal_width_m
-            ref = self.reference_headings(
-                cx + half_new * np.sin(cyaw), cy - half_new * np.cos(cyaw)
+            ref, geo = self.map._path_headings(
+                (goal.x, goal.y), mx, my, _GEODESIC_CELL_M, hmap is not None
             )
+            if cfg.goal_blend_m > 0.0:
+                blend = np.minimum(1.0, np.maximum(0.0, 1.0 - d_goal / cfg.goal_blend_m))
+                ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
             deviation = np.abs((cyaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
             cost = cost + cfg.heading_weight * deviation
+        elif hmap is not None:
+            geo = hmap.geodesic_at((goal.x, goal.y), mx, my, _GEODESIC_CELL_M)
+        h_children = p._heuristics_mid(cyaw, d_goal, geo if hmap is not None else None, goal)
         closes = (
             (np.abs(fwd) < _SIDE_BY_SIDE_TOL)
             & (np.abs(side * lat - lim.nominal_width_m) < _SIDE_BY_SIDE_TOL)
@@ -937,7 +963,7 @@ class _Search:
                 mid = stance_midpoint(here, there)
                 offset = math.hypot(mid.x - self.goal.x, mid.y - self.goal.y)
                 cost[i] += cfg.goal_offset_weight * offset
-        return cx, cy, cyaw, cost, dz, dy, closes
+        return cx, cy, cyaw, cost, dz, dy, closes, h_children
 
     def committed_remainder(
         self, committed: _Committed, stance: Foothold, swing: Foothold
@@ -1163,10 +1189,11 @@ class _Search:
             self.expansions += 1
             # the lift-off: only its x, y, yaw are used (the parent node has them)
             lift = nodes[n.parent] if n.parent >= 0 else self.swing
-            cx, cy, cyaw, cost, dz, dy, closes = self.expand(n.x, n.y, n.yaw, n.foot, lift)
+            cx, cy, cyaw, cost, dz, dy, closes, hh = self._children_arrays(
+                n.x, n.y, n.yaw, n.foot, lift
+            )
             if len(cx) == 0:
                 continue
-            hh = p.heuristics(cx, cy, cyaw, other_foot(n.foot), self.goal, hmap)
             hh = np.where(closes, 0.0, hh)
             g = n.g + cost
             f_values = (g + weight * hh).tolist()

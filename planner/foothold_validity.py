@@ -403,6 +403,7 @@ class ObstacleMap:
         self._every = np.ones(n, dtype=bool)
         self._edges = tuple(_shape_edges(s) for s in self.shapes)
         self._flat_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self._geodesic_last: tuple | None = None
         self._build_grids()
 
     # ----------------------------------------------------------------------------------
@@ -534,9 +535,14 @@ class ObstacleMap:
         can pass; inf where cut off. Paths are at most :data:`GEODESIC_STRETCH` times the
         straight distance in free space. Cached per goal. Returns the (nx, ny) array; look
         it up with :meth:`geodesic_at`."""
+        gx, gy = goal_xy[0], goal_xy[1]
+        last = self._geodesic_last  # the last call's goal and result
+        if last is not None and last[0] == gx and last[1] == gy and last[2] == cell_m:
+            return last[3]
         key = (round(goal_xy[0], 6), round(goal_xy[1], 6), cell_m)
         cached = getattr(self, "_geodesic_cache", None)
         if cached is not None and cached[0] == key:
+            self._geodesic_last = (gx, gy, cell_m, cached[1])
             return cached[1]
         nx = int(math.ceil(self.shape_cells[0] * self.cell_m / cell_m))
         ny = int(math.ceil(self.shape_cells[1] * self.cell_m / cell_m))
@@ -598,6 +604,7 @@ class ObstacleMap:
         dist = dist.reshape(nx, ny)
         self._geodesic_cache = (key, dist, cell_m)
         self._heading_cache = None
+        self._geodesic_last = (gx, gy, cell_m, dist)
         return dist
 
     def geodesic_at(self, goal_xy, x: np.ndarray, y: np.ndarray, cell_m: float = 0.05):
@@ -639,6 +646,10 @@ class ObstacleMap:
         long as the straight line (within its raster stretch), the smoothed downhill
         direction of :meth:`geodesic` where it detours, blended in between; straight at the
         goal where the geodesic is undefined (cut off, outside the raster)."""
+        return self._path_headings(goal_xy, x, y, cell_m, False)[0]
+
+    def _path_headings(self, goal_xy, x, y, cell_m: float, with_geodesic: bool):
+        """(:meth:`path_headings`, :meth:`geodesic_at` or None) at the points (x, y)."""
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
         dist = self.geodesic(goal_xy, cell_m)
         ux, uy = self._headings(dist, cell_m)
@@ -659,7 +670,7 @@ class ObstacleMap:
         d = np.maximum(np.hypot(dx, dy), 1e-9)
         vx = (1.0 - detour) * dx / d + detour * self._flat("heading_x", ux).take(index)
         vy = (1.0 - detour) * dy / d + detour * self._flat("heading_y", uy).take(index)
-        return np.arctan2(vy, vx)
+        return np.arctan2(vy, vx), np.where(inside, geo, np.inf) if with_geodesic else None
 
     def _path_heading_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
         """:meth:`path_headings` at one point (the same arithmetic on floats)."""
