@@ -424,7 +424,7 @@ def design_step_over_batch(
         (ok (k,) bool, dz (k,) [m], dy (k,) [m]); dz, dy are meaningful where ok.
     """
     length = np.asarray(swing_length_m, dtype=float)[:, None]  # (k, 1)
-    big = np.where(hit, 1.0, 0.0)
+    any_hit = hit.any(axis=1)
     too_high = np.any(hit & (top_m > MAX_STEP_OVER_HEIGHT_M), axis=1)
     too_deep = np.any(hit & (end_m - start_m > MAX_STEP_OVER_DEPTH_M), axis=1)
     dys = np.broadcast_to(np.asarray(_DY_CANDIDATES)[None, :], (len(length), len(_DY_CANDIDATES)))
@@ -435,7 +435,12 @@ def design_step_over_batch(
         s - SOLE_BACK_M - SOLE_MARGIN_M < end_m[:, None, None, :]
     )
     over &= hit[:, None, None, :]  # (k, c, P, m)
-    vert = np.where(over, VERTICAL_PROFILE[None, None, :, None], np.inf).min(axis=2)  # (k, c, m)
+    vert = np.min(  # (k, c, m)
+        np.broadcast_to(VERTICAL_PROFILE[None, None, :, None], over.shape),
+        axis=2,
+        where=over,
+        initial=np.inf,
+    )
     need = np.where(
         np.isfinite(vert),
         np.maximum(
@@ -450,5 +455,5 @@ def design_step_over_batch(
     best = np.argmin(dz, axis=1)
     rows = np.arange(len(dz))
     dz_best, dy_best = dz[rows, best], dys[rows, best]
-    ok = np.isfinite(dz_best) & ~too_high & ~too_deep & (big.sum(axis=1) > 0)
+    ok = np.isfinite(dz_best) & ~too_high & ~too_deep & any_hit
     return ok, np.where(ok, dz_best, NOMINAL_CLEARANCE_M), np.where(ok, dy_best, 0.0)
