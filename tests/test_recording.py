@@ -355,3 +355,61 @@ def test_distances_and_predictions_are_recorded(paper_experiment, tmp_path):
     ):
         assert path in e and e[path].rows > 0, path
     assert e["plots/cost/step_003"].rows == 3
+
+
+EPISODE_COURSE = {
+    "start": {"pose": [0.0, 0.0, 0.0]},
+    "goal": {"pose": [1.2, 0.0, 0.0], "velocity": 0.3},
+    "obstacles": [
+        {
+            "name": "post",
+            "shape": "cylinder",
+            "radius": 0.06,
+            "length": 1.0,
+            "pos": [0.6, 0.55, 0.5],
+        }
+    ],
+}
+
+
+@pytest.mark.episode
+def test_an_episode_recording_holds_every_layer(tmp_path):
+    """A real (short, deterministic, optimised) episode, read back: shapes, footsteps,
+    planned, predicted and executed trajectories, distances, the cost over iterations and
+    the planning time against its budget per step, the step's parameters as text."""
+    from optimizer.step_optimizer import StepOptimizerConfig
+    from sim.episode import EpisodeOptions, run_episode
+
+    scene = parse_scene(EPISODE_COURSE, source="course", folder=tmp_path)
+    options = EpisodeOptions(
+        out_dir=tmp_path / "run",
+        progress=False,
+        optimizer=StepOptimizerConfig(deterministic=True, max_integrations=6),
+    )
+    result = run_episode(scene, options)
+    steps = result.summary["steps"]
+    assert result.summary["reached_goal"] and steps
+    e = read_entities(result.files["recording"])
+    layers = [
+        "world/obstacles/post",
+        "world/robot/left_foot",
+        "world/footsteps",
+        "world/plan/com",
+        "world/predicted/com",
+        "world/executed/com/0000",
+        "plots/predicted/min_distance",
+        "plots/distance/active_pairs",
+        "plots/cost/step_000",
+        "plots/step/plan_time_s",
+        "plots/step/budget_s",
+        "plots/step/search_expansions",
+        "log/steps",
+    ]
+    for path in layers:
+        assert path in e and e[path].rows > 0, f"{path} missing; recorded: {sorted(e)}"
+    # one point per step for the per-step plots (+ the static series style) and one line
+    # per step in the text log
+    assert e["plots/step/plan_time_s"].rows == len(steps) + 1
+    assert e["log/steps"].rows == len(steps)
+    assert {"sim_time", "step"} <= e["plots/step/budget_s"].timelines
+    assert all(s["budget_s"] == s["step_time_s"] and "search_expansions" in s for s in steps)
