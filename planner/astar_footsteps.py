@@ -58,11 +58,13 @@ hard step, e.g. a step over, beyond its horizon at every replan). A plan that re
 goal is *committed*. Before every step the planner checks, from the current feet, whether
 the rest of the committed plan still holds (:meth:`_Search.committed_remainder`: same goal,
 the stance foot on one of its footholds, every remaining step valid with the current
-obstacles and exclusions, the first from the real feet); if so that is the plan (no search;
-with ``search_when_committed`` it searches anyway and keeps the committed rest only when the
-search runs out). Otherwise (a new goal, a moved obstacle, an excluded transition, the robot
-off the plan) it searches from the current feet: a plan to the goal is committed (unless it
-was asked with exclusions, a question for one step); when the
+obstacles and exclusions, the first from the real feet); if so, a short search
+(``committed_search_expansions``) from the real feet may replace it with a plan to the goal
+(near the goal, where a few expansions reach it, the closing steps then start from where
+the feet really are), else the committed rest is the plan. Otherwise (a new goal, a moved
+obstacle, an excluded transition, the robot off the plan) it searches from the current
+feet: a plan to the goal is committed (unless it was asked with exclusions, a question for
+one step); when the
 search runs out of expansions or time, or finds no way on with its discrete actions, the
 best partial plan is used. The first plan (the robot still standing) has
 ``first_plan_expansions`` and ``first_plan_time_s``.
@@ -177,9 +179,10 @@ class AStarConfig:
         commit_tol_m: The committed plan continues from a stance foot within this [m] of
             one of its footholds ...
         commit_tol_rad: ... and this [rad] (see :meth:`AStarFootsteps.plan`).
-        search_when_committed: Search again even while the committed plan still holds
-            (and keep it only when the search runs out); False: a committed plan that still
-            holds is the plan, without a search.
+        committed_search_expansions: While the committed plan still holds, the search
+            from the current feet gets at most this many expansions: a plan to the goal
+            found within them replaces it, else the committed rest is the plan (0: no
+            search while it holds).
     """
 
     forward_m: tuple[float, ...] = (-0.1, 0.0, 0.1, 0.2, 0.3)
@@ -219,7 +222,7 @@ class AStarConfig:
     exclusion_tol_rad: float = 0.1
     commit_tol_m: float = 0.05
     commit_tol_rad: float = 0.15
-    search_when_committed: bool = False
+    committed_search_expansions: int = 200
 
     def __post_init__(self) -> None:
         for name in ("forward_m", "width_offsets_m", "turns_rad"):
@@ -270,6 +273,11 @@ class AStarConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"AStarConfig.{name} must be an integer >= 1, got {value!r}")
+        value = self.committed_search_expansions
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(
+                f"AStarConfig.committed_search_expansions must be an integer >= 0, got {value!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -531,9 +539,13 @@ class AStarFootsteps:
             self, stance, swing, goal, exclusions, t0, max_steps=max_steps, first=first
         )
         kept = None
-        if self._committed is not None and not self.config.search_when_committed:
+        if self._committed is not None:
             kept = search.committed_remainder(self._committed, stance, swing)
-        if kept is not None:
+            if kept is not None:
+                # the committed rest holds: a short search may still find a better plan
+                # from the real feet (near the goal, where a few expansions reach it)
+                search.expansion_cap = self.config.committed_search_expansions
+        if kept is not None and search.expansion_cap == 0:
             steps, reason, cost = kept, "goal", search.kept_committed
         else:
             nodes, end, reason = search.run()
@@ -549,14 +561,18 @@ class AStarFootsteps:
                 for n in path
             ]
             cost = nodes[end].g
-            if reason == "goal" and not exclusions:
-                # (a plan asked with exclusions is a question for one step, which the caller
-                # may not take: it does not replace the committed plan)
-                self._committed = _Committed(goal, stance, tuple(steps), tuple(n.g for n in path))
-            elif self._committed is not None:  # "limit", or a dead end of the action set
-                kept = search.committed_remainder(self._committed, stance, swing)
-                if kept is not None:
-                    steps, reason, cost = kept, "goal", search.kept_committed
+            if reason == "goal":
+                search.kept_committed = None
+                if not exclusions:
+                    # (a plan asked with exclusions is a question for one step, which the
+                    # caller may not take: it does not replace the committed plan)
+                    self._committed = _Committed(
+                        goal, stance, tuple(steps), tuple(n.g for n in path)
+                    )
+            elif kept is not None:
+                steps, reason, cost = kept, "goal", search.kept_committed
+            else:
+                search.kept_committed = None
         footholds = [f for f, _, _ in steps]
         self.swing_params = {k: (dz, dy) for k, (_, dz, dy) in enumerate(steps)}
         reached = reason == "goal"
@@ -714,6 +730,7 @@ class _Search:
         cfg = planner.config
         self.time_limit_s = cfg.first_plan_time_s if first else cfg.max_time_s
         self.kept_committed: float | None = None  # cost of the kept committed remainder
+        self.expansion_cap: int | None = None  # fewer expansions (a committed plan holds)
         self.p = planner
         self.cfg = planner.config
         self.goal = goal
@@ -1148,6 +1165,8 @@ class _Search:
         nodes = [_Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, DEFAULT_CLEARANCE_M, 0.0, False, 0)]
         horizon = self.max_steps if cfg.stop_at_horizon and self.max_steps is not None else None
         budget = cfg.first_plan_expansions if self.first else cfg.max_expansions
+        if self.expansion_cap is not None:
+            budget = min(budget, self.expansion_cap)
         reachable = self.map.connected(
             np.array(
                 [
