@@ -38,13 +38,15 @@ Search:
   foot, and ``c_min`` the smallest ratio of (step cost without turn, clearance and height
   terms) to the advance of that midpoint over every reachable step (evaluated on a dense
   grid once per configuration). With ``grid_heuristic`` the distance is at least the 2-D
-  geodesic around tall obstacles; ``heuristic_weight`` > 1 (default 2) trades optimality
+  geodesic around tall obstacles; ``heuristic_weight`` > 1 (default 3) trades optimality
   for speed (weighted A*).
 * Goal: a step that closes the feet (parallel at nominal width beside the stance foot) with
   ``goal_reached`` true (0.15 m, 0.2 rad); the closing step is part of the plan, as in the
   free-space generator.
-* Limits: ``max_expansions`` and ``max_time_s``; ``deterministic=True`` applies only the
-  expansion limit. When they run out the plan is the path to the expanded state closest to
+* Limits: ``max_expansions`` and ``max_time_s`` (the first plan ``first_plan_expansions``
+  and ``first_plan_time_s``; a search while the committed plan holds at most
+  ``committed_search_expansions``); ``deterministic=True`` applies only the expansion
+  limits. When they run out the plan is the path to the expanded state closest to
   the goal by the heuristic (reason "limit"). When the open set empties, or a conservative
   2-D connectivity test (:meth:`~planner.foothold_validity.ObstacleMap.connected`) shows that
   no foot can reach the goal, the reason is "unreachable" with the best partial plan (at
@@ -567,7 +569,7 @@ class AStarFootsteps:
                     # (a plan asked with exclusions is a question for one step, which the
                     # caller may not take: it does not replace the committed plan)
                     self._committed = _Committed(
-                        goal, stance, tuple(steps), tuple(n.g for n in path)
+                        goal, stance, swing, tuple(steps), tuple(n.g for n in path)
                     )
             elif kept is not None:
                 steps, reason, cost = kept, "goal", search.kept_committed
@@ -667,6 +669,7 @@ class _Committed:
 
     goal: Pose2D
     stance: Foothold
+    swing: Foothold  # the first step's lift-off
     steps: tuple[tuple[Foothold, float, float], ...]
     g: tuple[float, ...]  # path cost up to and including each step
 
@@ -996,10 +999,15 @@ class _Search:
         if (committed.goal.x, committed.goal.y, committed.goal.yaw) != (goal.x, goal.y, goal.yaw):
             return None
         seq = [committed.stance] + [f for f, _, _ in committed.steps]
+        lifts = [committed.swing, committed.stance] + seq[1:-1]  # lift-off of step j - 1
         start = None
         for j in range(1, len(seq)):
-            if seq[j].foot == swing.foot and _same_pose(
-                seq[j - 1], stance, cfg.commit_tol_m, cfg.commit_tol_rad
+            # the stance foot on the step's stance foothold and the swing foot on its
+            # lift-off (a plan may pass a pose twice, e.g. turning on the spot)
+            if (
+                seq[j].foot == swing.foot
+                and _same_pose(seq[j - 1], stance, cfg.commit_tol_m, cfg.commit_tol_rad)
+                and _same_pose(lifts[j - 1], swing, 2 * cfg.commit_tol_m, 2 * cfg.commit_tol_rad)
             ):
                 start = j - 1
                 break
@@ -1041,6 +1049,7 @@ class _Search:
                 max_step_length_m=reach.max_step_length_m + tm,
                 max_backward_m=reach.max_backward_m + tm,
                 max_width_m=reach.max_width_m + tm,
+                min_width_m=max(0.5 * reach.min_width_m, reach.min_width_m - tm),
                 max_turn_rad=reach.max_turn_rad + tr,
                 max_inward_turn_rad=reach.max_inward_turn_rad + tr,
             )

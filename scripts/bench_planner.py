@@ -130,7 +130,14 @@ def main() -> None:
         scene = parse_scene(COURSE, source="bench", folder=pathlib.Path(folder))
     limits = FootstepLimits()
     base = replace(AStarConfig(), deterministic=args.deterministic)
-    planner = AStarFootsteps(scene.obstacles, limits, replace(base, stop_at_horizon=True))
+    # horizon plans: each with the replanning budget (1500 expansions / 0.3 s)
+    horizon_config = replace(
+        base,
+        stop_at_horizon=True,
+        first_plan_expansions=base.max_expansions,
+        first_plan_time_s=base.max_time_s,
+    )
+    planner = AStarFootsteps(scene.obstacles, limits, horizon_config)
     # Start poses along the course: free stances between 0 and 5.5 m, some off-centre.
     rng = np.random.default_rng(0)
     starts = []

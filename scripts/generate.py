@@ -27,9 +27,10 @@ Obstacle names say what they are: ``bar_<i>``, ``passage_left``/``passage_right`
 Route check: each course is written only if the A* footstep planner
 (:class:`planner.astar_footsteps.AStarFootsteps` with ``AStarConfig(deterministic=True)``)
 finds a plan to the goal from the start feet (sole frames at start + R(yaw)
-(0.0156, +-0.095) m) within its first plan's expansions: the very plan an episode's first
-planning finds and commits to (the planner replans before every step, but keeps a committed
-plan that still holds), at most :data:`MAX_ROUTE_STEPS` steps long. A course
+(0, +-0.095) m, where MuJoCo puts them at `home`) within its first plan's expansions: the
+plan an episode's first planning finds and commits to (the planner replans before every
+step, but keeps a committed plan that still holds), at most :data:`MAX_ROUTE_STEPS` steps
+long. A course
 that fails is drawn again from the next sub-seed (up to :data:`MAX_ATTEMPTS` attempts);
 only if every attempt fails is the last one written with ``expect = "unreachable"``. The
 check runs on the scene as parsed from the written text (rounded numbers), and every file
@@ -56,7 +57,7 @@ DIFFICULTIES = ("easy", "medium", "hard")
 MAX_ROUTE_STEPS = 40  # longest route [steps]
 MAX_ATTEMPTS = 20  # sub-seeds tried per course
 VELOCITY_MPS = 0.3
-SOLE_OFFSET_M = (0.0156, 0.095)  # sole frame from the stance midpoint at the start [m]
+SOLE_OFFSET_M = (0.0, 0.095)  # sole frames from the start pose (the sole midpoint) [m]
 KEEP_OUT_M = (0.7, 0.8)  # rectangle kept free around start and goal (along, across) [m]
 FIRST_X_M = 0.8  # first obstacle at least this far past the start [m]
 LAST_MARGIN_M = 0.9  # last obstacle at least this far short of the goal [m]
@@ -238,7 +239,7 @@ def _draw_course(difficulty: str, rng: np.random.Generator) -> tuple[dict, list[
 
 
 def start_feet(start) -> tuple:
-    """The feet's sole frames at the start: start + R(yaw) (0.0156, +-0.095) m."""
+    """The feet's sole frames at the start: start + R(yaw) (0, +-0.095) m."""
     from planner.footstep_plan import Foothold
 
     c, s = math.cos(start.yaw), math.sin(start.yaw)

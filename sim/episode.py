@@ -31,7 +31,9 @@ The episode ends
   + 5 s per radian of goal yaw change, unless `--time-limit` says otherwise; with commands,
   the largest over the commands of (command time + the same sum over the path start ->
   goal -> each commanded goal so far, with the slowest v_des so far).
-- `unreachable` (no path to the goal) also waits for pending commands, as `goal` does.
+- `unreachable` (no path to the goal) also waits for pending commands, as `goal` does; in a
+  scene with moving obstacles a blocked way may open again, so the robot stands and plans
+  again until the time limit instead.
 """
 
 from __future__ import annotations
@@ -355,7 +357,9 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                 footsteps.update_obstacles(motion.snapshot(float(data.time)))
             if step_optimizer is not None:
                 motion.move(data, float(data.time), (step_optimizer.law.collision,))
+        t_planning = time.perf_counter()
         plan = unit.plan(state, swing_foot, goal)
+        stats = getattr(footsteps, "last_stats", None)  # the search of the plan executed
         pattern = plan.pattern
         if not plan.is_stop:
             still_since = None  # walking (again, after a command): a new rest must be seen
@@ -398,6 +402,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                         >= MIN_REPLAN_PROGRESS_M
                     ):
                         plan, opt = alternative, alt
+                        stats = getattr(footsteps, "last_stats", None)
                         f = plan.params[0].foothold
                         record["target"] = [f.x, f.y, f.z, f.yaw]
                         record["step_time_s"] = plan.params[0].step_time_s
@@ -437,7 +442,9 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                     )
                 record.update(
                     {
-                        "plan_time_s": plan.plan_time_s + opt.wall_time_s,
+                        # all of the step's planning: A*, pattern, prediction,
+                        # optimisation, and the replans asked for it
+                        "plan_time_s": time.perf_counter() - t_planning,
                         "params_ref": opt.params_ref,
                         "params_opt": opt.params_opt,
                         "cost_ref": r.cost_ref,
@@ -453,7 +460,6 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                         "cost_history": r.cost_history,
                     }
                 )
-            stats = getattr(footsteps, "last_stats", None)
             if stats is not None:
                 record["search_expansions"] = stats.expansions
                 record["search_committed"] = stats.committed
@@ -551,7 +557,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                     if data.time - still_since >= STILL_TIME_S and not pending:
                         if plan.footsteps.reached_goal:
                             stop_reason = "goal"
-                        else:
+                        elif not motion.active:  # (else a moving obstacle may open the
+                            # way again: stand and plan again, up to the time limit)
                             stop_reason = "unreachable"
                             stop_message = (
                                 f"goal unreachable ({plan.footsteps.reason}): the robot stopped "
@@ -589,7 +596,12 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             step_index += 1
         else:
             state = pattern.end_state()
-            if not plan.footsteps.reached_goal and stop_reason is None and not pending:
+            if (
+                not plan.footsteps.reached_goal
+                and stop_reason is None
+                and not pending
+                and not motion.active
+            ):
                 stop_reason = "unreachable"
                 stop_message = f"goal unreachable ({plan.footsteps.reason})"
     bar.close()

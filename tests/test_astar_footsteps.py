@@ -277,6 +277,7 @@ def test_astar_cost_equals_brute_force_dijkstra(tmp_path) -> None:
         stop_at_horizon=False,
         deterministic=True,
         max_expansions=20000,
+        first_plan_expansions=20000,
         search_padding_m=0.8,
     )
     planner = AStarFootsteps(scene.obstacles, LIMITS, config)
@@ -343,7 +344,7 @@ def random_course(rng, tmp_path, n_obstacles: int):
 def test_random_courses_footholds_free_and_reachable(tmp_path) -> None:
     rng = np.random.default_rng(7)
     reached = 0
-    config = replace(DETERMINISTIC, max_expansions=600)
+    config = replace(DETERMINISTIC, max_expansions=600, first_plan_expansions=600)
     for _ in range(50):
         scene = random_course(rng, tmp_path, int(rng.integers(3, 9)))
         planner = AStarFootsteps(scene.obstacles, LIMITS, config)
@@ -537,8 +538,8 @@ def test_committed_plan_is_kept_when_the_search_runs_out(tmp_path) -> None:
     again = planner.plan(landed, stance, scene.goal, 40)
     assert again.reached_goal and planner.last_stats.committed
     assert again.footholds == full.footholds[1:]
-    assert planner.swing_params[0] == pytest.approx(
-        (full.footholds[1].clearance_m or DEFAULT_CLEARANCE_M, planner.swing_params[0][1])
+    assert planner.swing_params[0][0] == pytest.approx(
+        full.footholds[1].clearance_m or DEFAULT_CLEARANCE_M
     )
     check_plan(planner, landed, stance, again, scene.obstacles)
     # an obstacle on a committed foothold: the rest no longer holds
@@ -547,3 +548,27 @@ def test_committed_plan_is_kept_when_the_search_runs_out(tmp_path) -> None:
     planner.update_obstacles([*scene.obstacles, *crate])
     blocked = planner.plan(landed, stance, scene.goal, 40)
     assert not planner.last_stats.committed and not blocked.reached_goal
+
+
+def test_commitment_follows_goal_exclusions_and_short_searches(tmp_path) -> None:
+    scene = make_scene(tmp_path, [box((1.5, 0.0), (0.05, 3.0, 0.08), name="bar")])
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance, swing = start_feet(scene.start)
+    full = planner.plan(stance, swing, scene.goal, 40)
+    committed = planner._committed
+    # a plan asked with an exclusion answers for one step: the committed plan stays
+    asked = planner.plan(stance, swing, scene.goal, 40, excluded=[(stance, full.footholds[0])])
+    assert asked.footholds[0] != full.footholds[0] and planner._committed is committed
+    # near the goal a short search finds a plan from the real feet and replaces it
+    k = len(full.footholds) - 3
+    here, lift = full.footholds[k - 1], full.footholds[k - 2]
+    landed = replace(here, y=here.y + 0.02)
+    near = planner.plan(landed, lift, scene.goal, 40)
+    assert near.reached_goal and not planner.last_stats.committed
+    assert 0 < planner.last_stats.expansions <= DETERMINISTIC.committed_search_expansions
+    assert planner._committed is not committed and planner._committed.stance == landed
+    # a new goal: the committed plan does not hold (a search, not the old closing steps)
+    other = Pose2D(scene.goal.x, scene.goal.y + 0.5, 0.0)
+    moved = planner.plan(landed, lift, other, 40)
+    assert moved.reached_goal and not planner.last_stats.committed
+    assert goal_reached(moved.footholds[-1], moved.footholds[-2], other)
