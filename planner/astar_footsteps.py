@@ -41,10 +41,12 @@ Search:
   geodesic around tall obstacles; ``heuristic_weight`` > 1 (default 3) trades optimality
   for speed (weighted A*).
 * Goal: a step that closes the feet (parallel at nominal width beside the stance foot) with
-  ``goal_reached`` true (0.15 m, 0.2 rad); the closing step is part of the plan, as in the
-  free-space generator.
+  ``goal_reached`` true within ``PLAN_GOAL_TOL_M`` / ``PLAN_GOAL_TOL_RAD`` (0.1 m, 0.12 rad,
+  inside the episode's 0.15 m, 0.2 rad so that landing errors do not leave the robot
+  outside); the closing step is part of the plan, as in the free-space generator.
 * Limits: ``max_expansions`` and ``max_time_s`` (the first plan ``first_plan_expansions``
-  and ``first_plan_time_s``; a search while the committed plan holds at most
+  and ``first_plan_time_s``, a search after the committed plan stopped holding
+  ``first_plan_expansions`` too; a search while it holds at most
   ``committed_search_expansions``); ``deterministic=True`` applies only the expansion
   limits. When they run out the plan is the path to the expanded state closest to
   the goal by the heuristic (reason "limit"). When the open set empties, or a conservative
@@ -65,7 +67,8 @@ obstacles and exclusions, the first from the real feet); if so, a short search
 (near the goal, where a few expansions reach it, the closing steps then start from where
 the feet really are), else the committed rest is the plan. Otherwise (a new goal, a moved
 obstacle, an excluded transition, the robot off the plan) it searches from the current
-feet: a plan to the goal is committed (unless it was asked with exclusions, a question for
+feet with the first plan's expansions (the time limit stays ``max_time_s``): a plan to the
+goal is committed (unless it was asked with exclusions, a question for
 one step); when the
 search runs out of expansions or time, or finds no way on with its discrete actions, the
 best partial plan is used. The first plan (the robot still standing) has
@@ -118,6 +121,12 @@ from scenes import Obstacle, Pose2D
 
 GOAL_TOL_M = 0.15  # goal_reached's default position tolerance [m]
 GOAL_TOL_RAD = 0.2  # goal_reached's default yaw tolerance [rad]
+# A plan's closing step puts the goal within 0.1 m and 0.12 rad (the episode accepts
+# 0.15 m, 0.2 rad): a plan that closes on the acceptance's edge leaves the landed robot
+# outside it (about 2 cm and 0.05 rad off its plan). Half of the acceptance made the first
+# plans to far goals run out of expansions.
+PLAN_GOAL_TOL_M = 0.1
+PLAN_GOAL_TOL_RAD = 0.12
 _SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 _SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
 _GEODESIC_CELL_M = 0.05  # raster of the grid heuristic [m]
@@ -547,6 +556,10 @@ class AStarFootsteps:
                 # the committed rest holds: a short search may still find a better plan
                 # from the real feet (near the goal, where a few expansions reach it)
                 search.expansion_cap = self.config.committed_search_expansions
+            else:
+                # it no longer holds: a plan from scratch, with the first plan's expansions
+                # (the time limit stays the replanning one)
+                search.expansion_budget = self.config.first_plan_expansions
         if kept is not None and search.expansion_cap == 0:
             steps, reason, cost = kept, "goal", search.kept_committed
         else:
@@ -734,6 +747,7 @@ class _Search:
         self.time_limit_s = cfg.first_plan_time_s if first else cfg.max_time_s
         self.kept_committed: float | None = None  # cost of the kept committed remainder
         self.expansion_cap: int | None = None  # fewer expansions (a committed plan holds)
+        self.expansion_budget: int | None = None  # other expansions (it no longer holds)
         self.p = planner
         self.cfg = planner.config
         self.goal = goal
@@ -978,7 +992,7 @@ class _Search:
         for i in np.flatnonzero(closes):
             here = Foothold(foot, x, y, 0.0, yaw)
             there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))
-            closes[i] = goal_reached(here, there, self.goal, GOAL_TOL_M, GOAL_TOL_RAD)
+            closes[i] = goal_reached(here, there, self.goal, PLAN_GOAL_TOL_M, PLAN_GOAL_TOL_RAD)
             if closes[i]:
                 mid = stance_midpoint(here, there)
                 offset = math.hypot(mid.x - self.goal.x, mid.y - self.goal.y)
@@ -1174,6 +1188,8 @@ class _Search:
         nodes = [_Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, DEFAULT_CLEARANCE_M, 0.0, False, 0)]
         horizon = self.max_steps if cfg.stop_at_horizon and self.max_steps is not None else None
         budget = cfg.first_plan_expansions if self.first else cfg.max_expansions
+        if self.expansion_budget is not None:
+            budget = self.expansion_budget
         if self.expansion_cap is not None:
             budget = min(budget, self.expansion_cap)
         reachable = self.map.connected(

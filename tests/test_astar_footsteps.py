@@ -526,7 +526,7 @@ def test_paper_simulation_bar_is_stepped_over_once_per_foot() -> None:
 
 def test_committed_plan_is_kept_when_the_search_runs_out(tmp_path) -> None:
     """Replanning with too few expansions to reach the goal keeps the committed plan's rest
-    (no dithering), unless a moved obstacle now blocks it."""
+    (no dithering); when a moved obstacle blocks it, a search from scratch replaces it."""
     scene = make_scene(tmp_path, [box((1.5, 0.0), (0.05, 3.0, 0.08), name="bar")])
     planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
     stance, swing = start_feet(scene.start)
@@ -547,7 +547,10 @@ def test_committed_plan_is_kept_when_the_search_runs_out(tmp_path) -> None:
     crate = make_scene(tmp_path, [box((f.x, f.y), (0.1, 0.1, 0.5), name="crate")]).obstacles
     planner.update_obstacles([*scene.obstacles, *crate])
     blocked = planner.plan(landed, stance, scene.goal, 40)
-    assert not planner.last_stats.committed and not blocked.reached_goal
+    # ... and the planner searches from scratch with the first plan's expansions
+    assert not planner.last_stats.committed and blocked.reached_goal
+    assert 3 < planner.last_stats.expansions <= DETERMINISTIC.first_plan_expansions
+    check_plan(planner, landed, stance, blocked, [*scene.obstacles, *crate])
 
 
 def test_commitment_follows_goal_exclusions_and_short_searches(tmp_path) -> None:
