@@ -111,10 +111,28 @@ def test_hard_has_more_closer_yawed_obstacles(courses):
     assert hard > medium  # obstacles per metre
 
 
-def test_start_feet_and_float_format():
-    left, right = generate.start_feet(generate_pose(1.0, 2.0, math.pi / 2))
-    assert (left.x, left.y) == pytest.approx((1.0 - 0.095, 2.0 + 0.0156))
-    assert (right.x, right.y) == pytest.approx((1.0 + 0.095, 2.0 + 0.0156))
+def test_start_feet_and_float_format(tmp_path):
+    # the route check starts from the feet where the episode's MuJoCo robot stands
+    import mujoco
+
+    from scenes import parse_scene
+    from sim.scene_builder import compile_scene, reset
+
+    start = [1.0, 2.0, math.pi / 2]
+    scene = parse_scene(
+        {"start": {"pose": start}, "goal": {"pose": [1.0, 5.0, 0.0], "velocity": 0.3}},
+        source="feet",
+        folder=tmp_path,
+    )
+    sm = compile_scene(scene)
+    data = mujoco.MjData(sm.model)
+    reset(sm, data)
+    mujoco.mj_forward(sm.model, data)
+    left, right = generate.start_feet(generate_pose(*start))
+    for foot, f in (("left", left), ("right", right)):
+        site = data.site(f"lola/{foot}_sole")
+        assert (f.x, f.y) == pytest.approx(tuple(site.xpos[:2]), abs=1e-6)
+        assert f.yaw == pytest.approx(math.atan2(site.xmat[3], site.xmat[0]), abs=1e-6)
     assert [generate.format_float(v) for v in (-0.0, 1, 0.06, 1.23456789, -2.5)] == [
         "0.0",
         "1.0",
