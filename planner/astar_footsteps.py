@@ -62,10 +62,10 @@ hard step, e.g. a step over, beyond its horizon at every replan). A plan that re
 goal is *committed*. Before every step the planner checks, from the current feet, whether
 the rest of the committed plan still holds (:meth:`_Search.committed_remainder`: same goal,
 the stance foot on one of its footholds, every remaining step valid with the current
-obstacles and exclusions, the first from the real feet); if so, a short search
+obstacles and exclusions, the first from the real feet); if so it is the plan, except that
+near the goal (at most ``committed_search_steps`` steps left) a short search
 (``committed_search_expansions``) from the real feet may replace it with a plan to the goal
-(near the goal, where a few expansions reach it, the closing steps then start from where
-the feet really are), else the committed rest is the plan. Otherwise (a new goal, a moved
+(the closing steps then start from where the feet really are). Otherwise (a new goal, a moved
 obstacle, an excluded transition, the robot off the plan) it searches from the current
 feet with the first plan's expansions (the time limit stays ``max_time_s``): a plan to the
 goal is committed (unless it was asked with exclusions, a question for
@@ -190,10 +190,13 @@ class AStarConfig:
         commit_tol_m: The committed plan continues from a stance foot within this [m] of
             one of its footholds ...
         commit_tol_rad: ... and this [rad] (see :meth:`AStarFootsteps.plan`).
-        committed_search_expansions: While the committed plan still holds, the search
-            from the current feet gets at most this many expansions: a plan to the goal
-            found within them replaces it, else the committed rest is the plan (0: no
-            search while it holds).
+        committed_search_expansions: While the committed plan still holds and has at most
+            ``committed_search_steps`` steps left, the search from the current feet gets at
+            most this many expansions: a plan to the goal found within them replaces it,
+            else the committed rest is the plan (0: no search while it holds).
+        committed_search_steps: See ``committed_search_expansions``; farther from the goal
+            a 200-expansion search does not reach it, and the committed plan is kept
+            without one.
     """
 
     forward_m: tuple[float, ...] = (-0.1, 0.0, 0.1, 0.2, 0.3)
@@ -234,6 +237,7 @@ class AStarConfig:
     commit_tol_m: float = 0.05
     commit_tol_rad: float = 0.15
     committed_search_expansions: int = 200
+    committed_search_steps: int = 6
 
     def __post_init__(self) -> None:
         for name in ("forward_m", "width_offsets_m", "turns_rad"):
@@ -284,11 +288,10 @@ class AStarConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"AStarConfig.{name} must be an integer >= 1, got {value!r}")
-        value = self.committed_search_expansions
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise ValueError(
-                f"AStarConfig.committed_search_expansions must be an integer >= 0, got {value!r}"
-            )
+        for name in ("committed_search_expansions", "committed_search_steps"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"AStarConfig.{name} must be an integer >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -553,9 +556,10 @@ class AStarFootsteps:
         if self._committed is not None:
             kept = search.committed_remainder(self._committed, stance, swing)
             if kept is not None:
-                # the committed rest holds: a short search may still find a better plan
-                # from the real feet (near the goal, where a few expansions reach it)
-                search.expansion_cap = self.config.committed_search_expansions
+                # the committed rest holds: near the goal (where a few expansions reach it)
+                # a short search may still find a better plan from the real feet
+                near = len(kept) <= self.config.committed_search_steps
+                search.expansion_cap = self.config.committed_search_expansions if near else 0
             else:
                 # it no longer holds: a plan from scratch, with the first plan's expansions
                 # (the time limit stays the replanning one)
