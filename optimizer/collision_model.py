@@ -380,6 +380,7 @@ class CollisionModel:
         self._half = np.array(halves).reshape(-1, 3)  # (ngeoms, 3) [m]
         self._centres = np.zeros((gm.ngeoms, 3))
         self._rotations = np.tile(np.eye(3), (gm.ngeoms, 1, 1))  # robot geoms: identity
+        self._yaw_rotation: dict[str, tuple[float, np.ndarray]] = {}  # set_obstacle_pose's
         self._pose_version = 0  # counts obstacle moves
         for name in self.obstacle_names:
             self._update_obstacle_centre(gid[name])
@@ -473,8 +474,15 @@ class CollisionModel:
         if name not in self._obstacles:
             raise KeyError(f"no obstacle named '{name}'; obstacles: {list(self.obstacle_names)}")
         g = self._gid[name]
-        R = _obstacle_rotation(self._obstacles[name], float(yaw))
-        self.geom_model.geometryObjects[g].placement = pin.SE3(R, np.asarray(pos, dtype=float))
+        # a moving obstacle keeps its yaw: its rotation is built once, not every tick
+        yaw = float(yaw)
+        cached = self._yaw_rotation.get(name)
+        if cached is None or cached[0] != yaw:
+            cached = (yaw, _obstacle_rotation(self._obstacles[name], yaw))
+            self._yaw_rotation[name] = cached
+        self.geom_model.geometryObjects[g].placement = pin.SE3(
+            cached[1], np.asarray(pos, dtype=float)
+        )
         self._update_obstacle_centre(g)
 
     def compute(

@@ -21,6 +21,7 @@ from optimizer.optimize_step import OptimizerConfig, StepOptimization, optimize
 from optimizer.parameterization import KinematicBounds, make_parameterization
 from optimizer.prediction import PredictionConfig, Predictor
 from optimizer.sensitivity import ForwardSensitivity
+from planner.footstep_plan import other_foot
 from planner.planning_unit import StepPlan
 from planner.walking_pattern import MassModel, PatternState, StepPattern, WalkingConfig, traj
 
@@ -101,7 +102,7 @@ class StepOptimizer:
         step0, rest = plan.params[0], plan.params[1:]
         # the step's length: from the stance foot to the new foothold (the double support
         # the knees must reach), not the swing's lift-off-to-touch-down distance
-        stance = state.feet["right" if step0.foothold.foot == "left" else "left"]
+        stance = state.feet[other_foot(step0.foothold.foot)]
         length = math.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y)
         lo, hi = self.param.bounds(step0, length)
 

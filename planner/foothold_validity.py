@@ -766,8 +766,12 @@ class ObstacleMap:
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:
         """(n, n_shapes) bool: which obstacles block each foothold (sole plus margin)."""
         x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
+        return self._foothold_collisions(x, y, yaw, np.cos(yaw), np.sin(yaw))
+
+    def _foothold_collisions(self, x, y, yaw, c, s) -> np.ndarray:
+        """:meth:`foothold_collisions` of float arrays (n,), with cos and sin of ``yaw``."""
         return self._collisions(
-            x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold, self._distance
+            x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold, self._distance, (c, s)
         )
 
     def footholds_free(self, x, y, yaw) -> np.ndarray:
@@ -776,9 +780,7 @@ class ObstacleMap:
 
     def _footholds_free(self, x, y, yaw, c, s) -> np.ndarray:
         """:meth:`footholds_free` of float arrays (n,), with cos and sin of ``yaw`` given."""
-        return ~self._collisions(
-            x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold, self._distance, (c, s)
-        ).any(axis=1)
+        return ~self._foothold_collisions(x, y, yaw, c, s).any(axis=1)
 
     def swing_collisions(self, x, y, yaw, z_sole) -> np.ndarray:
         """(n, n_shapes) bool: obstacles met by the swept foot and lower leg.
@@ -788,16 +790,7 @@ class ObstacleMap:
             z_sole: Sole height at each sample [m], (n,).
         """
         x, y, yaw, z = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw, z_sole))
-        return self._collisions(
-            x,
-            y,
-            yaw,
-            self.swing_margin_m,
-            z,
-            z + LOWER_LEG_HEIGHT_M,
-            self._every,
-            self._swept_distance,
-        )
+        return self._swing_collisions(x, y, yaw, z, np.cos(yaw), np.sin(yaw))
 
     def _swing_collisions(self, x, y, yaw, z, c, s) -> np.ndarray:
         """:meth:`swing_collisions` of float arrays (n,), with cos and sin of ``yaw`` given."""

@@ -1,4 +1,30 @@
 import os
 
+import pytest
+
 # Offscreen rendering without a display; must be set before mujoco/dm_control are imported.
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+_STEPS_IN_PLACE = """
+description = "two steps in place"
+seed = {seed}
+[start]
+pose = [0.0, 0.0, 0.0]
+[goal]
+pose = [0.0, 0.0, 0.0]
+velocity = 0.3
+[[footsteps]]
+foot = "left"
+pose = [0.0156, 0.095, 0.0]
+[[footsteps]]
+foot = "right"
+pose = [0.0156, -0.095, 0.0]
+"""
+
+
+@pytest.fixture
+def steps_in_place_toml():
+    """The text of a scene of two explicit steps in place (the shortest real episode), for a
+    seed: ``steps_in_place_toml(seed)``."""
+    return lambda seed: _STEPS_IN_PLACE.format(seed=seed)

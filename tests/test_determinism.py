@@ -15,21 +15,6 @@ from scenes import load_scene
 from scripts import suite
 from sim.episode import EpisodeOptions, run_episode
 
-TINY_SCENE = """
-seed = 3
-[start]
-pose = [0.0, 0.0, 0.0]
-[goal]
-pose = [0.0, 0.0, 0.0]
-velocity = 0.3
-[[footsteps]]
-foot = "left"
-pose = [0.0156, 0.095, 0.0]
-[[footsteps]]
-foot = "right"
-pose = [0.0156, -0.095, 0.0]
-"""
-
 WALL_CLOCK_TOP = ("wall_time_s",)
 WALL_CLOCK_METRICS = ("real_time_factor", "tick_us_median")
 WALL_CLOCK_STEP = ("plan_time_s", "predict_time_s")
@@ -48,10 +33,10 @@ def strip_wall_clock(summary: dict) -> dict:
     return s
 
 
-def test_deterministic_summaries_match_in_process_and_in_workers(tmp_path):
+def test_deterministic_summaries_match_in_process_and_in_workers(tmp_path, steps_in_place_toml):
     paths = [tmp_path / "tiny_a.toml", tmp_path / "tiny_b.toml"]
     for p in paths:
-        p.write_text(TINY_SCENE)
+        p.write_text(steps_in_place_toml(3))
     direct = run_episode(
         load_scene(paths[0]),
         EpisodeOptions(

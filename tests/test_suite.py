@@ -10,22 +10,6 @@ import pytest
 from scripts import suite
 from scripts.cli import UsageError
 
-TINY_SCENE = """
-description = "two steps in place"
-seed = 0
-[start]
-pose = [0.0, 0.0, 0.0]
-[goal]
-pose = [0.0, 0.0, 0.0]
-velocity = 0.3
-[[footsteps]]
-foot = "left"
-pose = [0.0156, 0.095, 0.0]
-[[footsteps]]
-foot = "right"
-pose = [0.0156, -0.095, 0.0]
-"""
-
 
 def summary(scene="a", reached=True, fell=False, collisions=0, expect="reached", stop=None):
     steps = [
@@ -132,9 +116,9 @@ def parse(argv):
     return parser.parse_args(["suite", *argv])
 
 
-def test_tiny_scene_in_both_modes(tmp_path, capsys):
+def test_tiny_scene_in_both_modes(tmp_path, capsys, steps_in_place_toml):
     scene = tmp_path / "tiny.toml"
-    scene.write_text(TINY_SCENE)
+    scene.write_text(steps_in_place_toml(0))
     broken = tmp_path / "broken.toml"
     broken.write_text("[start]\npose = [0.0, 0.0]\n")
     out = tmp_path / "out"
