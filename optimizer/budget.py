@@ -41,6 +41,10 @@ class WallClockBudget:
         if n_integrations > 0:
             self._costs.append(seconds / n_integrations)
 
+    def allows_extra(self, seconds: float, n_integrations: int) -> bool:
+        """Whether `seconds` of other work (a search) and then `n_integrations` still fit."""
+        return self.elapsed() + seconds + n_integrations * self.integration_cost_s() <= self.seconds
+
 
 class CountBudget:
     """At most `max_integrations` integrations of the step (deterministic)."""
@@ -57,3 +61,9 @@ class CountBudget:
     def charge(self, n_integrations: int, seconds: float) -> None:
         del seconds
         self.integrations += n_integrations
+
+    def allows_extra(self, seconds: float, n_integrations: int) -> bool:
+        """Other work (a search) is bounded by its own count in deterministic mode; only
+        the integrations are counted here."""
+        del seconds
+        return self.allows(n_integrations)

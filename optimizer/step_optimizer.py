@@ -97,7 +97,12 @@ class StepOptimizer:
         seconds = self.config.budget_s if self.config.budget_s is not None else step_time_s
         return WallClockBudget(max(seconds - already_used_s, 1e-3))
 
-    def run(self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan) -> OptimizedStep:
+    def run(
+        self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan, budget=None
+    ) -> OptimizedStep:
+        """Evaluate and optimise the first step of `plan` from `state` (ideal model
+        `q_ideal`). `budget`: the step's budget, shared by the replans of one step (None: a
+        new one, `budget(step time, the plan's own planning time)`)."""
         t0 = time.perf_counter()
         step0, rest = plan.params[0], plan.params[1:]
         # the step's length: from the stance foot to the new foothold (the double support
@@ -113,7 +118,8 @@ class StepOptimizer:
             pred.pattern = pattern
             return pred
 
-        budget = self.budget(step0.step_time_s, plan.plan_time_s)
+        if budget is None:
+            budget = self.budget(step0.step_time_s, plan.plan_time_s)
         res = optimize(
             predict,
             self.param.initial(step0),

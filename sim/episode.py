@@ -50,6 +50,7 @@ from tqdm import tqdm
 
 from optimizer.collision_model import CollisionModel
 from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
+from optimizer.replan import optimise_with_replans
 from optimizer.rollout import fill_reference
 from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
 from planner.astar_footsteps import AStarConfig, AStarFootsteps
@@ -77,7 +78,17 @@ VIDEO_FPS = 30
 MAX_REPLANS = 2
 #: A replanned step is adopted only if it brings its foot at least this much nearer the goal.
 MIN_REPLAN_PROGRESS_M = 0.25
+
 VIDEO_SIZE = (640, 480)
+
+
+def _replan_search_s(footsteps) -> float:
+    """Most wall time a replanning search of `footsteps` takes [s] (0: not bounded by time,
+    i.e. deterministic or no search)."""
+    cfg = getattr(footsteps, "config", None)
+    if cfg is None or getattr(cfg, "deterministic", True):
+        return 0.0
+    return float(cfg.max_time_s)
 
 
 @dataclass(frozen=True)
@@ -377,35 +388,46 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                 },
             }
             if step_optimizer is not None:
-                opt = step_optimizer.run(controller.q, state, plan)
-                replans = 0
-                # eq. (2)'s last resort: no adapted set is feasible -> ask the planner again
-                # without that transition (a bounded number of times)
-                while (
-                    options.optimizer.optimize
-                    and not opt.result.feasible_opt
-                    and hasattr(footsteps, "exclude")
-                    and replans < MAX_REPLANS
-                ):
-                    stance_now = state.feet[other_foot(f.foot)]
-                    footsteps.exclude((stance_now, plan.params[0].foothold))
-                    replans += 1
-                    alternative = unit.plan(state, swing_foot, goal)
-                    if alternative.is_stop or alternative.params[0].foothold.foot != f.foot:
-                        break
-                    alt = step_optimizer.run(controller.q, state, alternative)
-                    # adopt it only if it is feasible and still heads for the goal (a shuffle
-                    # in place would only meet the same obstacle again next step)
-                    if (
-                        alt.result.feasible_opt
-                        and _progress_m(state.feet, alternative.params[0].foothold, goal)
-                        >= MIN_REPLAN_PROGRESS_M
-                    ):
-                        plan, opt = alternative, alt
-                        stats = getattr(footsteps, "last_stats", None)
-                        f = plan.params[0].foothold
-                        record["target"] = [f.x, f.y, f.z, f.yaw]
-                        record["step_time_s"] = plan.params[0].step_time_s
+                # one budget for all of the step's planning: the A* and pattern already
+                # spent, this optimisation and the replans below
+                step_budget = step_optimizer.budget(
+                    plan.params[0].step_time_s, time.perf_counter() - t_planning
+                )
+
+                # (the closures are called within this iteration; defaults bind its values)
+                def replan(asked, st=state, sw=swing_foot, g=goal, foot=f.foot):
+                    footsteps.exclude((st.feet[other_foot(foot)], asked.params[0].foothold))
+                    alternative = unit.plan(st, sw, g)
+                    if alternative.is_stop or alternative.params[0].foothold.foot != foot:
+                        return None
+                    return alternative
+
+                def optimise(p, st=state, b=step_budget):
+                    return step_optimizer.run(controller.q, st, p, b)
+
+                def adopt(p, st=state, g=goal):
+                    # a shuffle in place would only meet the same obstacle again next step
+                    return _progress_m(st.feet, p.params[0].foothold, g) >= MIN_REPLAN_PROGRESS_M
+
+                outcome = optimise_with_replans(
+                    plan,
+                    optimise,
+                    replan,
+                    adopt,
+                    step_budget,
+                    _replan_search_s(footsteps),
+                    MAX_REPLANS,
+                    enabled=options.optimizer.optimize and hasattr(footsteps, "exclude"),
+                )
+                replans = outcome.replans
+                if outcome.plan is not plan:
+                    plan, opt = outcome.plan, outcome.opt
+                    stats = getattr(footsteps, "last_stats", None)
+                    f = plan.params[0].foothold
+                    record["target"] = [f.x, f.y, f.z, f.yaw]
+                    record["step_time_s"] = plan.params[0].step_time_s
+                else:
+                    opt = outcome.opt
                 if replans:
                     # exclusions hold for this step's question only; when nothing feasible was
                     # found the original (best predicted) set is executed
