@@ -1,0 +1,134 @@
+"""Why is a step infeasible? Predict one step of an episode over a grid of (dz, dy, H).
+
+    python scripts/feasibility_grid.py SCENE [--step N] [--dz ...] [--dy ...] [--H ...]
+
+Runs SCENE's heuristic episode (``--no-optimize``, deterministic budgets), takes step N
+(default: the step whose heuristic set came closest to an obstacle among those predicted
+infeasible, else the closest), and predicts that step, from the planned state the episode
+started it from, for every n3 set (dz, dy, H) of the grid. Prints per set the verdict, the
+joint that went furthest past its range (less the controller's margin) and by how much, and
+the closest predicted obstacle distance; then how many sets are feasible. The sets are
+clipped to the n3 bounds of the step, as the optimiser clips them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}"
+        ) from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("scene", help="a scene file, or a scene name from scenes/")
+    ap.add_argument("--step", type=int, default=None, help="step index (default: see above)")
+    ap.add_argument("--dz", type=_floats, default=_floats("0.12,0.16,0.2,0.24,0.28"))
+    ap.add_argument("--dy", type=_floats, default=_floats("-0.3,-0.15,0,0.15,0.3"))
+    ap.add_argument("--H", type=_floats, default=_floats("0.8,0.84,0.88"))
+    args = ap.parse_args(argv)
+
+    from optimizer.collision_model import CollisionModel
+    from optimizer.control_law import ControlConfig, ControlLaw
+    from optimizer.parameterization import KinematicBounds, make_parameterization
+    from optimizer.prediction import Predictor
+    from optimizer.step_optimizer import StepOptimizerConfig
+    from planner.footstep_plan import other_foot
+    from planner.mass_model import mass_model_from_robot
+    from planner.walking_pattern import WalkingConfig, traj
+    from scenes import SceneError, load_scene, resolve_scene
+    from sim.episode import EpisodeOptions, run_episode
+    from sim.kinematics import load_pin_model
+    from sim.robot_model import JOINT_NAMES
+
+    try:
+        scene = load_scene(resolve_scene(args.scene))
+    except (SceneError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    result = run_episode(
+        scene,
+        EpisodeOptions(
+            out_dir=Path("outputs") / "feasibility_grid" / scene.name,
+            progress=False,
+            record=False,
+            optimizer=StepOptimizerConfig(optimize=False, deterministic=True),
+        ),
+    )
+    details = {d.index: d for d in result.step_details if d.plan is not None}
+    steps = {s["index"]: s for s in result.summary["steps"]}
+    if not details:
+        print(f"error: {scene.name}: the episode planned no step", file=sys.stderr)
+        return 2
+    if args.step is None:
+        infeasible = [i for i in details if steps[i].get("feasible_ref") is False] or list(details)
+        index = min(infeasible, key=lambda i: float(np.min(details[i].predicted_min_distance_m)))
+    elif args.step in details:
+        index = args.step
+    else:
+        print(f"error: no step {args.step}; steps: 0..{max(details)}", file=sys.stderr)
+        return 2
+    d = details[index]
+    step0, rest = d.plan.params[0], d.plan.params[1:]
+    stance = d.state.feet[other_foot(step0.foothold.foot)]
+    length = math.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y)
+
+    model = load_pin_model()
+    law = ControlLaw(ControlConfig(), model, collision=CollisionModel(model, scene))
+    predictor = Predictor(law)
+    walking, masses = WalkingConfig(), mass_model_from_robot(model)
+    param = make_parameterization("n3", walking, KinematicBounds.from_robot(model))
+    lo, hi = param.bounds(step0, length)
+    names = [JOINT_NAMES[i] for i in predictor._active_joint_q - 7]
+
+    def evaluate(p: np.ndarray):
+        pattern = traj(d.state, (param.apply(p, step0), *rest), walking, masses, stop_at_end=True)
+        pred = predictor.predict(d.q_start, pattern)
+        qa = pred.q[:, predictor._active_joint_q]
+        excess = np.maximum(qa - predictor._hi, predictor._lo - qa).max(axis=0)
+        j = int(np.argmax(excess))
+        return pred, names[j], math.degrees(float(excess[j]))
+
+    f = step0.foothold
+    print(
+        f"{scene.name} step {index}: {f.foot} foot to ({f.x:.3f}, {f.y:.3f}), step length "
+        f"{length:.3f} m, heuristic {param.as_dict(np.clip(param.initial(step0), lo, hi))}"
+    )
+    print(f"n3 bounds: lo {np.round(lo, 3).tolist()}, hi {np.round(hi, 3).tolist()}")
+    p_ref = np.clip(param.initial(step0), lo, hi)
+    pred, joint, excess = evaluate(p_ref)
+    print(
+        f"heuristic set: {pred.reason}, cost {pred.cost:.2f}, worst joint {joint} "
+        f"{excess:+.1f} deg past its limit, closest obstacle "
+        f"{float(np.min(pred.min_env_distance_m)):.4f} m"
+    )
+    print(f"{'dz':>6s} {'dy':>7s} {'H':>6s}  {'verdict':12s} {'cost':>9s}  worst joint (deg past)")
+    feasible, total = 0, 0
+    for dz, dy, h in itertools.product(args.dz, args.dy, args.H):
+        p = np.clip(np.array([dz, dy, h]), lo, hi)
+        pred, joint, excess = evaluate(p)
+        total += 1
+        feasible += pred.feasible
+        closest = float(np.min(pred.min_env_distance_m))
+        print(
+            f"{p[0]:6.3f} {p[1]:+7.3f} {p[2]:6.3f}  {pred.reason:12s} {pred.cost:9.2f}  "
+            f"{joint} {excess:+.1f}, closest obstacle {closest:.4f} m"
+        )
+    print(f"feasible: {feasible} of {total} sets")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,42 @@
+"""scripts/feasibility_grid.py: the verdicts it prints are the prediction's, bad input exits 2."""
+
+import subprocess
+import sys
+
+import pytest
+
+from scripts.feasibility_grid import main
+
+
+def test_grid_reports_the_prediction_of_each_set(capsys):
+    # bar_step_over's step 2 swings over the bar: the nominal 3 cm swing passes through it,
+    # a swing raised to 14 cm clears it
+    args = ["bar_step_over", "--step", "2", "--dz", "0.03,0.14", "--dy=0", "--H", "0.85"]
+    assert main(args) == 0
+    out = capsys.readouterr().out.splitlines()
+    rows = {float(r.split()[0]): r for r in out if r[:7].strip().replace(".", "").isdigit()}
+    assert sorted(rows) == [0.03, 0.14]
+    closest = {dz: float(row.split("closest obstacle ")[1].split()[0]) for dz, row in rows.items()}
+    assert closest[0.03] < 0.0 < closest[0.14]
+    assert rows[0.03].split()[3] != "feasible"
+    n_feasible = sum(row.split()[3] == "feasible" for row in rows.values())
+    assert out[-1] == f"feasible: {n_feasible} of 2 sets"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["no_such_scene"], "error:"),
+        (["flat", "--dz", "a,b"], "expected comma-separated numbers"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, message):
+    r = subprocess.run(
+        [sys.executable, "scripts/feasibility_grid.py", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2
+    assert message in r.stderr
+    assert "Traceback" not in r.stderr
