@@ -15,7 +15,7 @@ name in `lola.xml`; `<block>`: a four-digit block index; `<key>`: a key given to
 |---|---|---|---|---|
 | `world` | ViewCoordinates | right-handed, z up | - | static |
 | `world/floor` | LineStrips3D | floor grid, a line every 0.5 m at z = 0 | m | static |
-| `world/obstacles/<name>` | Boxes3D (box, yawed), Ellipsoids3D (sphere), Cylinders3D (cylinder: rerun's exact cylinder, no approximation), Capsules3D (capsule), Mesh3D (mesh, with vertex normals) | the scene's obstacles | m | static |
+| `world/obstacles/<name>` | Boxes3D (box, yawed), Ellipsoids3D (sphere), Cylinders3D (cylinder: rerun's exact cylinder, no approximation), Capsules3D (capsule), Mesh3D (mesh, with vertex normals); a moving obstacle (`velocity`) also a Transform3D translation v t | the scene's obstacles at their start pose; a moving one displaced by v t | m | static; the translation sim_time |
 | `world/robot/<geom>` | static Capsules3D / Ellipsoids3D / Boxes3D (Cylinders3D if a geom is one) in the geom's frame + Transform3D (translation, quaternion) | robot collision geoms posed from geom_xpos, geom_xmat | m | sim_time |
 | `world/footsteps` | LineStrips3D | sole outlines of the footholds (-0.08 to +0.18 m along the foot, +-0.06 m across); left blue, right green, step-over orange and wider | m | sim_time |
 | `world/plan/com`, `world/plan/left_foot`, `world/plan/right_foot`, `world/plan/cop` | LineStrips3D | planned trajectories of the current step (a 2-D CoP is drawn at z = 0) | m | sim_time, step |
@@ -295,6 +295,11 @@ class EpisodeRecorder:
         self._robot_t = np.empty(self.chunk_rows)
         self._robot_pos = np.empty((self.chunk_rows, n_geoms, 3))
         self._robot_mat = np.empty((self.chunk_rows, n_geoms, 9))
+        # moving obstacles: their shapes stay static at the start pose and the entity gets
+        # the translation v t at the robot's sample times (the motion is exact: pos + v t)
+        self._moving = [
+            (o.name, np.array([*o.velocity, 0.0])) for o in scene_model.scene.obstacles if o.moving
+        ]
 
         self._tick_due = _Decimator(self.log_every_s)
         self._distance_due = _Decimator(self.log_every_s)
@@ -543,6 +548,12 @@ class EpisodeRecorder:
                     # quaternions: rerun converts mat3x3 element by element, 10x slower
                     quaternion=quat_xyzw_from_mat(self._robot_mat[:n, k]),
                 ),
+            )
+        for name, velocity in self._moving:
+            self.rec.send_columns(
+                f"world/obstacles/{name}",
+                indexes=times,
+                columns=rr.Transform3D.columns(translation=self._robot_t[:n, None] * velocity),
             )
         self._robot_n = 0
 

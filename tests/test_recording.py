@@ -413,3 +413,41 @@ def test_an_episode_recording_holds_every_layer(tmp_path):
     assert e["log/steps"].rows == len(steps)
     assert {"sim_time", "step"} <= e["plots/step/budget_s"].timelines
     assert all(s["budget_s"] == s["step_time_s"] and "search_expansions" in s for s in steps)
+
+
+def test_a_moving_obstacle_moves_in_the_recording(tmp_path):
+    """A moving obstacle's entity carries the translation v t where MuJoCo puts its body
+    (ObstacleMotion), at the robot's sample times; a static one has no transform."""
+    from sim.scene_builder import ObstacleMotion
+
+    sm = compile_scene(load_scene(resolve_scene("moving_obstacle")))
+    moving = [o for o in sm.scene.obstacles if o.moving]
+    assert moving
+    data = mujoco.MjData(sm.model)
+    reset(sm, data)
+    motion = ObstacleMotion(sm, data)
+    rec = EpisodeRecorder(tmp_path / "m.rrd", sm, log_every_s=0.1)
+    rec.log_static()
+    expected = {}
+    for t in (0.0, 0.1, 0.2, 0.3):
+        motion.move(data, t)
+        mujoco.mj_forward(sm.model, data)
+        rec.log_robot(t, data)
+        for k, o in enumerate(sm.scene.obstacles):
+            if o.moving:
+                geom = sm.obstacle_geom_ids[k]
+                expected.setdefault(o.name, []).append(data.geom_xpos[geom] - o.pos)
+    path = rec.close()
+    chunks = list(RrdReader(path).store().stream())
+    for o in sm.scene.obstacles:
+        rows = [
+            c.to_record_batch().to_pydict()
+            for c in chunks
+            if c.entity_path == f"/world/obstacles/{o.name}" and not c.is_static
+        ]
+        if not o.moving:
+            assert rows == []
+            continue
+        got = np.array([v[0] for r in rows for v in r["Transform3D:translation"]])
+        np.testing.assert_allclose(got, np.array(expected[o.name]), atol=1e-9)
+        assert np.abs(got[-1]).max() > 0.01  # it did move
