@@ -98,6 +98,17 @@ class Predictor:
         self._q_c = law._q_mid[active_joints]
         self._inv_range2 = 1.0 / (hi - lo)[active_joints] ** 2
 
+    @property
+    def active_joint_names(self) -> list[str]:
+        """Names of the joints the verdict checks, in the order of :meth:`joint_excess_rad`."""
+        return [JOINT_NAMES[i] for i in self._active_joint_q - 7]
+
+    def joint_excess_rad(self, q: np.ndarray) -> np.ndarray:
+        """How far each checked joint goes past its range less the margin over the
+        configurations q (n, nq) [rad] (negative: how far inside it stays)."""
+        qa = q[:, self._active_joint_q]
+        return np.maximum(qa - self._hi, self._lo - qa).max(axis=0)
+
     def predict(self, q0: np.ndarray, pattern: StepPattern) -> Prediction:
         t0 = time.perf_counter()
         cfg, law = self.config, self.law

@@ -98,11 +98,10 @@ class StepOptimizer:
         return WallClockBudget(max(seconds - already_used_s, 1e-3))
 
     def run(
-        self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan, budget=None
+        self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan, budget
     ) -> OptimizedStep:
         """Evaluate and optimise the first step of `plan` from `state` (ideal model
-        `q_ideal`). `budget`: the step's budget, shared by the replans of one step (None: a
-        new one, `budget(step time, the plan's own planning time)`)."""
+        `q_ideal`) within `budget` (from :meth:`budget`; the replans of one step share it)."""
         t0 = time.perf_counter()
         step0, rest = plan.params[0], plan.params[1:]
         # the step's length: from the stance foot to the new foothold (the double support
@@ -118,8 +117,6 @@ class StepOptimizer:
             pred.pattern = pattern
             return pred
 
-        if budget is None:
-            budget = self.budget(step0.step_time_s, plan.plan_time_s)
         res = optimize(
             predict,
             self.param.initial(step0),

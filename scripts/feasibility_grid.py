@@ -51,7 +51,6 @@ def main(argv: list[str] | None = None) -> int:
     from scenes import SceneError, load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
     from sim.kinematics import load_pin_model
-    from sim.robot_model import JOINT_NAMES
 
     try:
         scene = load_scene(resolve_scene(args.scene))
@@ -91,13 +90,12 @@ def main(argv: list[str] | None = None) -> int:
     walking, masses = WalkingConfig(), mass_model_from_robot(model)
     param = make_parameterization("n3", walking, KinematicBounds.from_robot(model))
     lo, hi = param.bounds(step0, length)
-    names = [JOINT_NAMES[i] for i in predictor._active_joint_q - 7]
+    names = predictor.active_joint_names
 
     def evaluate(p: np.ndarray):
         pattern = traj(d.state, (param.apply(p, step0), *rest), walking, masses, stop_at_end=True)
         pred = predictor.predict(d.q_start, pattern)
-        qa = pred.q[:, predictor._active_joint_q]
-        excess = np.maximum(qa - predictor._hi, predictor._lo - qa).max(axis=0)
+        excess = predictor.joint_excess_rad(pred.q)
         j = int(np.argmax(excess))
         return pred, names[j], math.degrees(float(excess[j]))
 

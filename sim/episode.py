@@ -78,17 +78,15 @@ VIDEO_FPS = 30
 MAX_REPLANS = 2
 #: A replanned step is adopted only if it brings its foot at least this much nearer the goal.
 MIN_REPLAN_PROGRESS_M = 0.25
-
 VIDEO_SIZE = (640, 480)
 
 
 def _replan_search_s(footsteps) -> float:
-    """Most wall time a replanning search of `footsteps` takes [s] (0: not bounded by time,
-    i.e. deterministic or no search)."""
-    cfg = getattr(footsteps, "config", None)
-    if cfg is None or getattr(cfg, "deterministic", True):
-        return 0.0
-    return float(cfg.max_time_s)
+    """Most wall time a replanning search of `footsteps` takes [s] (0: no search, or one
+    bounded by expansions only, `--deterministic`)."""
+    if isinstance(footsteps, AStarFootsteps) and not footsteps.config.deterministic:
+        return footsteps.config.max_time_s
+    return 0.0
 
 
 @dataclass(frozen=True)
