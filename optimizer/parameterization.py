@@ -51,8 +51,8 @@ class KinematicBounds:
 
     @classmethod
     def from_robot(cls, model: pin.Model | None = None) -> KinematicBounds:
-        from sim.kinematics import load_pin_model, mj_to_pin_q
-        from sim.robot_model import home_qpos
+        from robot.kinematics import load_pin_model, mj_to_pin_q
+        from robot.model import home_qpos
 
         model = model if model is not None else load_pin_model()
         data = model.createData()

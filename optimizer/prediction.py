@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from optimizer.control_law import ControlLaw, TaskReference
 from optimizer.rollout import fill_reference, time_grid
 from planner.walking_pattern import StepPattern
-from sim.robot_model import JOINT_NAMES
+from robot.control_law import ControlLaw, TaskReference
+from robot.model import JOINT_NAMES
 
 REASONS = ("feasible", "joint_limit", "collision", "self_collision", "task_error", "singularity")
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimizer.control_law import ControlLaw, TaskReference, rot_z
 from planner.walking_pattern import StepPattern, TaskSamples
+from robot.control_law import ControlLaw, TaskReference, rot_z
 
 
 def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskReference:

@@ -69,11 +69,11 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import cho_factor, cho_solve
 
-from optimizer.control_law import TaskReference
 from optimizer.prediction import Predictor
 from optimizer.rollout import fill_reference, time_grid
 from planner.swing_spline import SwingFootTrajectory
 from planner.walking_pattern import FEET, StepParams, StepPattern
+from robot.control_law import TaskReference
 
 #: Witness points closer than this to a face of a box core (or to a capsule's segment end)
 #: count as on it [m].

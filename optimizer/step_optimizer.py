@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from optimizer.budget import CountBudget, WallClockBudget
-from optimizer.control_law import ControlLaw
 from optimizer.gradient import GRADIENTS
 from optimizer.optimize_step import OptimizerConfig, StepOptimization, optimize
 from optimizer.parameterization import KinematicBounds, make_parameterization
@@ -24,6 +23,7 @@ from optimizer.sensitivity import ForwardSensitivity
 from planner.footstep_plan import other_foot
 from planner.planning_unit import StepPlan
 from planner.walking_pattern import MassModel, PatternState, StepPattern, WalkingConfig, traj
+from robot.control_law import ControlLaw
 
 #: What one analytic gradient (eq. 15) costs, in integrations of the step, for the budget's
 #: look-ahead and the deterministic count: the sensitivity pass took 3-11 T_int when it was

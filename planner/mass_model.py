@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 
 from planner.walking_pattern import MassModel
-from sim.kinematics import load_pin_model, mj_to_pin_q
-from sim.robot_model import home_qpos
+from robot.kinematics import load_pin_model, mj_to_pin_q
+from robot.model import home_qpos
 
 #: The bodies of one leg that the three-mass model moves rigidly with the foot. The thigh
 #: pivots about the hip and moves far less than the foot, so it is counted with the trunk

@@ -150,12 +150,12 @@ def _leg_ik(dx: float, h: float, thigh: float, shank: float) -> tuple[float, flo
 def derive_step_over_limits(com_height_m: float = COM_HEIGHT_M) -> StepOverLimits:
     """Compute the step-over limits from the robot model (see the module docstring).
 
-    Needs pinocchio and ``sim.kinematics`` (imported here, so that the planner itself does
+    Needs pinocchio and ``robot.kinematics`` (imported here, so that the planner itself does
     not depend on them).
     """
     import pinocchio as pin
 
-    from sim.kinematics import load_pin_model
+    from robot.kinematics import load_pin_model
 
     model = load_pin_model()
     data = model.createData()

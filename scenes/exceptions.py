@@ -1,9 +1,20 @@
-"""Exceptions of the scenes package."""
+"""The project's exception hierarchy starts here, in its lowest layer.
+
+`LolaError` is the base of every error the project raises for bad input or for a scene,
+planning or usage problem; the command line catches only it (one line, exit code 2). Each
+package adds its own under it: `SceneError` here, `planner.exceptions.PlanningError`,
+`optimizer.exceptions.OptimizerError`, `scripts.exceptions.UsageError`. Programmer errors
+(a wrong shape or type passed between the project's own modules) stay ValueError/TypeError.
+"""
 
 from __future__ import annotations
 
 
-class SceneError(ValueError):
+class LolaError(Exception):
+    """Base of the project's errors: bad input, scene, planning or usage problems."""
+
+
+class SceneError(LolaError, ValueError):
     """A scene file or scene dict is invalid.
 
     The message is one line, ``"<source>: <key path>: <problem>"``, e.g.

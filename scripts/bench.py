@@ -47,8 +47,6 @@ def machine() -> dict:
 
 
 def run_bench(scene_name: str = "paper_simulation", repeats: int = 5, log=print) -> dict:
-    from optimizer.collision_model import CollisionModel
-    from optimizer.control_law import ControlConfig, ControlLaw
     from optimizer.gradient import AnalyticGradient, FiniteDifferenceGradient
     from optimizer.parameterization import KinematicBounds, make_parameterization
     from optimizer.prediction import Predictor
@@ -56,9 +54,11 @@ def run_bench(scene_name: str = "paper_simulation", repeats: int = 5, log=print)
     from optimizer.step_optimizer import StepOptimizerConfig
     from planner.mass_model import mass_model_from_robot
     from planner.walking_pattern import WalkingConfig, traj
+    from robot.collision_model import CollisionModel
+    from robot.control_law import ControlConfig, ControlLaw
+    from robot.kinematics import load_pin_model
     from scenes import load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
-    from sim.kinematics import load_pin_model
 
     scene = load_scene(resolve_scene(scene_name))
     out = Path("outputs") / "bench" / scene.name

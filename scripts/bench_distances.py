@@ -1,4 +1,4 @@
-"""Benchmark of `optimizer.collision_model`: Lola stepping over a bar in a course of 10 obstacles.
+"""Benchmark of `robot.collision_model`: Lola stepping over a bar in a course of 10 obstacles.
 
 The left (swing) foot is lifted over a 0.1 m high bar with damped least-squares IK on the left
 sole frame (the right sole and the upper body's orientation held), 2 cm above the bar's top;
@@ -27,11 +27,11 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from optimizer.collision_model import ALL, ENV, SELF, CollisionModel
-from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
+from robot.collision_model import ALL, ENV, SELF, CollisionModel
+from robot.control_law import ControlConfig, ControlLaw, TaskReference
+from robot.kinematics import load_pin_model, mj_to_pin_q
+from robot.model import home_qpos
 from scenes import parse_scene, scenes_dir
-from sim.kinematics import load_pin_model, mj_to_pin_q
-from sim.robot_model import home_qpos
 
 N_CALLS = 3000
 ACTIVE_DISTANCE_M = 0.05

@@ -14,10 +14,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from scripts.arguments import non_negative_int, positive_float, positive_int  # noqa: E402
-
-
-class UsageError(Exception):
-    """Bad input from the command line; printed as one line, exit code 2."""
+from scripts.exceptions import UsageError  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):

@@ -40,17 +40,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--H", type=_floats, default=_floats("0.8,0.84,0.88"))
     args = ap.parse_args(argv)
 
-    from optimizer.collision_model import CollisionModel
-    from optimizer.control_law import ControlConfig, ControlLaw
     from optimizer.parameterization import KinematicBounds, make_parameterization
     from optimizer.prediction import Predictor
     from optimizer.step_optimizer import StepOptimizerConfig
     from planner.footstep_plan import other_foot
     from planner.mass_model import mass_model_from_robot
     from planner.walking_pattern import WalkingConfig, traj
+    from robot.collision_model import CollisionModel
+    from robot.control_law import ControlConfig, ControlLaw
+    from robot.kinematics import load_pin_model
     from scenes import SceneError, load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
-    from sim.kinematics import load_pin_model
 
     try:
         scene = load_scene(resolve_scene(args.scene))

@@ -688,7 +688,7 @@ def add_report_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from scenes import load_scene, resolve_scene
-    from scripts.cli import UsageError
+    from scripts.exceptions import UsageError
 
     scene = load_scene(resolve_scene(args.scene))  # SceneError: one line, exit 2
     out = Path(args.out)

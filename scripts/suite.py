@@ -307,7 +307,7 @@ def write_suite(out_dir: Path, records: Sequence[dict], options: dict | None = N
 
 
 def parse_modes(text: str) -> tuple[str, ...]:
-    from scripts.cli import UsageError
+    from scripts.exceptions import UsageError
 
     modes = tuple(dict.fromkeys(m.strip() for m in text.split(",") if m.strip()))
     bad = [m for m in modes if m not in MODES]
@@ -327,7 +327,7 @@ def plan_jobs(
     """The episodes to run, error records for the scenes that do not load, and the scene
     names in the order given."""
     from scenes import SceneError, list_scenes, load_scene, resolve_scene
-    from scripts.cli import UsageError
+    from scripts.exceptions import UsageError
 
     args = list(scene_args) or [str(p) for p in list_scenes()]
     jobs, errors, names, order = [], [], {}, []

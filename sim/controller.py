@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from optimizer.control_law import ControlLaw, TaskReference
+from robot.control_law import ControlLaw, TaskReference
 
 CONTROL_PERIOD_S = 0.0015
 

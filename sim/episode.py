@@ -48,8 +48,6 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from optimizer.collision_model import CollisionModel
-from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from optimizer.replan import optimise_with_replans
 from optimizer.rollout import fill_reference
 from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
@@ -60,11 +58,13 @@ from planner.footstep_plan import Foothold, goal_reached, other_foot
 from planner.mass_model import mass_model_from_robot
 from planner.planning_unit import PlanningUnit
 from planner.walking_pattern import WalkingConfig, standing_state, transform_state
+from robot.collision_model import CollisionModel
+from robot.control_law import ControlConfig, ControlLaw, TaskReference
+from robot.kinematics import load_pin_model, mj_to_pin_q
+from robot.model import UPPER_BODY_BODIES
 from scenes import Command, Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.controller import CONTROL_PERIOD_S, WholeBodyController
-from sim.kinematics import load_pin_model, mj_to_pin_q
-from sim.robot_model import UPPER_BODY_BODIES
 from sim.scene_builder import ObstacleMotion, compile_scene, reset
 from sim.sensors import Sensors
 from sim.stabilizer import Stabilizer, StabilizerConfig

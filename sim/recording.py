@@ -70,7 +70,8 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from sim.scene_builder import OBSTACLE_RGBA, SceneModel, obstacle_quat_wxyz
+from scenes.orientation import obstacle_quat_wxyz
+from sim.scene_builder import OBSTACLE_RGBA, SceneModel
 
 APPLICATION_ID = "lola"
 SIM_TIME = "sim_time"

@@ -12,7 +12,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from sim.robot_model import TRACKING_CAMERA
+from robot.model import TRACKING_CAMERA
 from sim.scene_builder import ROBOT_PREFIX
 
 #: Geom groups drawn: 0 = floor and obstacles, 2 = the robot's visual geoms.

@@ -16,8 +16,7 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from scenes import Obstacle, Scene, SceneError
-from sim.robot_model import (
+from robot.model import (
     HOME_KEY,
     LOLA_XML,
     ROOT_BODY,
@@ -26,50 +25,13 @@ from sim.robot_model import (
     home_sole_midpoint,
     load_model,
 )
+from scenes import Obstacle, Scene, SceneError
+from scenes.orientation import obstacle_quat_wxyz, quat_mul_wxyz, yaw_quat_wxyz
 
 ROBOT_PREFIX = "lola/"
 FLOOR_GEOM = "floor"
 OBSTACLE_RGBA = (0.95, 0.55, 0.15, 1.0)
 OFFSCREEN_SIZE = (1920, 1080)
-
-
-def yaw_quat_wxyz(yaw: float) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) of a rotation by `yaw` [rad] about world z."""
-    return np.array([np.cos(yaw / 2.0), 0.0, 0.0, np.sin(yaw / 2.0)])
-
-
-def quat_mul_wxyz(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array(
-        [
-            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-        ]
-    )
-
-
-def quat_z_to_axis_wxyz(axis: np.ndarray) -> np.ndarray:
-    """Quaternion (w, x, y, z) rotating +z onto the unit vector `axis`."""
-    axis = np.asarray(axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(np.dot(z, axis))
-    if c < -1.0 + 1e-12:
-        return np.array([0.0, 1.0, 0.0, 0.0])
-    v = np.cross(z, axis)
-    q = np.array([1.0 + c, *v])
-    return q / np.linalg.norm(q)
-
-
-def obstacle_quat_wxyz(obstacle: Obstacle) -> np.ndarray:
-    """Orientation of an obstacle's geom: its axis (cylinder, capsule) then its yaw."""
-    q_yaw = yaw_quat_wxyz(obstacle.yaw)
-    if obstacle.shape in ("cylinder", "capsule"):
-        return quat_mul_wxyz(q_yaw, quat_z_to_axis_wxyz(np.asarray(obstacle.axis)))
-    return q_yaw
 
 
 def _add_obstacle(arena: mjcf.RootElement, obstacle: Obstacle) -> None:
@@ -257,7 +219,7 @@ class ObstacleMotion:
     Obstacles are mocap bodies, so MuJoCo does not integrate them: :meth:`move` puts every
     moving obstacle's mocap body at ``pos + v t`` (for a mesh, whose body sits at the origin
     with world vertices, at ``v t``) and tells the given collision models (anything with
-    ``set_obstacle_pose(name, pos, yaw)``, e.g. ``optimizer.collision_model.CollisionModel``)
+    ``set_obstacle_pose(name, pos, yaw)``, e.g. ``robot.collision_model.CollisionModel``)
     the same pose. :meth:`snapshot` gives the obstacles as they stand at a time, for the
     planner and the prediction (no extrapolation of the motion). Static obstacles are never
     touched; with no moving obstacle :attr:`active` is False and both are cheap no-ops.

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimizer.control_law import TaskReference
 from planner.walking_pattern import MassModel, StepPattern, TaskSamples
+from robot.control_law import TaskReference
 from sim.sensors import SensorReadings
 
 #: Sole rectangle in the sole frame [m]: x from heel to toe tip, y half width.

@@ -149,7 +149,7 @@ def test_step_over_limits_follow_from_the_robot_model() -> None:
 
 def test_sole_geometry_matches_the_mjcf() -> None:
     mujoco = pytest.importorskip("mujoco")
-    from sim.robot_model import load_model
+    from robot.model import load_model
 
     model = load_model()
     data = mujoco.MjData(model)

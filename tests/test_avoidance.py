@@ -5,16 +5,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from optimizer.collision_model import CollisionModel
-from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from optimizer.rollout import fill_reference, time_grid
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, standing_state, traj
+from robot.collision_model import CollisionModel
+from robot.control_law import ControlConfig, ControlLaw, TaskReference
+from robot.kinematics import load_pin_model, mj_to_pin_q
+from robot.model import home_qpos
 from scenes import load_scene, parse_scene, resolve_scene
 from sim.episode import EpisodeOptions, run_episode
-from sim.kinematics import load_pin_model, mj_to_pin_q
-from sim.robot_model import home_qpos
 
 CONFIG = WalkingConfig()
 DT = 0.0015

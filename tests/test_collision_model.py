@@ -5,16 +5,16 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from optimizer.collision_model import (
+from robot.collision_model import (
     ALL,
     ENV,
     SELF,
     CollisionConfig,
     CollisionModel,
 )
+from robot.kinematics import load_pin_model, mj_to_pin_q, pin_to_mj_q
+from robot.model import home_qpos, load_model
 from scenes import parse_scene, scenes_dir
-from sim.kinematics import load_pin_model, mj_to_pin_q, pin_to_mj_q
-from sim.robot_model import home_qpos, load_model
 from sim.scene_builder import compile_scene
 
 GEOM = mujoco.mjtObj.mjOBJ_GEOM

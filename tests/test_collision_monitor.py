@@ -4,9 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from robot.model import FLOOR_CONTACT_GEOMS
 from scenes import load_scene, parse_scene, resolve_scene, scenes_dir
 from sim.collision_monitor import CollisionMonitor
-from sim.robot_model import FLOOR_CONTACT_GEOMS
 from sim.scene_builder import compile_scene, reset
 
 TICK_S = 1.5e-3

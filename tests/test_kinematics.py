@@ -5,7 +5,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from sim.kinematics import (
+from robot.kinematics import (
     jacobian_pin_to_mj,
     load_pin_model,
     mj_to_pin_q,
@@ -13,7 +13,7 @@ from sim.kinematics import (
     pin_to_mj_q,
     pin_to_mj_v,
 )
-from sim.robot_model import JOINT_NAMES, load_model
+from robot.model import JOINT_NAMES, load_model
 
 TOL = 1e-9
 N_CONFIGS = 25

@@ -2,15 +2,15 @@
 
 import numpy as np
 
-from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from optimizer.prediction import PredictionConfig, Predictor
 from optimizer.rollout import fill_reference
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, standing_state, traj
+from robot.control_law import ControlConfig, ControlLaw, TaskReference
+from robot.kinematics import mj_to_pin_q
+from robot.model import home_qpos, load_model
 from sim.controller import CONTROL_PERIOD_S, WholeBodyController
-from sim.kinematics import mj_to_pin_q
-from sim.robot_model import home_qpos, load_model
 
 CONFIG = WalkingConfig()
 

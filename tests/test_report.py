@@ -12,7 +12,7 @@ from PIL import Image
 
 from scenes import Obstacle, Pose2D, SceneError
 from scripts import report
-from scripts.cli import UsageError
+from scripts.exceptions import UsageError
 from sim.episode import StepDetail
 
 PNGS = ("fig4_swing.png", "fig6_steps.png", "fig7_costs.png")

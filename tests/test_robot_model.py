@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.robot_model import (
+from robot.model import (
     JOINT_NAMES,
     MOTOR_TIME_CONSTANT_S,
     SERVO_BANDWIDTH_HZ,

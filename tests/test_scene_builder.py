@@ -4,8 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from robot.model import JOINT_NAMES
 from scenes import list_scenes, load_scene
-from sim.robot_model import JOINT_NAMES
 from sim.scene_builder import compile_scene, reset, start_qpos
 
 SHIPPED = list_scenes()

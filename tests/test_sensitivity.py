@@ -9,8 +9,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from optimizer.collision_model import CollisionModel
-from optimizer.control_law import ControlConfig, ControlLaw, TaskReference
 from optimizer.gradient import AnalyticGradient, FiniteDifferenceGradient, fd_gradient
 from optimizer.parameterization import KinematicBounds, make_parameterization
 from optimizer.prediction import Predictor
@@ -31,9 +29,11 @@ from planner.walking_pattern import (
     standing_state,
     traj,
 )
+from robot.collision_model import CollisionModel
+from robot.control_law import ControlConfig, ControlLaw, TaskReference
+from robot.kinematics import load_pin_model, mj_to_pin_q
+from robot.model import home_qpos
 from scenes import parse_scene
-from sim.kinematics import load_pin_model, mj_to_pin_q
-from sim.robot_model import home_qpos
 
 STEP_M = 0.45  # step length: the bar fits between lift-off and touch-down
 BAR = {"name": "bar", "shape": "box", "size": [0.04, 0.2, 0.03], "pos": [0.29, 0.095, 0.015]}

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from scripts import suite
-from scripts.cli import UsageError
+from scripts.exceptions import UsageError
 
 
 def summary(scene="a", reached=True, fell=False, collisions=0, expect="reached", stop=None):

@@ -3,8 +3,6 @@
 import numpy as np
 import pytest
 
-from optimizer.control_law import ControlLaw
-from optimizer.multibody_zmp import zmp_along
 from optimizer.rollout import rollout
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
@@ -15,8 +13,10 @@ from planner.walking_pattern import (
     standing_state,
     traj,
 )
-from sim.kinematics import mj_to_pin_q
-from sim.robot_model import home_qpos
+from robot.control_law import ControlLaw
+from robot.kinematics import mj_to_pin_q
+from robot.model import home_qpos
+from robot.multibody_zmp import zmp_along
 
 DT = 0.0015
 CONFIG = WalkingConfig()

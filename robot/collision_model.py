@@ -70,10 +70,10 @@ import numpy as np
 import pinocchio as pin
 import trimesh
 
+from robot.adjacency import adjacent_bodies
+from robot.model import SIDES, load_model
 from scenes import Obstacle, Scene
-from sim.collision_monitor import adjacent_bodies
-from sim.robot_model import SIDES, load_model
-from sim.scene_builder import obstacle_quat_wxyz
+from scenes.orientation import obstacle_quat_wxyz
 
 ENV = "env"
 SELF = "self"
@@ -225,7 +225,7 @@ class CollisionModel:
     One instance per thread of integration (it owns the `GeometryData` and the buffers).
 
     Args:
-        pin_model: Lola's pinocchio model (`sim.kinematics.load_pin_model()`).
+        pin_model: Lola's pinocchio model (`robot.kinematics.load_pin_model()`).
         scene: The obstacle course; None for the robot alone (self pairs only).
         config: Settings, see :class:`CollisionConfig`.
     """

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from sim.robot_model import LOLA_XML
+from robot.model import LOLA_XML
 
 
 def load_pin_model() -> pin.Model:

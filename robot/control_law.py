@@ -34,8 +34,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
-from sim.kinematics import load_pin_model, mj_to_pin_q
-from sim.robot_model import JOINT_NAMES, home_qpos
+from robot.kinematics import load_pin_model, mj_to_pin_q
+from robot.model import JOINT_NAMES, home_qpos
 
 FEET = ("left", "right")
 HELD_JOINTS = ("left_toe", "right_toe", "head_pan", "head_tilt")
@@ -139,7 +139,7 @@ class ControlLaw:
         model: pin.Model | None = None,
         collision=None,
     ):
-        """`collision`: an `optimizer.collision_model.CollisionModel` (or None: no distances)."""
+        """`collision`: an `robot.collision_model.CollisionModel` (or None: no distances)."""
         self.config = config
         self.model = model if model is not None else load_pin_model()
         self.collision = collision

@@ -11,7 +11,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-LOLA_XML = Path(__file__).resolve().parent / "assets" / "lola.xml"
+#: The robot description, shared with the simulation (`sim/assets/lola.xml`): the ideal
+#: robot is built from the same file as the simulated one.
+LOLA_XML = Path(__file__).resolve().parent.parent / "sim" / "assets" / "lola.xml"
 
 #: The 24 actuated joints in the robot's own order (qpos[7:], qvel[6:], ctrl).
 JOINT_NAMES: tuple[str, ...] = (

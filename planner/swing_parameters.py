@@ -1,0 +1,65 @@
+"""The swing parameters of one step, as one typed value from the planner to the recording.
+
+The paper's reduced parameter set p_opt (Sec. III-C, n3): dz, the vertical displacement of
+the swing foot's middle control point above the straight lift-off -> touch-down line; dy,
+its sagittal displacement along the step; H, the CoM height at the end of the step (above
+the stance sole). The footstep planner sets dz and dy (raised over an obstacle), the
+planning unit H; the pattern, the optimiser, summary.json (`params_ref`, `params_opt` with
+the keys "dz", "dy", "H") and the recording all read this one value.
+
+The nominal values are defined here and nowhere else.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+#: dz of a normal step [m] (notes methods.md Sec. 4: about 0.03 m normally).
+NOMINAL_DZ_M = 0.03
+#: dy of a normal step [m].
+NOMINAL_DY_M = 0.0
+#: Nominal walking CoM height H above the soles [m] (the paper's Fig. 10, Lola's `home`).
+NOMINAL_COM_HEIGHT_M = 0.88
+
+
+@dataclass(frozen=True)
+class SwingParameters:
+    """dz, dy and H of one step.
+
+    Attributes:
+        dz_m: Vertical swing displacement dz [m], >= 0.
+        dy_m: Sagittal swing displacement dy [m] along the step (positive forward).
+        com_height_m: CoM height H at the end of the step above the stance sole [m], > 0.
+    """
+
+    dz_m: float = NOMINAL_DZ_M
+    dy_m: float = NOMINAL_DY_M
+    com_height_m: float = NOMINAL_COM_HEIGHT_M
+
+    def __post_init__(self) -> None:
+        for name in ("dz_m", "dy_m", "com_height_m"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise TypeError(f"SwingParameters.{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"SwingParameters.{name} must be finite, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        if self.dz_m < 0.0:
+            raise ValueError(f"SwingParameters.dz_m must be >= 0 m, got {self.dz_m!r}")
+        if self.com_height_m <= 0.0:
+            raise ValueError(
+                f"SwingParameters.com_height_m must be > 0 m, got {self.com_height_m!r}"
+            )
+
+    def as_dict(self) -> dict[str, float]:
+        """The summary.json form: {"dz": [m], "dy": [m], "H": [m]} (a contract)."""
+        return {"dz": self.dz_m, "dy": self.dy_m, "H": self.com_height_m}
+
+    @classmethod
+    def from_dict(cls, values: dict[str, float]) -> SwingParameters:
+        """Inverse of :meth:`as_dict`."""
+        return cls(float(values["dz"]), float(values["dy"]), float(values["H"]))
+
+
+NOMINAL_SWING = SwingParameters()
