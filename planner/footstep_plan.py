@@ -58,6 +58,8 @@ class Foothold:
         yaw: Heading of the sole frame about world z in [rad], 0 along +x.
         clearance_m: Swing parameter dz_clear in [m] for the step that lands here, >= 0;
             None for the controller's default (:data:`DEFAULT_CLEARANCE_M`).
+        step_over: The swing that lands here passes over an obstacle (the planner raised
+            it); the recording highlights such footholds.
     """
 
     foot: str
@@ -66,6 +68,7 @@ class Foothold:
     z: float
     yaw: float
     clearance_m: float | None = None
+    step_over: bool = False
 
     def __post_init__(self) -> None:
         if self.foot not in FEET:

@@ -109,3 +109,34 @@ def joint_group(joint_name: str) -> str:
     if joint_name.startswith("head"):
         return "head"
     return "arm"
+
+
+#: The controller's period [s]: Lola's real-time controller runs at 1.5 ms; the simulation
+#: takes three 0.5 ms MuJoCo steps per tick, the prediction integrates at six ticks.
+CONTROL_PERIOD_S = 0.0015
+
+
+def _sole_outline_m(model: mujoco.MjModel) -> tuple[float, float, float]:
+    """(back, front, half width) [m] of a foot's sole (foot and toe segment with the toe
+    joint at zero) in its sole frame, read from the left foot's collision boxes in `home`."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model)
+    mujoco.mj_kinematics(model, data)
+    site = data.site(SOLE_SITES["left"])
+    r_world_sole = site.xmat.reshape(3, 3)
+    xs, ys = [], []
+    for body in (FOOT_BODIES["left"], TOE_BODIES["left"]):
+        geom = data.geom(body)  # the collision box is named after its body
+        half = model.geom_size[geom.id]
+        r_sole_geom = r_world_sole.T @ geom.xmat.reshape(3, 3)
+        centre = r_world_sole.T @ (geom.xpos - site.xpos)
+        extent = np.abs(r_sole_geom) @ half
+        xs += [centre[0] - extent[0], centre[0] + extent[0]]
+        ys += [centre[1] - extent[1], centre[1] + extent[1]]
+    # rounded to 1e-9 m so that the MJCF's decimal sizes come out as written
+    return round(-min(xs), 9), round(max(xs), 9), round(0.5 * (max(ys) - min(ys)), 9)
+
+
+#: The sole's outline in its sole frame [m]: heel behind the sole frame's origin, toe tip
+#: ahead of it, half the width (from the MJCF's foot and toe boxes; 0.08, 0.18, 0.06).
+SOLE_BACK_M, SOLE_FRONT_M, SOLE_HALF_WIDTH_M = _sole_outline_m(load_model())
