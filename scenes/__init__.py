@@ -1,7 +1,14 @@
-"""Scene files: obstacle courses for the walking testbed."""
+"""Scene files: obstacle courses for the walking testbed.
+
+The package hands on the names of its modules: the data model (:mod:`scenes.model`), obstacle
+geometry (:mod:`scenes.geometry`), mesh loading (:mod:`scenes.mesh`), the valid ranges
+(:mod:`scenes.limits`), the TOML parser (:mod:`scenes.parser`) and the entry points that find
+and load scene files (:mod:`scenes.scene_file`, which also describes the format).
+"""
 
 from scenes.exceptions import SceneError
-from scenes.scene_file import (
+from scenes.mesh import load_mesh
+from scenes.model import (
     FEET,
     SHAPES,
     Command,
@@ -11,8 +18,9 @@ from scenes.scene_file import (
     Pose2D,
     Push,
     Scene,
+)
+from scenes.scene_file import (
     list_scenes,
-    load_mesh,
     load_scene,
     parse_scene,
     resolve_scene,

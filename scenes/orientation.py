@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenes.scene_file import Obstacle
+from scenes.model import Obstacle
 
 
 def yaw_quat_wxyz(yaw: float) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Tests of scenes/scene_file.py: the TOML scene format, its validation and footprints."""
+"""Tests of the scenes package: the TOML scene format, its validation, geometry and footprints."""
 
 from __future__ import annotations
 
