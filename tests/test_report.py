@@ -11,7 +11,7 @@ import pytest
 from PIL import Image
 
 from scenes import Obstacle, Pose2D, SceneError
-from scripts import report
+from scripts import report, report_figures
 from scripts.exceptions import UsageError
 from sim.episode import StepDetail
 
@@ -99,20 +99,22 @@ def _check_png(path):
 
 
 def test_stepping_over_step_rule():
-    assert report.stepping_over_step(synthetic("n3", over=3)) == 3
-    assert report.stepping_over_step(synthetic("n7", over=1)) == 1
+    assert report_figures.stepping_over_step(synthetic("n3", over=3)) == 3
+    assert report_figures.stepping_over_step(synthetic("n7", over=1)) == 1
     flat = synthetic("n3", over=-1)  # all dz equal, no obstacles: the highest V_ref
-    assert report.stepping_over_step(flat) == 4
-    assert report.stepping_over_step(report.ReportInput(summary={"steps": []})) is None
+    assert report_figures.stepping_over_step(flat) == 4
+    assert report_figures.stepping_over_step(report.ReportInput(summary={"steps": []})) is None
     # equal dz: the heuristic swing paths passing over an obstacle win, then the higher V_ref
     # (synthetic step i swings from x = 0.3 (i - 1) to 0.3 (i + 1) at y = 0.1)
-    assert report.stepping_over_step(flat, obstacles=(BAR,)) == 3  # bar x 0.69..0.81: 2, 3
+    assert report_figures.stepping_over_step(flat, obstacles=(BAR,)) == 3  # bar x 0.69..0.81: 2, 3
     post = Obstacle(name="post", shape="box", pos=(0.0, 0.1, 0.05), size=(0.05, 0.05, 0.1))
-    assert report.stepping_over_step(flat, obstacles=(post,)) == 1  # over it: steps 0, 1
-    outline = [report.obstacle_outline(post)]
-    assert report.swing_obstacle_distance(_swing(30, 0.1, -0.3, 0.3), outline) == 0.0
-    assert math.isclose(report.swing_obstacle_distance(_swing(30, 0.1, 0.3, 0.9), outline), 0.275)
-    assert report.swing_obstacle_distance(_swing(30, 0.1, 0.3, 0.9), []) is None
+    assert report_figures.stepping_over_step(flat, obstacles=(post,)) == 1  # over it: steps 0, 1
+    outline = [report_figures.obstacle_outline(post)]
+    assert report_figures.swing_obstacle_distance(_swing(30, 0.1, -0.3, 0.3), outline) == 0.0
+    assert math.isclose(
+        report_figures.swing_obstacle_distance(_swing(30, 0.1, 0.3, 0.9), outline), 0.275
+    )
+    assert report_figures.swing_obstacle_distance(_swing(30, 0.1, 0.3, 0.9), []) is None
 
 
 def test_figures_and_table_from_synthetic_results(tmp_path):
@@ -163,13 +165,13 @@ def test_empty_episode_still_drawn(tmp_path):
 
 
 def test_obstacle_outlines():
-    box = report.obstacle_outline(BAR)
+    box = report_figures.obstacle_outline(BAR)
     assert np.allclose(np.ptp(box, axis=0), [0.12, 0.8])
-    capsule = report.obstacle_outline(POLE)
+    capsule = report_figures.obstacle_outline(POLE)
     assert np.allclose(np.ptp(capsule, axis=0), [0.06, 0.46], atol=1e-3)
     cyl = Obstacle(name="c", shape="cylinder", pos=(0, 0, 0.2), radius=0.1, length=0.4)
-    assert np.allclose(np.ptp(report.obstacle_outline(cyl), axis=0), [0.2, 0.2], atol=1e-3)
-    sole = report.sole_corners(1.0, 0.0, math.pi / 2)
+    assert np.allclose(np.ptp(report_figures.obstacle_outline(cyl), axis=0), [0.2, 0.2], atol=1e-3)
+    sole = report_figures.sole_corners(1.0, 0.0, math.pi / 2)
     assert np.allclose(sole.min(axis=0), [0.94, -0.08]) and np.allclose(
         sole.max(axis=0), [1.06, 0.18]
     )
