@@ -1,7 +1,10 @@
 """The `lola` command line.
 
 Bad input (a malformed scene, an unknown camera, a value out of range) is answered with one
-line on stderr naming the problem and the valid alternatives, and exit code 2.
+line on stderr naming the problem and the valid alternatives, and exit code 2: argparse's
+own errors, and any of the project's errors (`scenes.exceptions.LolaError`: scene,
+planning, usage problems) that a command raises; other exceptions are bugs and keep their
+traceback.
 """
 
 from __future__ import annotations
@@ -13,8 +16,13 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from scenes.exceptions import LolaError  # noqa: E402
 from scripts.arguments import non_negative_int, positive_float, positive_int  # noqa: E402
+from scripts.bench import add_bench_parser  # noqa: E402
 from scripts.exceptions import UsageError  # noqa: E402
+from scripts.generate import add_generate_parser  # noqa: E402
+from scripts.report import add_report_parser  # noqa: E402
+from scripts.suite import add_suite_parser  # noqa: E402
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,6 +41,17 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def check_image_size(model, width: int, height: int) -> None:
+    """Raise UsageError unless a `width` x `height` [px] image fits the scene's offscreen
+    buffer (the compiled MuJoCo `model`'s ``vis.global_.offwidth`` x ``offheight``)."""
+    max_w, max_h = model.vis.global_.offwidth, model.vis.global_.offheight
+    if not (0 < width <= max_w and 0 < height <= max_h):
+        raise UsageError(
+            f"image size {width}x{height} is outside 1x1 .. {max_w}x{max_h} "
+            "(the scene's offscreen buffer)"
+        )
+
+
 def cmd_show(args: argparse.Namespace) -> int:
     import mujoco
 
@@ -47,14 +66,13 @@ def cmd_show(args: argparse.Namespace) -> int:
     sm = compile_scene(scene)
     data = mujoco.MjData(sm.model)
     reset(sm, data)
+    check_image_size(sm.model, args.width, args.height)
+    renderer = SceneRenderer(sm.model, width=args.width, height=args.height)
     try:
-        renderer = SceneRenderer(sm.model, width=args.width, height=args.height)
-    except ValueError as err:
-        raise UsageError(str(err)) from err
-    try:
+        cameras = renderer.camera_names()
+        if args.camera not in cameras:
+            raise UsageError(f"camera '{args.camera}' does not exist; available cameras: {cameras}")
         image = renderer.render(data, camera=args.camera)
-    except ValueError as err:
-        raise UsageError(str(err)) from err
     finally:
         renderer.close()
     save_png(image, out)
@@ -110,18 +128,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="lola",
-        description="Lola walks obstacle courses in MuJoCo with predictive kinematic "
-        "evaluation and optimisation of every step (Hildebrandt et al. 2016).",
-    )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.required = True
-
-    p = sub.add_parser("list", help="one line per scene in scenes/")
-    p.set_defaults(func=cmd_list)
-
+def add_show_parser(sub) -> None:
+    """Add `lola show` to the `lola` sub-command parsers."""
     p = sub.add_parser("show", help="render a scene offscreen to a PNG")
     p.add_argument("scene", metavar="SCENE", help="a scene file, or a scene name from scenes/")
     p.add_argument("--out", required=True, help="the PNG to write")
@@ -135,6 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=positive_int, default=720, help="image height [px]")
     p.set_defaults(func=cmd_show)
 
+
+def add_run_parser(sub) -> None:
+    """Add `lola run` to the `lola` sub-command parsers."""
     p = sub.add_parser("run", help="run an episode: plan and walk the scene in MuJoCo")
     p.add_argument("scene", metavar="SCENE", help="a scene file, or a scene name from scenes/")
     p.add_argument("--out", help="output folder (default: outputs/<scene name>/)")
@@ -188,32 +199,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 
-    from scripts.report import add_report_parser
 
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="lola",
+        description="Lola walks obstacle courses in MuJoCo with predictive kinematic "
+        "evaluation and optimisation of every step (Hildebrandt et al. 2016).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    p = sub.add_parser("list", help="one line per scene in scenes/")
+    p.set_defaults(func=cmd_list)
+    add_show_parser(sub)
+    add_run_parser(sub)
     add_report_parser(sub)
-
-    from scripts.bench import add_bench_parser
-
     add_bench_parser(sub)
-
-    from scripts.suite import add_suite_parser
-
     add_suite_parser(sub)
-
-    from scripts.generate import add_generate_parser
-
     add_generate_parser(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    from scenes import SceneError
-
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (SceneError, UsageError) as err:
+    except LolaError as err:
         print(f"lola: error: {err}", file=sys.stderr)
         return 2
 

@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from scripts.arguments import non_negative_int, positive_int
+from scripts.exceptions import UsageError
 
 VARIANTS = ("n7", "n3", "heuristic")
 
@@ -222,7 +223,6 @@ def add_report_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from scenes import load_scene, resolve_scene
-    from scripts.exceptions import UsageError
 
     scene = load_scene(resolve_scene(args.scene))  # SceneError: one line, exit 2
     out = Path(args.out)

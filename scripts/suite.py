@@ -55,6 +55,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from scripts.arguments import positive_int
+from scripts.exceptions import UsageError
 
 MODES = ("heuristic", "optimized")
 FILES = {"json": "suite.json", "md": "suite.md"}
@@ -88,7 +89,7 @@ def optimizer_config(mode: str, deterministic: bool):
     from optimizer.step_optimizer import StepOptimizerConfig
 
     if mode not in MODES:
-        raise ValueError(f"unknown mode {mode!r}; valid modes: {list(MODES)}")
+        raise UsageError(f"unknown mode {mode!r}; valid modes: {list(MODES)}")
     return StepOptimizerConfig(optimize=mode == "optimized", deterministic=deterministic)
 
 
@@ -307,8 +308,6 @@ def write_suite(out_dir: Path, records: Sequence[dict], options: dict | None = N
 
 
 def parse_modes(text: str) -> tuple[str, ...]:
-    from scripts.exceptions import UsageError
-
     modes = tuple(dict.fromkeys(m.strip() for m in text.split(",") if m.strip()))
     bad = [m for m in modes if m not in MODES]
     if bad or not modes:
@@ -327,7 +326,6 @@ def plan_jobs(
     """The episodes to run, error records for the scenes that do not load, and the scene
     names in the order given."""
     from scenes import SceneError, list_scenes, load_scene, resolve_scene
-    from scripts.exceptions import UsageError
 
     args = list(scene_args) or [str(p) for p in list_scenes()]
     jobs, errors, names, order = [], [], {}, []

@@ -8,6 +8,8 @@ import pytest
 from PIL import Image
 
 from scenes import list_scenes
+from scenes.exceptions import LolaError
+from scripts import cli
 
 
 def lola(*args, cwd=None):
@@ -81,3 +83,50 @@ def test_malformed_scene_file_exit_2(tmp_path):
     r = lola("show", str(bad), "--out", str(tmp_path / "x.png"))
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "start.pose" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["run", "no_such_scene"], "available scene names"),
+        (["run", "flat", "--budget", "0"], "positive"),
+        (["report", "no_such_scene", "--out", "OUT"], "available scene names"),
+        (["suite", "flat", "--modes", "bogus", "--out", "OUT"], "valid modes"),
+        (["bench", "--scene", "no_such_scene"], "available scene names"),
+        (["generate", "--seed", "-1", "--out", "OUT"], ">= 0"),
+    ],
+)
+def test_every_command_answers_bad_input_with_one_line_and_exit_2(tmp_path, args, needle):
+    r = lola(*[str(tmp_path / "out") if a == "OUT" else a for a in args])
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+class _PlanningProblem(LolaError):
+    """Stands for the errors other packages put under the base error (planning etc.)."""
+
+
+def test_main_answers_any_project_error_with_one_line(monkeypatch, capsys):
+    def fail(args):
+        raise _PlanningProblem("goal [4, 0, 0] lies inside obstacle 'wall'; move the goal")
+
+    monkeypatch.setattr(cli, "cmd_list", fail)
+    assert cli.main(["list"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == (
+        "lola: error: goal [4, 0, 0] lies inside obstacle 'wall'; move the goal\n"
+    )
+    assert captured.out == ""
+
+
+@pytest.mark.parametrize("error", [ValueError, RuntimeError, KeyError])
+def test_main_lets_other_exceptions_through_as_bugs(monkeypatch, error):
+    def fail(args):
+        raise error("a bug, not bad input")
+
+    monkeypatch.setattr(cli, "cmd_list", fail)
+    with pytest.raises(error, match="a bug"):
+        cli.main(["list"])
