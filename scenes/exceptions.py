@@ -3,8 +3,9 @@
 `LolaError` is the base of every error the project raises for bad input or for a scene,
 planning or usage problem; the command line catches only it (one line, exit code 2). Each
 package adds its own under it: `SceneError` here, `planner.exceptions.PlanningError`,
-`optimizer.exceptions.OptimizerError`, `scripts.exceptions.UsageError`. Programmer errors
-(a wrong shape or type passed between the project's own modules) stay ValueError/TypeError.
+`optimizer.exceptions.OptimizerError`, `sim.exceptions.SimulationError`,
+`scripts.exceptions.UsageError`. Programmer errors (a wrong shape or type passed between the
+project's own modules) stay ValueError/TypeError.
 """
 
 from __future__ import annotations
