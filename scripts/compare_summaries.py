@@ -5,9 +5,10 @@
 
 The first form compares ``DIR_A/<scene>/summary.json`` with ``DIR_B/<scene>/summary.json``
 for every scene found under either directory. The second checks both commits out into
-temporary git worktrees, runs the CI courses (the scenes `.ci/run` walks, read from it) with
-``--check --deterministic --quiet`` in each and compares the results: a pure refactoring
-leaves every course identical.
+temporary git worktrees, runs the CI courses (the scenes that this checkout's `.ci/run`
+walks, read from it; ``--scenes`` names others) with ``--check --deterministic --quiet`` in
+each, each commit's own code, and compares the results: a pure refactoring leaves every
+course identical. The CI courses take about 5 minutes per commit.
 
 The wall-clock fields (`WALL_CLOCK_FIELDS`) differ from run to run and are removed before
 the comparison; everything else of a deterministic run is the same on any machine. One
@@ -280,7 +281,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="A and B are commits: run the CI courses of .ci/run at each and compare",
     )
     parser.add_argument(
-        "--scenes", nargs="+", metavar="SCENE", help="with --run: these scenes, not the CI's"
+        "--scenes",
+        nargs="+",
+        metavar="SCENE",
+        help="these scenes only (with --run: these, not the CI courses)",
     )
     parser.add_argument(
         "--keep", metavar="DIR", help="with --run: keep outputs and logs in DIR/a, DIR/b"
@@ -293,9 +297,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _main(args: argparse.Namespace) -> int:
     if not args.run:
-        if args.scenes or args.keep:
-            raise UsageError("--scenes and --keep go with --run")
-        ok, lines = compare_directories(Path(args.a), Path(args.b))
+        if args.keep or args.jobs != 1:
+            raise UsageError("--keep and --jobs go with --run")
+        ok, lines = compare_directories(Path(args.a), Path(args.b), args.scenes)
     else:
         scenes = tuple(args.scenes) if args.scenes else ci_courses()
         with tempfile.TemporaryDirectory(prefix="compare_summaries_out_") as tmp:

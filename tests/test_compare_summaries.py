@@ -24,10 +24,18 @@ def summary(**changes) -> dict:
         "scene": "bar",
         "reached_goal": True,
         "steps": [
-            {"index": 0, "plan_time_s": 0.8, "predict_time_s": 0.04,
-             "params_opt": {"dz": 0.03, "dy": 0.0, "H": 0.88}},
-            {"index": 1, "plan_time_s": 0.7, "predict_time_s": 0.05,
-             "params_opt": {"dz": 0.12, "dy": 0.01, "H": 0.87}},
+            {
+                "index": 0,
+                "plan_time_s": 0.8,
+                "predict_time_s": 0.04,
+                "params_opt": {"dz": 0.03, "dy": 0.0, "H": 0.88},
+            },
+            {
+                "index": 1,
+                "plan_time_s": 0.7,
+                "predict_time_s": 0.05,
+                "params_opt": {"dz": 0.12, "dy": 0.01, "H": 0.87},
+            },
         ],
         "sim_time_s": 5.0,
         "wall_time_s": 4.7,
@@ -58,8 +66,10 @@ def test_wall_clock_fields_are_removed_everywhere():
 
 
 def test_identical_apart_from_wall_clock_exit_0(tmp_path):
-    other = summary(wall_time_s=99.0, metrics={
-        "real_time_factor": 0.2, "tick_us_median": 900.0, "com_rms_error_m": 0.018})
+    other = summary(
+        wall_time_s=99.0,
+        metrics={"real_time_factor": 0.2, "tick_us_median": 900.0, "com_rms_error_m": 0.018},
+    )
     other["steps"][0]["plan_time_s"] = 3.0
     other["steps"][1]["predict_time_s"] = 1.0
     write(tmp_path / "a", "bar", summary())
@@ -94,10 +104,19 @@ def test_missing_key_extra_step_and_missing_scene_differ(tmp_path):
     write(tmp_path / "a", "flat", summary())
     ok, lines = compare_directories(tmp_path / "a", tmp_path / "b")
     assert not ok
-    assert lines[0] == (
-        "bar: 2 differences: steps (length): 2 != 3; sim_time_s: 5.0 != <missing>"
-    )
+    assert lines[0] == ("bar: 2 differences: steps (length): 2 != 3; sim_time_s: 5.0 != <missing>")
     assert lines[1] == f"flat: no summary.json in {tmp_path / 'b'}"
+
+
+def test_scenes_option_compares_only_those(tmp_path):
+    write(tmp_path / "a", "bar", summary())
+    write(tmp_path / "b", "bar", summary())
+    write(tmp_path / "a", "flat", summary())
+    r = compare(tmp_path / "a", tmp_path / "b", "--scenes", "bar")
+    assert r.returncode == 0 and r.stdout.splitlines() == ["bar: identical"]
+    r = compare(tmp_path / "a", tmp_path / "b", "--scenes", "bar", "slalom")
+    assert r.returncode == 1
+    assert r.stdout.splitlines()[1].startswith("slalom: no summary.json in")
 
 
 def test_float_and_int_of_equal_value_differ(tmp_path):
@@ -118,6 +137,7 @@ def test_float_and_int_of_equal_value_differ(tmp_path):
         (None, ["--run", "HEAD", "no_such_commit_xyz"], "is not a commit"),
         (None, ["--run", "HEAD", "HEAD", "--jobs", "0"], "positive"),
         (None, ["a", "a", "--keep", "x"], "go with --run"),
+        (None, ["a", "a", "--jobs", "2"], "go with --run"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, setup, args, needle):
