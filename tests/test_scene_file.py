@@ -18,6 +18,7 @@ from scenes import (
     SceneError,
     footprint,
     list_scenes,
+    load_mesh,
     load_scene,
     parse_scene,
     resolve_scene,
@@ -826,6 +827,20 @@ def test_mesh_trimesh_cannot_load(tmp_path, name, content):
         "obstacles[0].file",
         "trimesh cannot load",
         name,
+    )
+
+
+def test_mesh_without_faces_is_a_scene_error_naming_the_file(tmp_path):
+    path = tmp_path / "flat.obj"
+    path.write_bytes(b"v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    with pytest.raises(SceneError) as info:
+        load_mesh(path)
+    assert str(info.value) == f"{path}: the mesh has no faces (0 vertices)"
+    obstacle_error(
+        tmp_path,
+        'shape = "mesh"\nfile = "flat.obj"\npos = [2, 0, 0]\n',
+        "obstacles[0].file",
+        "trimesh cannot load flat.obj as a mesh with faces: the mesh has no faces (0 vertices)",
     )
 
 
