@@ -19,8 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from robot.control_law import ControlLaw, TaskReference
-
-CONTROL_PERIOD_S = 0.0015
+from robot.model import CONTROL_PERIOD_S
 
 
 class WholeBodyController:

@@ -34,11 +34,8 @@ import numpy as np
 
 from planner.walking_pattern import MassModel, StepPattern, TaskSamples
 from robot.control_law import TaskReference
+from robot.model import CONTROL_PERIOD_S
 from sim.sensors import SensorReadings
-
-#: Sole rectangle in the sole frame [m]: x from heel to toe tip, y half width.
-SOLE_X_M = (-0.08, 0.18)
-SOLE_HALF_WIDTH_M = 0.06
 
 
 @dataclass(frozen=True)
@@ -93,7 +90,7 @@ class Stabilizer:
         masses: MassModel,
         *,
         enabled: bool = True,
-        dt_s: float = 0.0015,
+        dt_s: float = CONTROL_PERIOD_S,
     ):
         self.config = config
         self.masses = masses

@@ -4,12 +4,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from robot.model import FLOOR_CONTACT_GEOMS
+from robot.model import CONTROL_PERIOD_S, FLOOR_CONTACT_GEOMS
 from scenes import load_scene, parse_scene, resolve_scene, scenes_dir
 from sim.collision_monitor import CollisionMonitor
 from sim.scene_builder import compile_scene, reset
 
-TICK_S = 1.5e-3
+TICK_S = CONTROL_PERIOD_S
 GEOM = mujoco.mjtObj.mjOBJ_GEOM
 
 

@@ -13,8 +13,8 @@ from optimizer.step_optimizer import StepOptimizerConfig
 from planner.astar_footsteps import AStarFootsteps
 from robot.collision_model import CollisionModel
 from robot.kinematics import load_pin_model
+from robot.model import CONTROL_PERIOD_S
 from scenes import load_scene, parse_scene, resolve_scene, scenes_dir
-from sim.controller import CONTROL_PERIOD_S
 from sim.episode import EpisodeOptions, run_episode
 from sim.scene_builder import ObstacleMotion, compile_scene, reset
 
