@@ -43,7 +43,7 @@ import mujoco
 import numpy as np
 
 from robot.adjacency import adjacent_bodies
-from robot.model import FLOOR_CONTACT_GEOMS
+from robot.model import CONTROL_PERIOD_S, FLOOR_CONTACT_GEOMS
 from sim.scene_builder import FLOOR_GEOM, SceneModel
 
 _GEOM = mujoco.mjtGeom
@@ -112,6 +112,29 @@ def geom_top_z(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> float:
     return float(c[2] + model.geom_rbound[geom])
 
 
+def _check_options(
+    margin_m: float, clearance_range_m: float, stand_tolerance_m: float, stand_max_tilt_rad: float
+) -> None:
+    """The monitor's options as `CollisionMonitor` documents them (the project's own values)."""
+    for name, value in (("margin_m", margin_m), ("stand_tolerance_m", stand_tolerance_m)):
+        if not value >= 0.0:
+            raise ValueError(f"{name} must be >= 0, got {value}")
+    if not clearance_range_m > 0.0:
+        raise ValueError(f"clearance_range_m must be > 0, got {clearance_range_m}")
+    if not 0.0 <= stand_max_tilt_rad <= np.pi / 2:
+        raise ValueError(f"stand_max_tilt_rad must lie in [0, pi/2], got {stand_max_tilt_rad}")
+
+
+def _check_floor_plane(model: mujoco.MjModel, floor: int) -> None:
+    """The floor geom is a plane of the world body (as `compile_scene` builds it)."""
+    body, kind = model.geom_bodyid[floor], model.geom_type[floor]
+    if body != 0 or kind != _GEOM.mjGEOM_PLANE:
+        raise ValueError(
+            f"floor geom {floor} must be a plane of the world body, got a "
+            f"{_GEOM(kind).name} on body {body}"
+        )
+
+
 class CollisionMonitor:
     """Collision episodes, obstacle clearance and floor touches of Lola, tick by tick.
 
@@ -138,35 +161,43 @@ class CollisionMonitor:
         stand_tolerance_m: float = 0.005,
         stand_max_tilt_rad: float = np.radians(30.0),
     ) -> None:
-        for name, value in (("margin_m", margin_m), ("stand_tolerance_m", stand_tolerance_m)):
-            if not value >= 0.0:
-                raise ValueError(f"{name} must be >= 0, got {value}")
-        if not clearance_range_m > 0.0:
-            raise ValueError(f"clearance_range_m must be > 0, got {clearance_range_m}")
-        if not 0.0 <= stand_max_tilt_rad <= np.pi / 2:
-            raise ValueError(f"stand_max_tilt_rad must lie in [0, pi/2], got {stand_max_tilt_rad}")
-        self._model = model = scene_model.model
+        _check_options(margin_m, clearance_range_m, stand_tolerance_m, stand_max_tilt_rad)
+        self._model = scene_model.model
         self._clearance_range_m = float(clearance_range_m)
         self._stand_tolerance_m = float(stand_tolerance_m)
         self._stand_min_cos = float(np.cos(stand_max_tilt_rad))
         self._floor = int(scene_model.floor_geom_id)
-
         robot = [int(g) for g in scene_model.robot_geom_ids]
         obstacles = [int(g) for g in scene_model.obstacle_geom_ids]
         self._obstacle_names = [scene_model.geom_name(g) for g in obstacles]
         soles = {g for g in robot if scene_model.geom_name(g) in FLOOR_CONTACT_GEOMS}
-        adjacent = adjacent_bodies(model, scene_model.robot_geom_ids)
-        margin = float(margin_m)
+        self._init_pairs(scene_model, robot, obstacles, soles, float(margin_m))
+        self._init_floor(robot, soles, float(margin_m))
+        self._init_buffers(robot + obstacles)
+        self.reset()
 
-        # Pairs are cells (j, i) of an (nx, nx) matrix over the geoms x = robot geoms, then
-        # obstacles (scene order), with i a robot geom: robot x robot for i < j < nr, robot x
-        # obstacle for j >= nr. A pair's id is its flat index j * nx + i; the floor pair of
-        # robot geom i has id nx * nx + i.
+    def _init_pairs(
+        self,
+        scene_model: SceneModel,
+        robot: list[int],
+        obstacles: list[int],
+        soles: set[int],
+        margin: float,
+    ) -> None:
+        """The pair tables and the cull distances of the robot x robot and robot x obstacle
+        pairs, and the floor pairs' geoms and names.
+
+        Pairs are cells (j, i) of an (nx, nx) matrix over the geoms x = robot geoms, then
+        obstacles (scene order), with i a robot geom: robot x robot for i < j < nr, robot x
+        obstacle for j >= nr. A pair's id is its flat index j * nx + i; the floor pair of
+        robot geom i has id nx * nx + i.
+        """
+        model = self._model
+        adjacent = adjacent_bodies(model, scene_model.robot_geom_ids)
         nr, no = len(robot), len(obstacles)
         nx = nr + no
         self._nr, self._no, self._nx = nr, no, nx
         geoms = robot + obstacles
-        rbound = model.geom_rbound
         n_pairs = nx * nx + nr
         self._cull = np.full((nx, nx), -np.inf)  # gap [m] below which a pair is measured
         self._g1 = [0] * n_pairs
@@ -194,29 +225,31 @@ class CollisionMonitor:
             f = nx * nx + i
             self._g1[f], self._g2[f] = ga, self._floor
             self._names[f] = (scene_model.geom_name(ga), FLOOR_NAME)
-        self._rsum = rbound[geoms][:, None] + rbound[geoms][None, :]  # (nx, nx)
+        rbound = model.geom_rbound[geoms]
+        self._rsum = rbound[:, None] + rbound[None, :]  # (nx, nx)
         # squared centre distance below which a pair is measured (-inf: not a pair)
         self._cull2 = np.where(np.isfinite(self._cull), (self._rsum + self._cull) ** 2, -np.inf)
 
-        # The floor is a static plane: its normal and offset are read from the model once.
+    def _init_floor(self, robot: list[int], soles: set[int], margin: float) -> None:
+        """The floor plane's normal (read from the model once: it is static) and, per robot
+        geom, the height of its centre [m] below which its floor pair is measured."""
+        model = self._model
         self._floor_normal = np.array([0.0, 0.0, 1.0])
-        self._floor_cull = np.full(nr, -np.inf)  # floor pairs: height of the centre [m] below
-        if self._floor >= 0:  # which a pair is measured
-            body, kind = model.geom_bodyid[self._floor], model.geom_type[self._floor]
-            if body != 0 or kind != _GEOM.mjGEOM_PLANE:
-                raise ValueError(
-                    f"floor geom {self._floor} must be a plane of the world body, got a "
-                    f"{_GEOM(kind).name} on body {body}"
-                )
-            mat = np.zeros(9)
-            mujoco.mju_quat2Mat(mat, model.geom_quat[self._floor])
-            self._floor_normal = mat[[2, 5, 8]].copy()  # the plane's local z in world
-            offset = float(model.geom_pos[self._floor] @ self._floor_normal)
-            for i, g in enumerate(robot):
-                if g not in soles:
-                    self._floor_cull[i] = offset + rbound[g] + margin
+        self._floor_cull = np.full(len(robot), -np.inf)  # -inf: never (soles, toes, no floor)
+        if self._floor < 0:
+            return
+        _check_floor_plane(model, self._floor)
+        mat = np.zeros(9)
+        mujoco.mju_quat2Mat(mat, model.geom_quat[self._floor])
+        self._floor_normal = mat[[2, 5, 8]].copy()  # the plane's local z in world
+        offset = float(model.geom_pos[self._floor] @ self._floor_normal)
+        for i, g in enumerate(robot):
+            if g not in soles:
+                self._floor_cull[i] = offset + model.geom_rbound[g] + margin
 
-        # Preallocated arrays for the vectorised cull.
+    def _init_buffers(self, geoms: list[int]) -> None:
+        """Preallocated arrays for the vectorised cull (nothing is allocated per tick)."""
+        nr, no, nx = self._nr, self._no, self._nx
         self._geoms = np.array(geoms, dtype=np.intp)  # (nx,)
         self._x = np.empty((nx, 3))  # geom centres, world [m]
         self._gram = np.empty((nx, nx))  # then squared distances of the centres [m^2]
@@ -227,7 +260,6 @@ class CollisionMonitor:
         self._floor_mask = np.empty(nr, dtype=bool)
         self._tick_clearance = np.empty(no)
         self._fromto = np.zeros(6)
-        self.reset()
 
     # ---------------------------------------------------------------- state
 
@@ -415,11 +447,12 @@ def _benchmark(n_ticks: int = 3000) -> None:
     reset(sm, data)
     monitor = CollisionMonitor(sm)
     times = np.empty(n_ticks)
+    n_sub = round(CONTROL_PERIOD_S / sm.model.opt.timestep)  # physics steps per control tick
     for k in range(n_ticks):
-        for _ in range(3):  # a 1.5 ms control tick of 0.5 ms physics steps
+        for _ in range(n_sub):
             mujoco.mj_step(sm.model, data)
         t0 = time.perf_counter()
-        monitor.update(k * 1.5e-3, data)
+        monitor.update(k * CONTROL_PERIOD_S, data)
         times[k] = time.perf_counter() - t0
     print(
         f"10 obstacles, nothing near, standing: median update {np.median(times) * 1e6:.1f} us "
@@ -434,7 +467,7 @@ def _benchmark(n_ticks: int = 3000) -> None:
     mujoco.mj_forward(sm.model, data)
     for k in range(n_ticks):
         t0 = time.perf_counter()
-        monitor.update(k * 1.5e-3, data)
+        monitor.update(k * CONTROL_PERIOD_S, data)
         times[k] = time.perf_counter() - t0
     print(f"10 obstacles beside the right leg: median update {np.median(times) * 1e6:.1f} us")
 
