@@ -16,6 +16,7 @@ import math
 from collections.abc import Sequence
 
 from planner.footstep_plan import Foothold, FootstepPlan, goal_reached
+from planner.swing_parameters import NOMINAL_DZ_M
 from scenes import Footstep, Pose2D
 
 
@@ -54,6 +55,7 @@ class ExplicitFootsteps:
                 z=float(floor_z),
                 yaw=s.pose.yaw,
                 clearance_m=s.clearance_m,
+                step_over=s.clearance_m is not None and s.clearance_m > NOMINAL_DZ_M,
             )
             for s in steps
         )

@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from robot.model import TRACKING_CAMERA
+from sim.exceptions import SimulationError
 from sim.scene_builder import ROBOT_PREFIX
 
 #: Geom groups drawn: 0 = floor and obstacles, 2 = the robot's visual geoms.
@@ -25,7 +26,7 @@ class SceneRenderer:
     def __init__(self, model: mujoco.MjModel, width: int = 960, height: int = 720):
         max_w, max_h = model.vis.global_.offwidth, model.vis.global_.offheight
         if not (0 < width <= max_w and 0 < height <= max_h):
-            raise ValueError(
+            raise SimulationError(
                 f"image size {width}x{height} is outside 1x1 .. {max_w}x{max_h} "
                 "(the scene's offscreen buffer)"
             )
@@ -59,7 +60,7 @@ class SceneRenderer:
             idx = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, candidate)
             if idx >= 0:
                 return idx
-        raise ValueError(
+        raise SimulationError(
             f"camera '{name}' does not exist; available cameras: {self.camera_names()}"
         )
 

@@ -32,7 +32,21 @@ LONG_FUNCTIONS: dict[str, str] = {}
 
 #: Bare ValueError/RuntimeError raises that are programmer-error checks (a wrong array
 #: shape or argument passed between the project's own modules), "module:function".
-PROGRAMMER_ERROR_CHECKS: frozenset[str] = frozenset()
+PROGRAMMER_ERROR_CHECKS: frozenset[str] = frozenset(
+    {
+        # sim: the monitor's and recorder's options (set by the episode, not by a user), the
+        # floor and robot geoms compile_scene and lola.xml make, a shape the scene parser
+        # accepts but the recorder cannot draw, per-call array shapes, a closed recorder
+        "sim.collision_monitor:_check_options",
+        "sim.collision_monitor:_check_floor_plane",
+        "sim.recording:_check_sampling",
+        "sim.recording:EpisodeRecorder._check_open",
+        "sim.recording_scene:check_robot_geoms",
+        "sim.recording_scene:obstacle_archetype",
+        "sim.recording_steps:footsteps_archetype",
+        "sim.recording_steps:log_plan",
+    }
+)
 
 
 def _modules() -> dict[str, Path]:

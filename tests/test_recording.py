@@ -13,18 +13,23 @@ import pytest
 import trimesh
 from rerun.chunk import RrdReader
 
+from planner.footstep_plan import Foothold
+from planner.swing_parameters import NOMINAL_DZ_M
+from robot.model import CONTROL_PERIOD_S
 from scenes import load_scene, parse_scene, resolve_scene
 from sim.recording import (
     SIM_TIME,
     EpisodeRecorder,
     quat_xyzw_from_mat,
     read_entities,
+    read_rows,
     sole_rectangle,
 )
+from sim.recording_style import LEFT_RGB, RIGHT_RGB, STEP_OVER_RGB
 from sim.scene_builder import compile_scene, reset
 
 LOG_EVERY_S = 0.02
-CONTROL_DT_S = 0.0015
+CONTROL_DT_S = CONTROL_PERIOD_S
 N_TICKS = 400  # 0.6 s of sim time
 
 
@@ -451,3 +456,68 @@ def test_a_moving_obstacle_moves_in_the_recording(tmp_path):
         got = np.array([v[0] for r in rows for v in r["Transform3D:translation"]])
         np.testing.assert_allclose(got, np.array(expected[o.name]), atol=1e-9)
         assert np.abs(got[-1]).max() > 0.01  # it did move
+
+
+def _packed(rgb) -> int:
+    """Rerun's colour as read back: 0xRRGGBBAA (opaque)."""
+    r, g, b = rgb
+    return (r << 24) | (g << 16) | (b << 8) | 0xFF
+
+
+def _footstep_rows(path: Path) -> list[tuple]:
+    """(strip, colour, radius, label) of every sole drawn in `world/footsteps`, all rows."""
+    rows = read_rows(path, "world/footsteps")
+    out = []
+    for strips, colors, radii, labels in zip(
+        rows["LineStrips3D:strips"],
+        rows["LineStrips3D:colors"],
+        rows["LineStrips3D:radii"],
+        rows["LineStrips3D:labels"],
+        strict=True,
+    ):
+        out += list(zip(strips, colors, radii, labels, strict=True))
+    return out
+
+
+def test_footsteps_read_the_step_over_flag_of_the_foothold(paper_experiment, tmp_path):
+    """Without `step_over=` the recorder reads `Foothold.step_over`."""
+    rec = EpisodeRecorder(tmp_path / "f.rrd", paper_experiment)
+    rec.log_footsteps(
+        0.0,
+        [Foothold("left", 0.3, 0.1, 0.0, 0.0), Foothold("right", 0.6, -0.1, 0.0, 0.0, 0.1, True)],
+    )
+    drawn = _footstep_rows(rec.close())
+    assert [(c, label) for _, c, _, label in drawn] == [
+        (_packed(LEFT_RGB), "0 L"),
+        (_packed(STEP_OVER_RGB), "1 R over"),
+    ]
+    assert drawn[1][2] > drawn[0][2]  # wider
+
+
+@pytest.mark.episode
+def test_bar_step_over_highlights_the_step_over_soles(tmp_path):
+    """bar_step_over's footsteps over the bar (clearance 0.1 m, above the nominal dz) are
+    drawn orange, wider and labelled "over" in every plan the episode logged; the others
+    in their foot's colour. (Walking alone: the footholds do not depend on the optimiser.)"""
+    from sim.episode import EpisodeOptions, run_episode
+
+    scene = load_scene(resolve_scene("bar_step_over"))
+    over = [fs.clearance_m is not None and fs.clearance_m > NOMINAL_DZ_M for fs in scene.footsteps]
+    assert sum(over) == 2 and not all(over)
+    result = run_episode(
+        scene, EpisodeOptions(out_dir=tmp_path / "run", progress=False, optimizer=None)
+    )
+    drawn = _footstep_rows(result.files["recording"])
+    seen = set()
+    for strip, color, radius, label in drawn:
+        [k] = [
+            k
+            for k, fs in enumerate(scene.footsteps)
+            if np.allclose(strip, sole_rectangle(fs.pose.x, fs.pose.y, 0.0, fs.pose.yaw), atol=1e-5)
+        ]
+        seen.add(k)
+        foot_rgb = LEFT_RGB if scene.footsteps[k].foot == "left" else RIGHT_RGB
+        assert color == _packed(STEP_OVER_RGB if over[k] else foot_rgb), (k, label)
+        assert label.endswith(" over") == over[k], (k, label)
+        assert radius == pytest.approx(0.008 if over[k] else 0.004), (k, label)
+    assert seen == set(range(len(scene.footsteps)))  # every footstep was drawn, both kinds
