@@ -1,0 +1,136 @@
+"""Executing a planned step in MuJoCo: the control ticks, then the touch-down.
+
+Every control tick (`robot.model.CONTROL_PERIOD_S`, 1.5 ms): the pattern's sample is the
+task reference; the stabiliser modifies it from the simulated sensors; the moving
+obstacles' mocap bodies go to pos + v t (t: the sim time at the start of the tick) and the
+controller's collision model is told the same pose, so the whole-body avoidance and the
+collision monitor (which reads MuJoCo's geometry) see where the obstacle is; the
+controller integrates eq. (10) on the ideal model and sets the servo targets; the scene's
+pushes act on the upper body; MuJoCo takes its physics steps; the collision monitor, the
+recording and the video look at the result; the end conditions decide whether the ticks
+go on. This is the hot loop: it allocates nothing new and binds what it uses once per step.
+
+At touch-down the swing foot's landing error is measured and the plan is moved onto where
+the landed foot (the next stance foot) really is (localisation), and so is the ideal model.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from optimizer.rollout import fill_reference
+from planner.explicit_footsteps import ExplicitFootsteps
+from planner.walking_pattern import PatternState, StepPattern, transform_state
+from robot.model import CONTROL_PERIOD_S
+from sim.end_conditions import EndConditions
+from sim.episode_setup import VIDEO_FPS, EpisodeSetup
+from sim.summary import EpisodeTrace
+
+
+def run_ticks(
+    setup: EpisodeSetup,
+    trace: EpisodeTrace,
+    ends: EndConditions,
+    plan,
+    pattern: StepPattern,
+    commands_pending: bool,
+) -> None:
+    """Execute `pattern` (of the planning unit's StepPlan `plan`) tick by tick until it ends
+    or an end condition stops it (`commands_pending`: a scene command is still to come)."""
+    model, data, n_sub = setup.model, setup.data, setup.n_sub
+    law, controller, ref = setup.law, setup.controller, setup.ref
+    sensors, stabilizer, monitor = setup.sensors, setup.stabilizer, setup.monitor
+    motion = setup.motion
+    recorder, renderer, torso, pushes = setup.recorder, setup.renderer, setup.torso, setup.pushes
+    tick_times, com_err2 = trace.tick_times, trace.com_err2
+    obstacles_moving = motion.active
+    times = pattern.control_times(CONTROL_PERIOD_S)
+    samples = pattern.sample(times)
+    stabilizer.start_step(pattern)
+    for i in range(times.size):
+        t = float(times[i])
+        fill_reference(samples, i, ref)
+        readings = sensors.read(data)
+        stabilizer.update(t, ref, samples, i, readings)
+        # moving obstacles to where they are at this tick (MuJoCo and the controller)
+        motion.move(data, float(data.time), (law.collision,))
+        w0 = time.perf_counter()
+        ctrl = controller.tick(ref)
+        tick_times.append(time.perf_counter() - w0)
+        data.ctrl[:] = ctrl
+        force = np.zeros(3)
+        for t0, t1, fvec in pushes:
+            if t0 <= data.time < t1:
+                force += fvec
+        data.xfrc_applied[torso, :3] = force
+        for _ in range(n_sub):
+            mujoco.mj_step(model, data)
+        monitor.update(data.time, data)
+        com = data.subtree_com[torso]
+        com_err2.append(float(np.sum((com - samples.com_pos_m[i]) ** 2)))
+        if recorder is not None:
+            _record_tick(recorder, law, data, samples, i, readings, com, setup.sole_sites)
+        if renderer is not None and data.time >= trace.next_frame_t:
+            trace.frames.append(renderer.render(data, camera="track"))
+            trace.next_frame_t += 1.0 / VIDEO_FPS
+        if ends.after_tick(data, plan, commands_pending, obstacles_moving):
+            break
+
+
+def _record_tick(recorder, law, data, samples, i: int, readings, com, sole_sites) -> None:
+    """One tick to the recording (which samples every `log_every_s`): the robot's geoms,
+    the closest pairs of the controller's collision model, CoM, CoP, forces, soles."""
+    recorder.log_robot(data.time, data)
+    res = law.distances
+    if res is not None and law.collision is not None:
+        recorder.log_distances(
+            data.time,
+            res.names,
+            res.p1,
+            res.p2,
+            res.distance_m,
+            law.config.activation_distance_m,
+        )
+    recorder.log_tick(
+        data.time,
+        com=com,
+        com_ref=samples.com_pos_m[i],
+        cop=readings.cop_m,
+        cop_ref=samples.cop_m[i],
+        left_force=readings.force_n[0],
+        right_force=readings.force_n[1],
+        left_sole=data.site_xpos[sole_sites[0]],
+        right_sole=data.site_xpos[sole_sites[1]],
+    )
+
+
+def touch_down(
+    setup: EpisodeSetup, trace: EpisodeTrace, plan, pattern: StepPattern
+) -> PatternState:
+    """After a walking step: the landing error, the explicit footstep consumed, and the
+    state the next step is planned from, moved (with the ideal model) onto where the
+    landed foot really is."""
+    data = setup.data
+    f = plan.params[0].foothold
+    site = data.site(f"lola/{f.foot}_sole")
+    trace.foothold_err.append(float(np.hypot(site.xpos[0] - f.x, site.xpos[1] - f.y)))
+    if isinstance(setup.footsteps, ExplicitFootsteps):
+        setup.footsteps.consume()
+    state = pattern.end_state()
+    real_yaw = math.atan2(site.xmat[3], site.xmat[0])
+    ideal = state.feet[f.foot]
+    dyaw = math.remainder(real_yaw - ideal.yaw, 2 * math.pi)
+    c, s_ = math.cos(dyaw), math.sin(dyaw)
+    t_xy = np.array(
+        [
+            site.xpos[0] - (c * ideal.x - s_ * ideal.y),
+            site.xpos[1] - (s_ * ideal.x + c * ideal.y),
+        ]
+    )
+    state = transform_state(state, dyaw, t_xy)
+    setup.controller.re_anchor(dyaw, t_xy)
+    return state

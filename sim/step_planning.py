@@ -1,0 +1,265 @@
+"""Planning one step before it is executed: footsteps, pattern, prediction, optimisation.
+
+What the planning sees: the goal and speed of the commands applied so far
+(`sim.commands`), and in a scene with moving obstacles a snapshot of the obstacles where
+they are at that sim time (not extrapolated over the step), given to the footstep planner
+and to the prediction's collision model. The planning unit plans the next steps and the
+pattern (eq. 9); unless switched off, the step optimiser predicts the first step with the
+full kinematic model and optimises its parameters (dz, dy, H) within the step's one budget
+(the A* and pattern already spent, the optimisation and the replans). When no feasible set
+is found, the planner is asked again (at most :data:`MAX_REPLANS` times) with the step
+excluded; an alternative is adopted only if its foot gets :data:`MIN_REPLAN_PROGRESS_M`
+nearer the goal. The step's record goes to summary.json's `steps`, its detail to
+`EpisodeResult.step_details`, and its plan, footholds, prediction and numbers to the
+recording.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from optimizer.replan import optimise_with_replans
+from planner.astar_footsteps import AStarFootsteps
+from planner.footstep_plan import Foothold, other_foot
+from planner.walking_pattern import PatternState, StepPattern
+from scenes import Pose2D
+from sim.episode_setup import EpisodeSetup
+from sim.recording_steps import step_scalars, step_text
+from sim.summary import EpisodeTrace
+
+#: How often the planner is asked again for a step whose parameters cannot be repaired.
+MAX_REPLANS = 2
+#: A replanned step is adopted only if it brings its foot at least this much nearer the goal.
+MIN_REPLAN_PROGRESS_M = 0.25
+
+
+@dataclass
+class StepDetail:
+    """In-memory detail of one step (for reports and plots; not part of summary.json)."""
+
+    index: int
+    swing_foot: str
+    t_s: np.ndarray  # (n,) prediction grid [s]
+    swing_ref_m: np.ndarray  # (n, 3) swing sole path of the heuristic set (planned)
+    swing_opt_m: np.ndarray  # (n, 3) swing sole path of the chosen set (planned)
+    predicted_soles_m: np.ndarray  # (n - 1, 2, 3) predicted soles of the chosen set
+    predicted_min_distance_m: np.ndarray  # (n - 1,) predicted closest obstacle distance
+    cost_history: list[float]
+    q_start: np.ndarray | None = None  # ideal model at the step's start (pinocchio q)
+    state: object = None  # the PatternState the step was planned from
+    plan: object = None  # the planning unit's StepPlan
+
+
+def _replan_search_s(footsteps) -> float:
+    """Most wall time a replanning search of `footsteps` takes [s] (0: no search, or one
+    bounded by expansions only, `--deterministic`)."""
+    if isinstance(footsteps, AStarFootsteps) and not footsteps.config.deterministic:
+        return footsteps.config.max_time_s
+    return 0.0
+
+
+def _progress_m(feet: dict, foothold: Foothold, goal: Pose2D) -> float:
+    """How much closer to the goal the foot gets with this foothold [m]."""
+    before = feet[foothold.foot]
+    return math.hypot(goal.x - before.x, goal.y - before.y) - math.hypot(
+        goal.x - foothold.x, goal.y - foothold.y
+    )
+
+
+def plan_step(
+    setup: EpisodeSetup,
+    trace: EpisodeTrace,
+    state: PatternState,
+    swing_foot: str,
+    goal: Pose2D,
+    step_index: int,
+) -> tuple[object, StepPattern]:
+    """Plan the next step from `state` (the planned state at the step boundary) towards
+    `goal`, swinging `swing_foot`; record it. Returns the planning unit's StepPlan (a stop
+    pattern when the plan has no step) and the pattern to execute."""
+    footsteps, data = setup.footsteps, setup.data
+    if setup.motion.active:
+        # a snapshot at planning time, not extrapolated over the step
+        if hasattr(footsteps, "update_obstacles"):
+            footsteps.update_obstacles(setup.motion.snapshot(float(data.time)))
+        if setup.step_optimizer is not None:
+            setup.motion.move(data, float(data.time), (setup.step_optimizer.law.collision,))
+    t_planning = time.perf_counter()
+    plan = setup.unit.plan(state, swing_foot, goal)
+    stats = getattr(footsteps, "last_stats", None)  # the search of the plan executed
+    pattern = plan.pattern
+    if not plan.is_stop:
+        f = plan.params[0].foothold
+        movement = plan.params[0].movement
+        record = {
+            "index": step_index,
+            "swing_foot": f.foot,
+            "target": [f.x, f.y, f.z, f.yaw],
+            "step_time_s": plan.params[0].step_time_s,
+            "plan_time_s": plan.plan_time_s,
+            "params_ref": {"dz": movement.dz_m, "dy": movement.dy_m, "H": movement.com_height_m},
+        }
+        if setup.step_optimizer is not None:
+            chosen, pattern = _optimise_step(
+                setup, trace, plan, state, swing_foot, goal, step_index, record, t_planning
+            )
+            if chosen is not plan:
+                plan, stats = chosen, getattr(footsteps, "last_stats", None)
+        _finish_record(setup, record, stats, pattern)
+        trace.steps.append(record)
+    if setup.recorder is not None:
+        _log_plan(setup.recorder, step_index, plan, pattern)
+    return plan, pattern
+
+
+def _optimise_step(
+    setup: EpisodeSetup,
+    trace: EpisodeTrace,
+    plan,
+    state: PatternState,
+    swing_foot: str,
+    goal: Pose2D,
+    step_index: int,
+    record: dict,
+    t_planning: float,
+) -> tuple[object, StepPattern]:
+    """Predict and optimise the step of `plan`, replanning while it stays infeasible (module
+    docstring); completes `record` and adds the step's detail to `trace`. Returns the plan
+    executed (`plan` or an adopted alternative) and its optimised pattern."""
+    footsteps, unit, step_optimizer = setup.footsteps, setup.unit, setup.step_optimizer
+    controller = setup.controller
+    foot = plan.params[0].foothold.foot
+    # one budget for all of the step's planning: the A* and pattern already spent, this
+    # optimisation and the replans below
+    spent_s = time.perf_counter() - t_planning
+    step_budget = step_optimizer.budget(plan.params[0].step_time_s, spent_s)
+
+    def replan(asked):
+        footsteps.exclude((state.feet[other_foot(foot)], asked.params[0].foothold))
+        alternative = unit.plan(state, swing_foot, goal)
+        if alternative.is_stop or alternative.params[0].foothold.foot != foot:
+            return None
+        return alternative
+
+    def optimise(p):
+        return step_optimizer.run(controller.q, state, p, step_budget)
+
+    def adopt(p):
+        # a shuffle in place would only meet the same obstacle again next step
+        return _progress_m(state.feet, p.params[0].foothold, goal) >= MIN_REPLAN_PROGRESS_M
+
+    outcome = optimise_with_replans(
+        plan,
+        optimise,
+        replan,
+        adopt,
+        step_budget,
+        _replan_search_s(footsteps),
+        MAX_REPLANS,
+        enabled=setup.options.optimizer.optimize and hasattr(footsteps, "exclude"),
+    )
+    if outcome.plan is not plan:
+        plan = outcome.plan
+        f = plan.params[0].foothold
+        record["target"] = [f.x, f.y, f.z, f.yaw]
+        record["step_time_s"] = plan.params[0].step_time_s
+    if outcome.replans:
+        # exclusions hold for this step's question only; when nothing feasible was found the
+        # original (best predicted) set is executed
+        footsteps.clear_exclusions()
+    record["replans"] = outcome.replans
+    opt = outcome.opt
+    r = opt.result
+    trace.step_details.append(_step_detail(step_index, plan, state, r, controller.q.copy()))
+    if setup.recorder is not None:
+        p = r.prediction_opt
+        setup.recorder.log_prediction(
+            opt.pattern.t_start_s,
+            step_index,
+            p.t_s,
+            p.com_m,
+            p.soles_m,
+            p.min_env_distance_m,
+            r.cost_history,
+        )
+    record.update(_optimisation_fields(opt, t_planning))
+    return plan, opt.pattern
+
+
+def _optimisation_fields(opt, t_planning: float) -> dict:
+    """A step record's fields from its optimisation `opt` (`optimizer.step_optimizer.
+    OptimizedStep`); `t_planning`: `time.perf_counter()` when the step's planning began."""
+    r = opt.result
+    return {
+        # all of the step's planning: A*, pattern, prediction, optimisation, and the
+        # replans asked for it
+        "plan_time_s": time.perf_counter() - t_planning,
+        "params_ref": opt.params_ref,
+        "params_opt": opt.params_opt,
+        "cost_ref": r.cost_ref,
+        "cost_opt": r.cost_opt,
+        "iterations": r.iterations,
+        "accepted_steps": r.accepted_steps,
+        "feasible_ref": r.feasible_ref,
+        "reason_ref": r.reason_ref,
+        "feasible_opt": r.feasible_opt,
+        "reinit": r.reinit,
+        "predict_time_s": r.predict_time_s,
+        "integrations": r.integrations,
+        "cost_history": r.cost_history,
+    }
+
+
+def _step_detail(step_index: int, plan, state: PatternState, r, q_start: np.ndarray) -> StepDetail:
+    """The detail of an optimised step from the optimiser's result `r`."""
+    f = plan.params[0].foothold
+    k = ("left", "right").index(f.foot)
+    t_pred = r.prediction_opt.t_s
+    return StepDetail(
+        index=step_index,
+        swing_foot=f.foot,
+        t_s=t_pred,
+        swing_ref_m=r.prediction_ref.pattern.sample(t_pred).foot_pos_m[:, k],
+        swing_opt_m=r.prediction_opt.pattern.sample(t_pred).foot_pos_m[:, k],
+        predicted_soles_m=r.prediction_opt.soles_m,
+        predicted_min_distance_m=r.prediction_opt.min_env_distance_m,
+        cost_history=list(r.cost_history),
+        q_start=q_start,
+        state=state,
+        plan=plan,
+    )
+
+
+def _finish_record(setup: EpisodeSetup, record: dict, stats, pattern: StepPattern) -> None:
+    """The search's numbers and the budget in the step's record; the step in the recording."""
+    if stats is not None:
+        record["search_expansions"] = stats.expansions
+        record["search_committed"] = stats.committed
+    optimizer = setup.options.optimizer
+    if optimizer is not None and optimizer.budget_s is not None:
+        record["budget_s"] = optimizer.budget_s
+    else:
+        record["budget_s"] = record["step_time_s"]
+    if setup.recorder is not None:
+        setup.recorder.log_step(
+            record["index"], pattern.t_start_s, step_text(record), step_scalars(record)
+        )
+
+
+def _log_plan(recorder, step_index: int, plan, pattern: StepPattern) -> None:
+    """The pattern's planned trajectories over its horizon and the plan's footholds."""
+    hs = pattern.horizon_samples()
+    recorder.log_plan(
+        pattern.t_start_s,
+        step_index,
+        hs.t_s,
+        hs.com_pos_m,
+        hs.foot_pos_m[:, 0],
+        hs.foot_pos_m[:, 1],
+        hs.cop_m,
+    )
+    recorder.log_footsteps(pattern.t_start_s, list(plan.footsteps.footholds))
