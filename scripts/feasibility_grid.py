@@ -31,32 +31,22 @@ def _floats(text: str) -> list[float]:
         ) from None
 
 
-def main(argv: list[str] | None = None) -> int:
+def _arguments(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("scene", help="a scene file, or a scene name from scenes/")
     ap.add_argument("--step", type=int, default=None, help="step index (default: see above)")
     ap.add_argument("--dz", type=_floats, default=_floats("0.12,0.16,0.2,0.24,0.28"))
     ap.add_argument("--dy", type=_floats, default=_floats("-0.3,-0.15,0,0.15,0.3"))
     ap.add_argument("--H", type=_floats, default=_floats("0.8,0.84,0.88"))
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
 
-    from optimizer.parameterization import KinematicBounds, make_parameterization
-    from optimizer.prediction import Predictor
+
+def _chosen_step(scene, step: int | None):
+    """(index, StepDetail) of the step to look at from the scene's heuristic episode, or a
+    one-line problem (no step planned, no such step)."""
     from optimizer.step_optimizer import StepOptimizerConfig
-    from planner.footstep_plan import other_foot
-    from planner.mass_model import mass_model_from_robot
-    from planner.walking_pattern import WalkingConfig, traj
-    from robot.collision_model import CollisionModel
-    from robot.control_law import ControlConfig, ControlLaw
-    from robot.kinematics import load_pin_model
-    from scenes import SceneError, load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
 
-    try:
-        scene = load_scene(resolve_scene(args.scene))
-    except (SceneError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
     result = run_episode(
         scene,
         EpisodeOptions(
@@ -69,21 +59,31 @@ def main(argv: list[str] | None = None) -> int:
     details = {d.index: d for d in result.step_details if d.plan is not None}
     steps = {s["index"]: s for s in result.summary["steps"]}
     if not details:
-        print(f"error: {scene.name}: the episode planned no step", file=sys.stderr)
-        return 2
-    if args.step is None:
+        return f"{scene.name}: the episode planned no step"
+    if step is None:
         infeasible = [i for i in details if steps[i].get("feasible_ref") is False] or list(details)
         index = min(infeasible, key=lambda i: float(np.min(details[i].predicted_min_distance_m)))
-    elif args.step in details:
-        index = args.step
+    elif step in details:
+        index = step
     else:
-        print(f"error: no step {args.step}; steps: 0..{max(details)}", file=sys.stderr)
-        return 2
-    d = details[index]
+        return f"no step {step}; steps: 0..{max(details)}"
+    return index, details[index]
+
+
+def _print_grid(scene, index: int, d, args: argparse.Namespace) -> None:
+    """Predict step `index` (its StepDetail `d`) for every set of the grid; print each."""
+    from optimizer.parameterization import KinematicBounds, make_parameterization
+    from optimizer.prediction import Predictor
+    from planner.footstep_plan import other_foot
+    from planner.mass_model import mass_model_from_robot
+    from planner.walking_pattern import WalkingConfig, traj
+    from robot.collision_model import CollisionModel
+    from robot.control_law import ControlConfig, ControlLaw
+    from robot.kinematics import load_pin_model
+
     step0, rest = d.plan.params[0], d.plan.params[1:]
     stance = d.state.feet[other_foot(step0.foothold.foot)]
     length = math.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y)
-
     model = load_pin_model()
     law = ControlLaw(ControlConfig(), model, collision=CollisionModel(model, scene))
     predictor = Predictor(law)
@@ -105,8 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{length:.3f} m, heuristic {param.as_dict(np.clip(param.initial(step0), lo, hi))}"
     )
     print(f"n3 bounds: lo {np.round(lo, 3).tolist()}, hi {np.round(hi, 3).tolist()}")
-    p_ref = np.clip(param.initial(step0), lo, hi)
-    pred, joint, excess = evaluate(p_ref)
+    pred, joint, excess = evaluate(np.clip(param.initial(step0), lo, hi))
     print(
         f"heuristic set: {pred.reason}, cost {pred.cost:.2f}, worst joint {joint} "
         f"{excess:+.1f} deg past its limit, closest obstacle "
@@ -125,6 +124,22 @@ def main(argv: list[str] | None = None) -> int:
             f"{joint} {excess:+.1f}, closest obstacle {closest:.4f} m"
         )
     print(f"feasible: {feasible} of {total} sets")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _arguments(argv)
+    from scenes import SceneError, load_scene, resolve_scene
+
+    try:
+        scene = load_scene(resolve_scene(args.scene))
+    except (SceneError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    chosen = _chosen_step(scene, args.step)
+    if isinstance(chosen, str):
+        print(f"error: {chosen}", file=sys.stderr)
+        return 2
+    _print_grid(scene, *chosen, args)
     return 0
 
 
