@@ -33,6 +33,7 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
+from planner.exceptions import PlanningError
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
 
 
@@ -201,7 +202,7 @@ def make_parameterization(
     try:
         cls = PARAMETERIZATIONS[name]
     except KeyError:
-        raise ValueError(
+        raise PlanningError(
             f"unknown parameterisation '{name}'; available: {sorted(PARAMETERIZATIONS)}"
         ) from None
     return cls(config, limits)

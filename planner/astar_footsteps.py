@@ -89,6 +89,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from planner.exceptions import PlanningError
 from planner.foothold_validity import (
     FOOT_GAP_M,
     SOLE_CENTRE_FORWARD_M,
@@ -243,7 +244,7 @@ class AStarConfig:
         for name in ("forward_m", "width_offsets_m", "turns_rad"):
             values = getattr(self, name)
             if not values or not all(math.isfinite(v) for v in values):
-                raise ValueError(f"AStarConfig.{name} must be finite numbers, got {values!r}")
+                raise PlanningError(f"AStarConfig.{name} must be finite numbers, got {values!r}")
         for name in (
             "max_step_over_length_m",
             "step_cost",
@@ -253,7 +254,7 @@ class AStarConfig:
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"AStarConfig.{name} must be finite and > 0, got {value!r}")
+                raise PlanningError(f"AStarConfig.{name} must be finite and > 0, got {value!r}")
         for name in (
             "comfort_step_m",
             "long_step_weight",
@@ -278,7 +279,7 @@ class AStarConfig:
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"AStarConfig.{name} must be finite and >= 0, got {value!r}")
+                raise PlanningError(f"AStarConfig.{name} must be finite and >= 0, got {value!r}")
         for name in (
             "swing_samples",
             "max_expansions",
@@ -287,11 +288,11 @@ class AStarConfig:
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"AStarConfig.{name} must be an integer >= 1, got {value!r}")
+                raise PlanningError(f"AStarConfig.{name} must be an integer >= 1, got {value!r}")
         for name in ("committed_search_expansions", "committed_search_steps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ValueError(f"AStarConfig.{name} must be an integer >= 0, got {value!r}")
+                raise PlanningError(f"AStarConfig.{name} must be an integer >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -372,9 +373,9 @@ class AStarFootsteps:
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, FootstepLimits):
-            raise ValueError(f"limits must be a FootstepLimits, got {self.limits!r}")
+            raise PlanningError(f"limits must be a FootstepLimits, got {self.limits!r}")
         if not isinstance(self.config, AStarConfig):
-            raise ValueError(f"config must be an AStarConfig, got {self.config!r}")
+            raise PlanningError(f"config must be an AStarConfig, got {self.config!r}")
         self.scene_obstacles = tuple(self.scene_obstacles)
         self.swing_params: dict[int, tuple[float, float]] = {}
         self.last_stats: SearchStats | None = None
@@ -415,7 +416,7 @@ class AStarFootsteps:
             reach = self.step_over_limits if is_over else lim
             ok, why = step_is_reachable(stance, foothold, reach)
             if not ok:
-                raise ValueError(
+                raise PlanningError(
                     f"action (forward {f:g} m, width {w:g} m, turn {turn:g} rad) is outside "
                     f"the limits: {why}"
                 )
@@ -532,16 +533,16 @@ class AStarFootsteps:
             "goal", "horizon", "limit", "unreachable".
 
         Raises:
-            ValueError: Both feet are the same foot, or max_steps is negative.
+            PlanningError: Both feet are the same foot, or max_steps is negative.
         """
         t0 = time.perf_counter()
         if stance.foot == swing.foot:
-            raise ValueError(
+            raise PlanningError(
                 f"stance and swing are both the {stance.foot} foot; the swing foot must be "
                 f"the other one ({other_foot(stance.foot)})"
             )
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
-            raise ValueError(f"max_steps must be an integer >= 0, got {max_steps!r}")
+            raise PlanningError(f"max_steps must be an integer >= 0, got {max_steps!r}")
         self.swing_params = {}
         if self._free_space.stands_at(stance, swing, goal):
             self.last_stats = SearchStats(0, 0, 0.0, time.perf_counter() - t0, "goal")
@@ -710,11 +711,11 @@ def _exclusion(item) -> tuple[Foothold | None, Foothold]:
     try:
         stance, foothold = item
     except (TypeError, ValueError) as err:
-        raise ValueError(
+        raise PlanningError(
             f"an exclusion is a Foothold or a (stance, foothold) pair of Footholds, got {item!r}"
         ) from err
     if not (isinstance(stance, Foothold) and isinstance(foothold, Foothold)):
-        raise ValueError(
+        raise PlanningError(
             f"an exclusion is a Foothold or a (stance, foothold) pair of Footholds, got {item!r}"
         )
     return stance, foothold

@@ -30,11 +30,13 @@ from typing import NamedTuple
 import numpy as np
 from scipy.linalg import LinAlgError, solve_banded
 
+from planner.exceptions import PlanningError
+
 GRAVITY = 9.81  # [m/s^2]
 N_LEGS = 2
 
 
-class CollocationError(RuntimeError):
+class CollocationError(PlanningError, RuntimeError):
     """The collocation system could not be solved (singular or non-finite).
 
     Carries the knots and the ODE coefficients so that a caller can investigate.
@@ -101,11 +103,11 @@ class KnotSpline:
         second_derivatives = np.asarray(second_derivatives, dtype=float)
         _check_knots(knots)
         if values.shape[:1] != knots.shape or values.ndim > 2:
-            raise ValueError(
+            raise PlanningError(
                 f"values must have shape ({knots.size},) or ({knots.size}, m), got {values.shape}"
             )
         if second_derivatives.shape != values.shape:
-            raise ValueError(
+            raise PlanningError(
                 f"second_derivatives shape {second_derivatives.shape} differs from values "
                 f"shape {values.shape}"
             )
@@ -131,7 +133,7 @@ class KnotSpline:
 
         Returns arrays of shape ``t.shape`` (scalar-valued spline) or ``t.shape + (m,)``.
         At a knot the segment to its right is used (the left one at ``t_n``). Raises
-        ValueError for times outside ``[t_0, t_n]``.
+        PlanningError for times outside ``[t_0, t_n]``.
         """
         t = np.asarray(t, dtype=float)
         shape = t.shape
@@ -176,7 +178,7 @@ class KnotSpline:
         tol = 1e-12 * max(1.0, abs(t0), abs(tn))
         if tf.size and (tf.min() < t0 - tol or tf.max() > tn + tol):
             bad = tf[(tf < t0 - tol) | (tf > tn + tol)]
-            raise ValueError(
+            raise PlanningError(
                 f"time {bad[0]!r} s is outside the spline's range [{t0!r}, {tn!r}] s "
                 f"({bad.size} of {tf.size} samples outside)"
             )
@@ -186,13 +188,13 @@ class KnotSpline:
 
 def _check_knots(knots: np.ndarray) -> None:
     if knots.ndim != 1 or knots.size < 2:
-        raise ValueError(f"knots must be a 1-D array with at least 2 entries, got {knots.shape}")
+        raise PlanningError(f"knots must be a 1-D array with at least 2 entries, got {knots.shape}")
     if not np.all(np.isfinite(knots)):
-        raise ValueError("knots must be finite")
+        raise PlanningError("knots must be finite")
     h = np.diff(knots)
     if np.any(h <= 0.0):
         k = int(np.argmax(h <= 0.0))
-        raise ValueError(
+        raise PlanningError(
             f"knots must be strictly increasing; knots[{k}] = {knots[k]!r} s, "
             f"knots[{k + 1}] = {knots[k + 1]!r} s"
         )
@@ -241,7 +243,7 @@ def solve_collocation(
         The spline x(t); scalar-valued if ``tau`` is 1-D, else with m components.
 
     Raises:
-        ValueError: on bad shapes, non-increasing knots or alpha = 0 at an interior knot.
+        PlanningError: on bad shapes, non-increasing knots or alpha = 0 at an interior knot.
         CollocationError: if the linear system is singular or gives non-finite values.
     """
     knots = np.asarray(knots, dtype=float)
@@ -251,7 +253,7 @@ def solve_collocation(
     gamma = _knot_array("gamma", gamma, n + 1)
     tau = np.asarray(tau, dtype=float)
     if tau.shape[:1] != (n + 1,) or tau.ndim > 2:
-        raise ValueError(f"tau must have shape ({n + 1},) or ({n + 1}, m), got {tau.shape}")
+        raise PlanningError(f"tau must have shape ({n + 1},) or ({n + 1}, m), got {tau.shape}")
     scalar = tau.ndim == 1
     tau2 = tau.reshape(n + 1, -1)  # (n + 1, m)
     m = tau2.shape[1]
@@ -275,7 +277,7 @@ def solve_collocation(
         a_int = alpha[1:n]  # (n - 1,)
         if np.any(a_int == 0.0) or not np.all(np.isfinite(a_int)):
             k = 1 + int(np.argmax((a_int == 0.0) | ~np.isfinite(a_int)))
-            raise ValueError(
+            raise PlanningError(
                 f"alpha must be finite and non-zero at interior knots; alpha[{k}] = "
                 f"{alpha[k]!r} at t = {knots[k]!r} s"
             )
@@ -347,7 +349,7 @@ def solve_collocation(
 def _knot_array(name: str, value: np.ndarray, size: int) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (size,):
-        raise ValueError(f"{name} must have shape ({size},), got {arr.shape}")
+        raise PlanningError(f"{name} must have shape ({size},), got {arr.shape}")
     return arr
 
 
@@ -356,7 +358,7 @@ def _bc_array(name: str, value: np.ndarray | float, m: int) -> np.ndarray:
     if arr.ndim == 0:
         return np.full(m, float(arr))
     if arr.shape != (m,):
-        raise ValueError(f"{name} must be a scalar or have shape ({m},), got {arr.shape}")
+        raise PlanningError(f"{name} must be a scalar or have shape ({m},), got {arr.shape}")
     return arr
 
 
@@ -381,11 +383,11 @@ class ThreeMassModel:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.m_trunk) and self.m_trunk > 0.0):
-            raise ValueError(f"m_trunk must be > 0 kg, got {self.m_trunk!r}")
+            raise PlanningError(f"m_trunk must be > 0 kg, got {self.m_trunk!r}")
         if not (np.isfinite(self.m_leg) and self.m_leg >= 0.0):
-            raise ValueError(f"m_leg must be >= 0 kg, got {self.m_leg!r}")
+            raise PlanningError(f"m_leg must be >= 0 kg, got {self.m_leg!r}")
         if not (np.isfinite(self.g) and self.g > 0.0):
-            raise ValueError(f"g must be > 0 m/s^2, got {self.g!r}")
+            raise PlanningError(f"g must be > 0 m/s^2, got {self.g!r}")
 
     @property
     def total_mass(self) -> float:
@@ -455,7 +457,7 @@ class ThreeMassSolution:
                 return interp[k].reshape(legs_shape)
             arr = np.asarray(given, dtype=float)
             if arr.shape[:-1] != legs_shape[:-1] or arr.shape[-1] not in (2, 3):
-                raise ValueError(
+                raise PlanningError(
                     f"leg state must have shape {legs_shape[:-1] + (3,)} (or last axis 2), "
                     f"got {arr.shape}"
                 )
@@ -556,7 +558,7 @@ def solve_three_mass(
         The trunk spline and everything needed to rebuild the CoM and the ZMP.
 
     Raises:
-        ValueError: on bad shapes or if the trunk is not above the CoP plane at an interior
+        PlanningError: on bad shapes or if the trunk is not above the CoP plane at an interior
             knot (alpha <= 0).
         CollocationError: if the linear system cannot be solved.
     """
@@ -565,14 +567,14 @@ def solve_three_mass(
     n1 = knots.size
     cop = np.asarray(cop, dtype=float)
     if cop.shape != (n1, 3):
-        raise ValueError(f"cop must have shape ({n1}, 3), got {cop.shape}")
+        raise PlanningError(f"cop must have shape ({n1}, 3), got {cop.shape}")
     z_c = _knot_array("com_height", com_height, n1)
     zdd_c = _knot_array("com_height_acc", com_height_acc, n1)
     leg_pos = np.asarray(leg_pos, dtype=float)
     leg_acc = np.asarray(leg_acc, dtype=float)
     for name, arr in (("leg_pos", leg_pos), ("leg_acc", leg_acc)):
         if arr.shape != (n1, N_LEGS, 3):
-            raise ValueError(f"{name} must have shape ({n1}, {N_LEGS}, 3), got {arr.shape}")
+            raise PlanningError(f"{name} must have shape ({n1}, {N_LEGS}, 3), got {arr.shape}")
 
     g = model.g
     mt, ml, mtot = model.m_trunk, model.m_leg, model.total_mass
@@ -585,7 +587,7 @@ def solve_three_mass(
     gamma = -mt * (zdd_t + g)  # (n + 1,)
     if n1 > 2 and np.any(alpha[1:-1] <= 0.0):
         k = 1 + int(np.argmax(alpha[1:-1] <= 0.0))
-        raise ValueError(
+        raise PlanningError(
             f"trunk height z_t = {z_t[k]!r} m is not above the CoP height p_z = {p_z[k]!r} m "
             f"at knot {k} (t = {knots[k]!r} s); check com_height and the leg heights"
         )
@@ -635,18 +637,18 @@ def zmp_of_point_masses(
     acc = np.asarray(acc, dtype=float)
     masses = np.asarray(masses, dtype=float)
     if pos.ndim != 3 or pos.shape[2] != 3 or acc.shape != pos.shape:
-        raise ValueError(
+        raise PlanningError(
             f"pos and acc must have the same shape (n, k, 3), got {pos.shape} and {acc.shape}"
         )
     if masses.shape != pos.shape[1:2]:
-        raise ValueError(f"masses must have shape ({pos.shape[1]},), got {masses.shape}")
+        raise PlanningError(f"masses must have shape ({pos.shape[1]},), got {masses.shape}")
     p_z = np.broadcast_to(np.asarray(p_z, dtype=float), pos.shape[:1])  # (n,)
     w = masses * (acc[:, :, 2] + GRAVITY)  # (n, k)
     lever = masses * (pos[:, :, 2] - p_z[:, None])  # (n, k)
     num = (w[:, :, None] * pos[:, :, :2] - lever[:, :, None] * acc[:, :, :2]).sum(axis=1)
     den = w.sum(axis=1)  # (n,)
     if np.any(den <= 0.0):
-        raise ValueError("total vertical force is not positive; the ZMP is undefined")
+        raise PlanningError("total vertical force is not positive; the ZMP is undefined")
     return num / den[:, None]
 
 

@@ -22,6 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from planner.exceptions import PlanningError
+
 
 class QuinticBlend(NamedTuple):
     """Minimum-jerk blend b(s) and its derivatives d b/ds, d2 b/ds2 (dimensionless)."""
@@ -82,14 +84,14 @@ class CoMHeightProfile:
         times = np.atleast_1d(np.asarray(self.step_times_s, dtype=float)).copy()
         heights = np.atleast_1d(np.asarray(self.end_heights_m, dtype=float)).copy()
         if times.ndim != 1 or times.size < 2 or not np.all(np.isfinite(times)):
-            raise ValueError(
+            raise PlanningError(
                 f"step_times_s must be a finite 1-D array of >= 2 times, got {self.step_times_s!r}"
             )
         if np.any(np.diff(times) <= 0.0):
-            raise ValueError(f"step_times_s must increase strictly, got {times.tolist()}")
+            raise PlanningError(f"step_times_s must increase strictly, got {times.tolist()}")
         n_steps = times.size - 1
         if heights.shape != (n_steps,) or not np.all(np.isfinite(heights)):
-            raise ValueError(
+            raise PlanningError(
                 f"end_heights_m must be {n_steps} finite heights (one per step), got "
                 f"{self.end_heights_m!r}"
             )
@@ -98,13 +100,13 @@ class CoMHeightProfile:
         else:
             soles = np.atleast_1d(np.asarray(self.stance_sole_heights_m, dtype=float)).copy()
             if soles.shape != (n_steps,) or not np.all(np.isfinite(soles)):
-                raise ValueError(
+                raise PlanningError(
                     f"stance_sole_heights_m must be {n_steps} finite heights, got "
                     f"{self.stance_sole_heights_m!r}"
                 )
         start = float(self.start_height_m)
         if not np.isfinite(start):
-            raise ValueError(f"start_height_m must be finite, got {self.start_height_m!r}")
+            raise PlanningError(f"start_height_m must be finite, got {self.start_height_m!r}")
         for array in (times, heights, soles):
             array.setflags(write=False)
         object.__setattr__(self, "step_times_s", times)
@@ -127,7 +129,7 @@ class CoMHeightProfile:
     def _locate(self, t_s) -> tuple[np.ndarray, QuinticBlend, np.ndarray]:
         t_s = np.atleast_1d(np.asarray(t_s, dtype=float))
         if t_s.ndim != 1 or not np.all(np.isfinite(t_s)):
-            raise ValueError(f"t_s must be a finite 1-D array, got shape {t_s.shape}")
+            raise PlanningError(f"t_s must be a finite 1-D array, got shape {t_s.shape}")
         times = self.step_times_s
         t_clipped = np.clip(t_s, times[0], times[-1])
         step = np.clip(np.searchsorted(times, t_clipped, side="right") - 1, 0, self.n_steps - 1)

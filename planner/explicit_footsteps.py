@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from planner.exceptions import PlanningError
 from planner.footstep_plan import Foothold, FootstepPlan, goal_reached
 from scenes import Footstep, Pose2D
 
@@ -28,21 +29,21 @@ class ExplicitFootsteps:
         floor_z: Height of the floor under every step in [m].
 
     Raises:
-        ValueError: A step is not a ``Footstep``, two consecutive steps use the same foot,
+        PlanningError: A step is not a ``Footstep``, two consecutive steps use the same foot,
             or ``floor_z`` is not finite.
     """
 
     def __init__(self, footsteps: Sequence[Footstep], floor_z: float = 0.0) -> None:
         if not math.isfinite(floor_z):
-            raise ValueError(f"floor_z must be finite, got {floor_z!r}")
+            raise PlanningError(f"floor_z must be finite, got {floor_z!r}")
         steps = tuple(footsteps)
         for i, step in enumerate(steps):
             if not isinstance(step, Footstep):
-                raise ValueError(
+                raise PlanningError(
                     f"footsteps[{i}] must be a scenes.Footstep, got {type(step).__name__} {step!r}"
                 )
             if i > 0 and step.foot == steps[i - 1].foot:
-                raise ValueError(
+                raise PlanningError(
                     f"footsteps[{i}] uses the {step.foot} foot like footsteps[{i - 1}]; "
                     "explicit footsteps must alternate between left and right"
                 )
@@ -79,11 +80,11 @@ class ExplicitFootsteps:
         """Mark the next ``n`` steps as executed.
 
         Raises:
-            ValueError: ``n`` is negative or more than the remaining steps.
+            PlanningError: ``n`` is negative or more than the remaining steps.
         """
         left = len(self._footholds) - self._consumed
         if isinstance(n, bool) or not isinstance(n, int) or n < 0 or n > left:
-            raise ValueError(
+            raise PlanningError(
                 f"consume(n) needs an integer 0 <= n <= {left} (steps remaining of "
                 f"{len(self._footholds)}), got {n!r}"
             )
@@ -99,13 +100,13 @@ class ExplicitFootsteps:
         or "horizon" (reached_goal False) when ``max_steps`` cuts the list.
 
         Raises:
-            ValueError: The next remaining step is not for the swing foot (at the first call:
+            PlanningError: The next remaining step is not for the swing foot (at the first call:
                 the list starts with the wrong foot; after a plan: a missing
                 :meth:`consume`), or
                 max_steps is negative.
         """
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
-            raise ValueError(f"max_steps must be an integer >= 0, got {max_steps!r}")
+            raise PlanningError(f"max_steps must be an integer >= 0, got {max_steps!r}")
         remaining = self.remaining
         if remaining and remaining[0].foot != swing.foot:
             i = self._consumed
@@ -121,7 +122,7 @@ class ExplicitFootsteps:
                     f"is {swing.foot}; was consume() called once after each executed step? "
                     f"({i} of {len(self._footholds)} consumed)"
                 )
-            raise ValueError(problem)
+            raise PlanningError(problem)
         self._planned = True
         if len(remaining) > max_steps:
             return FootstepPlan(remaining[:max_steps], False, "horizon")

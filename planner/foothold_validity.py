@@ -42,6 +42,7 @@ import numpy as np
 from scipy import ndimage, sparse
 from scipy.sparse import csgraph
 
+from planner.exceptions import PlanningError
 from planner.step_over import (
     MAX_SWING_SOLE_HEIGHT_M,
     SOLE_BACK_M,
@@ -374,7 +375,7 @@ class ObstacleMap:
         region: tuple[float, float, float, float] | None = None,
     ) -> None:
         if not (math.isfinite(cell_m) and cell_m > 0.0):
-            raise ValueError(f"cell_m must be finite and > 0 m, got {cell_m!r}")
+            raise PlanningError(f"cell_m must be finite and > 0 m, got {cell_m!r}")
         self.obstacles = tuple(obstacles)
         self.shapes = tuple(obstacle_shape(o) for o in self.obstacles)
         self.sole_margin_m = float(sole_margin_m)

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner.exceptions import PlanningError
 from planner.footstep_plan import (
     Foothold,
     FootstepLimits,
@@ -176,7 +177,7 @@ class FreeSpaceFootsteps:
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, FootstepLimits):
-            raise ValueError(
+            raise PlanningError(
                 f"FreeSpaceFootsteps.limits must be a FootstepLimits, got {self.limits!r}"
             )
         for name in (
@@ -191,15 +192,15 @@ class FreeSpaceFootsteps:
         ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
-                raise ValueError(
+                raise PlanningError(
                     f"FreeSpaceFootsteps.{name} must be finite and >= 0, got {value!r}"
                 )
         if self.tangent_scale <= 0.0:
-            raise ValueError(
+            raise PlanningError(
                 f"FreeSpaceFootsteps.tangent_scale must be > 0, got {self.tangent_scale!r}"
             )
         if self.limits.max_turn_rad <= 0.0:
-            raise ValueError(
+            raise PlanningError(
                 "FreeSpaceFootsteps needs limits.max_turn_rad > 0 rad to turn, got "
                 f"{self.limits.max_turn_rad!r}"
             )
@@ -224,15 +225,15 @@ class FreeSpaceFootsteps:
             the robot already stands at the goal (see ``stop_tol_m``).
 
         Raises:
-            ValueError: Both feet are the same foot, or max_steps is negative.
+            PlanningError: Both feet are the same foot, or max_steps is negative.
         """
         if stance.foot == swing.foot:
-            raise ValueError(
+            raise PlanningError(
                 f"stance and swing are both the {stance.foot} foot; the swing foot must be "
                 f"the other one ({other_foot(stance.foot)})"
             )
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
-            raise ValueError(f"max_steps must be an integer >= 0, got {max_steps!r}")
+            raise PlanningError(f"max_steps must be an integer >= 0, got {max_steps!r}")
         if self.stands_at(stance, swing, goal):
             return FootstepPlan((), True, "goal")
 

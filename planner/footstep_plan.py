@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from planner.exceptions import PlanningError
 from scenes import FEET, Pose2D
 
 DEFAULT_CLEARANCE_M = 0.03  # swing parameter dz_clear of a normal step [m] (methods.md Sec. 4)
@@ -37,13 +38,13 @@ def other_foot(foot: str) -> str:
     """The other foot: "right" for "left" and vice versa.
 
     Raises:
-        ValueError: ``foot`` is not one of :data:`scenes.FEET`.
+        PlanningError: ``foot`` is not one of :data:`scenes.FEET`.
     """
     if foot == "left":
         return "right"
     if foot == "right":
         return "left"
-    raise ValueError(f"unknown foot {foot!r}; valid feet: {', '.join(FEET)}")
+    raise PlanningError(f"unknown foot {foot!r}; valid feet: {', '.join(FEET)}")
 
 
 @dataclass(frozen=True)
@@ -72,17 +73,19 @@ class Foothold:
 
     def __post_init__(self) -> None:
         if self.foot not in FEET:
-            raise ValueError(f"Foothold.foot must be one of {', '.join(FEET)}, got {self.foot!r}")
+            raise PlanningError(
+                f"Foothold.foot must be one of {', '.join(FEET)}, got {self.foot!r}"
+            )
         for name in ("x", "y", "z", "yaw"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"Foothold.{name} must be a number, got {value!r}")
+                raise PlanningError(f"Foothold.{name} must be a number, got {value!r}")
             if not math.isfinite(value):
-                raise ValueError(f"Foothold.{name} must be finite, got {value!r}")
+                raise PlanningError(f"Foothold.{name} must be finite, got {value!r}")
             object.__setattr__(self, name, float(value))
         if self.clearance_m is not None:
             if not (math.isfinite(self.clearance_m) and self.clearance_m >= 0.0):
-                raise ValueError(
+                raise PlanningError(
                     f"Foothold.clearance_m must be None or finite and >= 0 m, "
                     f"got {self.clearance_m!r}"
                 )
@@ -166,21 +169,21 @@ class FootstepLimits:
         for name in names:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"FootstepLimits.{name} must be a number, got {value!r}")
+                raise PlanningError(f"FootstepLimits.{name} must be a number, got {value!r}")
             if not math.isfinite(value) or value < 0.0:
-                raise ValueError(f"FootstepLimits.{name} must be finite and >= 0, got {value!r}")
+                raise PlanningError(f"FootstepLimits.{name} must be finite and >= 0, got {value!r}")
             object.__setattr__(self, name, float(value))
         if self.max_step_length_m <= 0.0:
-            raise ValueError(
+            raise PlanningError(
                 f"FootstepLimits.max_step_length_m must be > 0 m, got {self.max_step_length_m!r}"
             )
         if self.min_width_m <= 0.0:
-            raise ValueError(
+            raise PlanningError(
                 "FootstepLimits.min_width_m must be > 0 m so that the feet cannot cross, "
                 f"got {self.min_width_m!r}"
             )
         if not self.min_width_m <= self.nominal_width_m <= self.max_width_m:
-            raise ValueError(
+            raise PlanningError(
                 "FootstepLimits needs min_width_m <= nominal_width_m <= max_width_m, got "
                 f"{self.min_width_m!r} <= {self.nominal_width_m!r} <= {self.max_width_m!r}"
             )

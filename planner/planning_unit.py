@@ -12,6 +12,7 @@ import math
 import time
 from dataclasses import dataclass
 
+from planner.exceptions import PlanningError
 from planner.footstep_plan import Foothold, FootstepPlan, FootstepPlanner, other_foot
 from planner.step_time import step_length_along, step_time_s
 from planner.walking_pattern import (
@@ -65,11 +66,13 @@ class PlanningUnit:
         (a scene's ``[[commands]]`` velocity).
 
         Raises:
-            ValueError: ``velocity_mps`` is not a finite number > 0.
+            PlanningError: ``velocity_mps`` is not a finite number > 0.
         """
         v = float(velocity_mps)
         if not (math.isfinite(v) and v > 0.0):
-            raise ValueError(f"velocity_mps must be a finite speed > 0 m/s, got {velocity_mps!r}")
+            raise PlanningError(
+                f"velocity_mps must be a finite speed > 0 m/s, got {velocity_mps!r}"
+            )
         self.velocity_mps = v
 
     def step_params(self, stance: Foothold, foothold: Foothold, dy_m: float = 0.0) -> StepParams:

@@ -62,6 +62,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.exceptions import PlanningError
 from planner.swing_spline import DEFAULT_SWING_SPLINE
 
 COM_HEIGHT_M = 0.88  # nominal walking CoM height (paper Fig. 10) [m]
@@ -231,7 +232,7 @@ def derive_step_over_limits(com_height_m: float = COM_HEIGHT_M) -> StepOverLimit
 
     walking = stance_at_com(0.0)
     if walking is None:
-        raise ValueError(f"the robot cannot stand with its CoM at {com_height_m} m")
+        raise PlanningError(f"the robot cannot stand with its CoM at {com_height_m} m")
     root_z, q_walk = walking
     hip_height = root_z - hip_below_root
     walking_knee = float(q_walk[jq("left_knee")])
@@ -274,7 +275,7 @@ def derive_step_over_limits(com_height_m: float = COM_HEIGHT_M) -> StepOverLimit
     pin.framesForwardKinematics(model, data, q_swing)
     sole_pin_z = float(data.oMf[sole_frame].translation[2])
     if abs(sole_pin_z - float(sole_z[best])) > 1e-6:
-        raise RuntimeError(
+        raise PlanningError(
             f"planar leg chain disagrees with pinocchio: sole z {float(sole_z[best]):.6f} m "
             f"vs {sole_pin_z:.6f} m"
         )

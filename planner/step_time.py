@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from planner.exceptions import PlanningError
+
 
 def step_time_s(delta_l_m: float, v_des_mps: float, t_min_s: float, t_max_s: float) -> float:
     """Step duration of eq. (9): clip(delta_l / |v_des|, t_min, t_max) in [s].
@@ -22,7 +24,7 @@ def step_time_s(delta_l_m: float, v_des_mps: float, t_min_s: float, t_max_s: flo
         t_max_s: Longest step time T_step,max in [s], >= t_min_s (may be inf).
 
     Raises:
-        ValueError: NaN input, v_des_mps == 0, delta_l_m < 0, t_min_s <= 0 or
+        PlanningError: NaN input, v_des_mps == 0, delta_l_m < 0, t_min_s <= 0 or
             t_min_s > t_max_s.
     """
     inputs = {
@@ -33,18 +35,18 @@ def step_time_s(delta_l_m: float, v_des_mps: float, t_min_s: float, t_max_s: flo
     }
     for name, value in inputs.items():
         if math.isnan(float(value)):
-            raise ValueError(f"{name} must not be NaN (inputs: {inputs})")
+            raise PlanningError(f"{name} must not be NaN (inputs: {inputs})")
     if v_des_mps == 0.0:
-        raise ValueError(
+        raise PlanningError(
             "v_des_mps must be non-zero: eq. (9) divides the step length by |v_des|; "
             f"got {v_des_mps!r}"
         )
     if delta_l_m < 0.0:
-        raise ValueError(f"delta_l_m is a distance and must be >= 0 m, got {delta_l_m!r}")
+        raise PlanningError(f"delta_l_m is a distance and must be >= 0 m, got {delta_l_m!r}")
     if t_min_s <= 0.0 or math.isinf(t_min_s):
-        raise ValueError(f"t_min_s must be finite and > 0 s, got {t_min_s!r}")
+        raise PlanningError(f"t_min_s must be finite and > 0 s, got {t_min_s!r}")
     if t_min_s > t_max_s:
-        raise ValueError(
+        raise PlanningError(
             f"t_min_s must be <= t_max_s, got t_min_s={t_min_s!r} > t_max_s={t_max_s!r}"
         )
     nominal_s = float(delta_l_m) / abs(float(v_des_mps))
@@ -64,12 +66,12 @@ def step_length_along(stance_xy_m, next_xy_m, walking_dir_yaw_rad: float) -> flo
     stance = np.asarray(stance_xy_m, dtype=float)
     nxt = np.asarray(next_xy_m, dtype=float)
     if stance.shape != (2,) or nxt.shape != (2,):
-        raise ValueError(
+        raise PlanningError(
             f"footholds must be (x, y) pairs, got shapes {stance.shape} and {nxt.shape}"
         )
     if not (np.all(np.isfinite(stance)) and np.all(np.isfinite(nxt))):
-        raise ValueError(f"footholds must be finite, got {stance.tolist()} and {nxt.tolist()}")
+        raise PlanningError(f"footholds must be finite, got {stance.tolist()} and {nxt.tolist()}")
     if not math.isfinite(walking_dir_yaw_rad):
-        raise ValueError(f"walking_dir_yaw_rad must be finite, got {walking_dir_yaw_rad!r}")
+        raise PlanningError(f"walking_dir_yaw_rad must be finite, got {walking_dir_yaw_rad!r}")
     direction = np.array([math.cos(walking_dir_yaw_rad), math.sin(walking_dir_yaw_rad)])
     return float(abs((nxt - stance) @ direction))

@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from planner.exceptions import PlanningError
+
 #: dz of a normal step [m] (notes methods.md Sec. 4: about 0.03 m normally).
 NOMINAL_DZ_M = 0.03
 #: dy of a normal step [m].
@@ -43,12 +45,12 @@ class SwingParameters:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise TypeError(f"SwingParameters.{name} must be a number, got {value!r}")
             if not math.isfinite(value):
-                raise ValueError(f"SwingParameters.{name} must be finite, got {value!r}")
+                raise PlanningError(f"SwingParameters.{name} must be finite, got {value!r}")
             object.__setattr__(self, name, float(value))
         if self.dz_m < 0.0:
-            raise ValueError(f"SwingParameters.dz_m must be >= 0 m, got {self.dz_m!r}")
+            raise PlanningError(f"SwingParameters.dz_m must be >= 0 m, got {self.dz_m!r}")
         if self.com_height_m <= 0.0:
-            raise ValueError(
+            raise PlanningError(
                 f"SwingParameters.com_height_m must be > 0 m, got {self.com_height_m!r}"
             )
 

@@ -31,6 +31,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from planner.exceptions import PlanningError
+
 DEFAULT_KNOT_FRACTIONS = tuple(k / 7.0 for k in range(8))
 DEFAULT_CONTROL_FRACTIONS = (0.25, 0.5, 0.75)
 
@@ -84,7 +86,7 @@ class CubicSwingSpline:
             (n_c,) dimensionless, n_c <= N - 3. Default: (0.25, 0.5, 0.75).
 
     Raises:
-        ValueError: Bad knots or control times, or control points that the spline cannot
+        PlanningError: Bad knots or control times, or control points that the spline cannot
             pass through for every choice of values (singular constraint system).
     """
 
@@ -96,25 +98,25 @@ class CubicSwingSpline:
         knots = np.asarray(knot_fractions, dtype=float)
         controls = np.asarray(control_fractions, dtype=float)
         if knots.ndim != 1 or knots.size < 2 or not np.all(np.isfinite(knots)):
-            raise ValueError(
+            raise PlanningError(
                 f"knot_fractions must be a finite 1-D sequence of at least 2 values, "
                 f"got {knot_fractions!r}"
             )
         if knots[0] != 0.0 or knots[-1] != 1.0 or np.any(np.diff(knots) <= 0.0):
-            raise ValueError(
+            raise PlanningError(
                 f"knot_fractions must increase strictly from 0.0 to 1.0, got {knots.tolist()}"
             )
         n_segments = knots.size - 1
         if controls.ndim != 1 or not np.all(np.isfinite(controls)):
-            raise ValueError(
+            raise PlanningError(
                 f"control_fractions must be a finite 1-D sequence, got {control_fractions!r}"
             )
         if np.any(controls <= 0.0) or np.any(controls >= 1.0) or np.any(np.diff(controls) <= 0):
-            raise ValueError(
+            raise PlanningError(
                 f"control_fractions must increase strictly inside (0, 1), got {controls.tolist()}"
             )
         if controls.size > n_segments - 3:
-            raise ValueError(
+            raise PlanningError(
                 f"{controls.size} control points need at least {controls.size + 3} segments "
                 f"(N - 3 free parameters per axis), got N = {n_segments}"
             )
@@ -129,7 +131,7 @@ class CubicSwingSpline:
         n_coef = 4 * n_segments
         singular_values = np.linalg.svd(a_matrix, compute_uv=False)
         if singular_values[-1] < 1e-10 * singular_values[0]:
-            raise ValueError(
+            raise PlanningError(
                 "the control points at fractions "
                 f"{controls.tolist()} cannot be met by a spline on knots {knots.tolist()} "
                 "(constraint matrix is rank deficient); move the control points apart "
@@ -273,7 +275,7 @@ class CubicSwingSpline:
         """
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         if tau.ndim != 1 or not np.all(np.isfinite(tau)):
-            raise ValueError(f"sample times must be a finite 1-D array, got shape {tau.shape}")
+            raise PlanningError(f"sample times must be a finite 1-D array, got shape {tau.shape}")
         tau = np.clip(tau, 0.0, 1.0)
         seg, u = self._segment_of(tau)
         ones, zeros = np.ones_like(u), np.zeros_like(u)
@@ -329,7 +331,7 @@ class CubicSwingSpline:
     def _check_values(self, values) -> np.ndarray:
         values = np.asarray(values, dtype=float)
         if values.ndim not in (1, 2) or values.shape[0] != self._n_values:
-            raise ValueError(
+            raise PlanningError(
                 f"values must have shape ({self._n_values},) or ({self._n_values}, n_axes) "
                 f"= [s0, sN, c1..c{self._n_values - 2}], got shape {values.shape}"
             )
@@ -339,7 +341,7 @@ class CubicSwingSpline:
 def _check_duration(swing_time_s: float) -> float:
     swing_time_s = float(swing_time_s)
     if not np.isfinite(swing_time_s) or swing_time_s <= 0.0:
-        raise ValueError(f"swing duration must be finite and > 0 s, got {swing_time_s!r}")
+        raise PlanningError(f"swing duration must be finite and > 0 s, got {swing_time_s!r}")
     return swing_time_s
 
 
@@ -369,14 +371,14 @@ def _wrap_angle(angle_rad: float) -> float:
 def _pose4(pose, name: str) -> np.ndarray:
     pose = np.asarray(pose, dtype=float)
     if pose.shape != (4,) or not np.all(np.isfinite(pose)):
-        raise ValueError(f"{name} must be a finite (x_m, y_m, z_m, yaw_rad), got {pose!r}")
+        raise PlanningError(f"{name} must be a finite (x_m, y_m, z_m, yaw_rad), got {pose!r}")
     return pose
 
 
 def _offsets3(offsets, name: str) -> np.ndarray:
     offsets = np.asarray(offsets, dtype=float)
     if offsets.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got shape {offsets.shape}")
+        raise PlanningError(f"{name} must have shape (3,), got shape {offsets.shape}")
     return offsets
 
 
@@ -419,7 +421,7 @@ class SwingFootTrajectory:
         spline: CubicSwingSpline = DEFAULT_SWING_SPLINE,
     ) -> None:
         if spline.n_values != 5:
-            raise ValueError(
+            raise PlanningError(
                 f"SwingFootTrajectory needs a spline with 3 control points, got "
                 f"{spline.n_values - 2}"
             )

@@ -43,6 +43,7 @@ from planner.com_collocation import (
     trunk_from_com,
 )
 from planner.com_height import CoMHeightProfile
+from planner.exceptions import PlanningError
 from planner.footstep_plan import Foothold, other_foot
 from planner.swing_spline import SwingFootTrajectory
 
@@ -91,18 +92,18 @@ class WalkingConfig:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.double_support_fraction < 0.5:
-            raise ValueError(
+            raise PlanningError(
                 f"double_support_fraction must be in (0, 0.5), got {self.double_support_fraction}"
             )
         for name in ("first_double_support_s", "stop_double_support_s", "knot_spacing_s"):
             if getattr(self, name) <= 0.0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise PlanningError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.stop_hold_s < 0.0:
-            raise ValueError(f"stop_hold_s must be >= 0, got {self.stop_hold_s}")
+            raise PlanningError(f"stop_hold_s must be >= 0, got {self.stop_hold_s}")
         if not 0.5 <= self.com_height_m <= 1.2:
-            raise ValueError(f"com_height_m must be in [0.5, 1.2], got {self.com_height_m}")
+            raise PlanningError(f"com_height_m must be in [0.5, 1.2], got {self.com_height_m}")
         if self.horizon_steps < 1:
-            raise ValueError(f"horizon_steps must be >= 1, got {self.horizon_steps}")
+            raise PlanningError(f"horizon_steps must be >= 1, got {self.horizon_steps}")
 
 
 @dataclass(frozen=True)
@@ -169,7 +170,7 @@ class StepParams:
 
     def __post_init__(self) -> None:
         if not self.step_time_s > 0.0:
-            raise ValueError(f"step_time_s must be > 0, got {self.step_time_s}")
+            raise PlanningError(f"step_time_s must be > 0, got {self.step_time_s}")
 
 
 @dataclass(frozen=True)
@@ -293,7 +294,7 @@ class StepPattern:
         stop_at_end: bool = True,
     ) -> None:
         if not steps:
-            raise ValueError("traj needs at least one step")
+            raise PlanningError("traj needs at least one step")
         self.config = config
         self.masses = masses
         self.state = state

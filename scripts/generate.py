@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from scripts.arguments import non_negative_int, positive_int
+from scripts.exceptions import UsageError
 
 DIFFICULTIES = ("easy", "medium", "hard")
 MAX_ROUTE_STEPS = 40  # longest route [steps]
@@ -96,7 +97,7 @@ def format_float(value: float) -> str:
     """A TOML float rounded to :data:`FLOAT_DIGITS` decimals, always with a point."""
     value = round(float(value), FLOAT_DIGITS)
     if not math.isfinite(value):
-        raise ValueError(f"cannot write the non-finite number {value!r} to a scene file")
+        raise UsageError(f"cannot write the non-finite number {value!r} to a scene file")
     if value == 0.0:
         value = 0.0  # no "-0.0"
     text = f"{value:.{FLOAT_DIGITS}f}".rstrip("0")
@@ -304,7 +305,7 @@ def generate_scene_text(difficulty: str, seed: int, index: int) -> tuple[str, in
     from scenes import parse_scene
 
     if difficulty not in DIFFICULTIES:
-        raise ValueError(f"unknown difficulty {difficulty!r}; valid: {list(DIFFICULTIES)}")
+        raise UsageError(f"unknown difficulty {difficulty!r}; valid: {list(DIFFICULTIES)}")
     name = scene_name(difficulty, seed, index)
     text, steps = "", None
     for attempt in range(MAX_ATTEMPTS):
