@@ -4,8 +4,9 @@ A parameterisation maps a vector p_opt to the walking pattern's inputs of the st
 `StepParams`) and gives the bounds of p_opt. Two ship:
 - `n7` (`ControlPointParameterization`): the swing foot's three vertical and three sagittal
   control-point offsets and the CoM height H, n_opt = 2 n_F,opt + 1 = 7;
-- `n3` (`ReducedParameterization`): dz, dy and H; the outer control points move with the
-  middle ones by the fixed factors of `WalkingConfig` (the paper's reduced set).
+- `n3` (`ReducedParameterization`): dz, dy and H, one `planner.swing_parameters.SwingParameters`
+  (`swing(p)`); the outer control points move with the middle ones by the fixed factors
+  of `WalkingConfig` (the paper's reduced set).
 A third one only has to implement the `Parameterization` protocol and be registered in
 `PARAMETERIZATIONS`; the optimiser never looks inside.
 
@@ -14,7 +15,7 @@ Bounds from the kinematics (`KinematicBounds.from_robot`), for a step of length 
   apart, both knees stay between `knee_min_deg` = 50 (away from the stretched-knee
   singularity where the damped inverse loses accuracy and the stabiliser its room; it
   gives H_max = 0.89 m for 0.3 m steps, near the paper's 0.885 m) and `knee_max_deg`;
-- vertical offsets in [dz_min, dz_max]: dz_min = 0.03 m, the nominal clearance, is not
+- vertical offsets in [dz_min, dz_max]: dz_min = the nominal dz (`NOMINAL_DZ_M`), is not
   kinematic but a margin: the floor is not in the collision model, and with 2 cm the
   optimiser (whose cost falls with the swing height) made the simulated feet scuff and
   stumble; dz_max is the sole height the swing foot reaches at
@@ -34,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from planner.exceptions import PlanningError
+from planner.swing_parameters import NOMINAL_DZ_M, SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
 
 
@@ -48,7 +50,7 @@ class KinematicBounds:
     knee_min_deg: float = 50.0
     knee_max_deg: float = 100.0
     dy_fraction: float = 0.4
-    min_clearance_m: float = 0.03
+    min_clearance_m: float = NOMINAL_DZ_M
 
     @classmethod
     def from_robot(cls, model: pin.Model | None = None) -> KinematicBounds:
@@ -143,19 +145,23 @@ class ReducedParameterization:
     labels: tuple[str, ...] = ("dz", "dy", "H")
 
     def initial(self, step: StepParams) -> np.ndarray:
-        m = step.movement
-        return np.array([m.dz_m, m.dy_m, m.com_height_m])
+        s = step.swing
+        return np.array([s.dz_m, s.dy_m, s.com_height_m])
+
+    def swing(self, p: np.ndarray) -> SwingParameters:
+        """p_opt = (dz [m], dy [m], H [m]) as the step's swing parameters."""
+        return SwingParameters(float(p[0]), float(p[1]), float(p[2]))
 
     def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
-        movement = MovementParams.from_reduced(float(p[0]), float(p[1]), float(p[2]), self.config)
-        return replace(step, movement=movement)
+        return replace(step, movement=MovementParams.from_swing(self.swing(p), self.config))
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
         r = self.limits.ranges(step_length_m, self.config.com_height_m)
         return _box(r, ("vertical", "sagittal", "H"))
 
     def as_dict(self, p: np.ndarray) -> dict:
-        return {"dz": float(p[0]), "dy": float(p[1]), "H": float(p[2])}
+        """summary.json's ``params_ref`` / ``params_opt``: :meth:`SwingParameters.as_dict`."""
+        return self.swing(p).as_dict()
 
 
 @dataclass(frozen=True)

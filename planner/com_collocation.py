@@ -85,10 +85,11 @@ class KnotSpline:
     """
 
     @classmethod
-    def _trusted(
+    def trusted(
         cls, knots: np.ndarray, h: np.ndarray, values: np.ndarray, second: np.ndarray
     ) -> KnotSpline:
-        # Internal constructor for already validated float arrays (saves the checks).
+        """A spline from already validated float arrays (no checks, for the collocation's
+        own results): ``h`` the knot spacings [s], the rest as in the constructor."""
         self = cls.__new__(cls)
         self._scalar = values.ndim == 1
         self.knots = knots
@@ -342,8 +343,8 @@ def solve_collocation(
             gamma,
         )
     if scalar:
-        return KnotSpline._trusted(knots, h, values[:, 0], second[:, 0])
-    return KnotSpline._trusted(knots, h, values, second)
+        return KnotSpline.trusted(knots, h, values[:, 0], second[:, 0])
+    return KnotSpline.trusted(knots, h, values, second)
 
 
 def _knot_array(name: str, value: np.ndarray, size: int) -> np.ndarray:
@@ -599,7 +600,7 @@ def solve_three_mass(
     tau = gamma[:, None] * p_xy - ml * leg_terms  # (n + 1, 2)
 
     trunk = solve_collocation(knots, alpha, gamma, tau, start_pos, start_vel, end_pos, end_vel)
-    legs_xy = KnotSpline._trusted(
+    legs_xy = KnotSpline.trusted(
         knots,
         np.diff(knots),
         leg_pos[:, :, :2].reshape(n1, 2 * N_LEGS),

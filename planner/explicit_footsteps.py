@@ -8,6 +8,12 @@ the feet, because a simulated foot never lands exactly where it was sent and a p
 robot may not have landed where planned at all. As a guard against a forgotten
 ``consume``, :meth:`~ExplicitFootsteps.plan` checks that the swing foot is the foot of the
 next remaining step.
+
+A step's ``clearance`` (scene key; :attr:`scenes.Footstep.clearance_m`) becomes its swing
+dz (:attr:`~planner.footstep_plan.Foothold.swing`); a clearance above the nominal dz
+(:data:`~planner.swing_parameters.NOMINAL_DZ_M`) marks the foothold a step-over
+(:attr:`~planner.footstep_plan.Foothold.step_over`): the list carries no obstacle geometry,
+and a scene raises the swing of a step exactly where it steps over something.
 """
 
 from __future__ import annotations
@@ -16,16 +22,18 @@ import math
 from collections.abc import Sequence
 
 from planner.exceptions import PlanningError
-from planner.footstep_plan import Foothold, FootstepPlan, goal_reached
+from planner.footstep_plan import FixedFootstepsMixin, Foothold, FootstepPlan, goal_reached
+from planner.swing_parameters import SwingParameters
 from scenes import Footstep, Pose2D
 
 
-class ExplicitFootsteps:
+class ExplicitFootsteps(FixedFootstepsMixin):
     """Replays a fixed list of footsteps; a ``FootstepPlanner``.
 
     Args:
         footsteps: The steps in order, each a :class:`scenes.Footstep` (sole pose x [m],
-            y [m], yaw [rad] in the world frame; optional ``clearance_m`` [m], passed on).
+            y [m], yaw [rad] in the world frame; optional ``clearance_m`` [m]: the
+            swing's dz, see the module docstring).
         floor_z: Height of the floor under every step in [m].
 
     Raises:
@@ -54,7 +62,8 @@ class ExplicitFootsteps:
                 y=s.pose.y,
                 z=float(floor_z),
                 yaw=s.pose.yaw,
-                clearance_m=s.clearance_m,
+                swing=None if s.clearance_m is None else SwingParameters(dz_m=s.clearance_m),
+                step_over=s.clearance_m is not None and SwingParameters(s.clearance_m).raised,
             )
             for s in steps
         )
@@ -90,6 +99,10 @@ class ExplicitFootsteps:
             )
         self._consumed += n
         self._planned = False
+
+    def step_taken(self) -> None:
+        """The next step was executed: :meth:`consume` it."""
+        self.consume()
 
     def plan(self, stance: Foothold, swing: Foothold, goal: Pose2D, max_steps: int) -> FootstepPlan:
         """The remaining steps, at most ``max_steps``.

@@ -196,12 +196,12 @@ def rectangles_shape_distance(
     Returns:
         (n,) distances, 0 where rectangle and polygon overlap.
     """
-    return _rectangles_shape_distance(
-        cx, cy, np.cos(yaw), np.sin(yaw), half_length, half_width, shape, _shape_edges(shape)
+    return rectangles_shape_distance_edges(
+        cx, cy, np.cos(yaw), np.sin(yaw), half_length, half_width, shape, shape_edges(shape)
     )
 
 
-def _shape_edges(shape: ObstacleShape) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def shape_edges(shape: ObstacleShape) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The shape's polygon edges a -> b (e, 2) and ab = b - a, |ab|^2 (the edge test's
     constants); empty for a point."""
     verts = shape.vertices
@@ -219,7 +219,7 @@ def _segments_distance_xy(
     px: np.ndarray, py: np.ndarray, edges: tuple[np.ndarray, ...]
 ) -> np.ndarray:
     """:func:`_point_segments_distance` of points (px, py) (..., 1) to the edges (e,) of
-    :func:`_shape_edges`, (..., e); the same arithmetic, without the (..., 2) stacks."""
+    :func:`shape_edges`, (..., e); the same arithmetic, without the (..., 2) stacks."""
     a, _, ab, denom = edges
     ax, ay, abx, aby = a[:, 0], a[:, 1], ab[:, 0], ab[:, 1]
     dx, dy = px - ax, py - ay
@@ -227,7 +227,7 @@ def _segments_distance_xy(
     return np.hypot(px - (ax + t * abx), py - (ay + t * aby))
 
 
-def _rectangles_shape_distance(cx, cy, c, s, half_length, half_width, shape, edges):
+def rectangles_shape_distance_edges(cx, cy, c, s, half_length, half_width, shape, edges):
     """:func:`rectangles_shape_distance` with the headings' cos and sin given."""
     verts = shape.vertices  # (k, 2)
     # Polygon vertices in each rectangle's frame, (n, k, 2).
@@ -270,8 +270,8 @@ def _rectangles_shape_distance(cx, cy, c, s, half_length, half_width, shape, edg
     return np.where(separated, dist, 0.0)
 
 
-def _points_shape_distance_xy(px, py, shape: ObstacleShape, edges) -> np.ndarray:
-    """:func:`points_shape_distance` of points (px, py) (n,), edges from :func:`_shape_edges`."""
+def points_shape_distance_xy(px, py, shape: ObstacleShape, edges) -> np.ndarray:
+    """:func:`points_shape_distance` of points (px, py) (n,), edges from :func:`shape_edges`."""
     verts = shape.vertices
     if len(verts) == 1:
         d = np.hypot(px - verts[0, 0], py - verts[0, 1])
@@ -310,10 +310,12 @@ def soles_apart(
     A separating-axis test of two rectangles (the grown one with square corners, so at the
     corners it asks up to 0.41 ``gap_m`` more than the gap): four projections per sole."""
     cx, cy = sole_centres(x, y, yaw)
-    return _soles_apart(cx, cy, yaw, stance, gap_m)
+    return soles_apart_centred(cx, cy, yaw, stance, gap_m)
 
 
-def _soles_apart(cx, cy, yaw, stance: tuple[float, float, float], gap_m: float) -> np.ndarray:
+def soles_apart_centred(
+    cx, cy, yaw, stance: tuple[float, float, float], gap_m: float
+) -> np.ndarray:
     """:func:`soles_apart` with the soles' centres (cx, cy) given."""
     sx, sy, syaw = stance
     cs, ss = math.cos(syaw), math.sin(syaw)
@@ -402,7 +404,7 @@ class ObstacleMap:
         self.shape_cells = tuple(int(v) for v in np.ceil((top - self.origin) / self.cell_m))
         self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
         self._every = np.ones(n, dtype=bool)
-        self._edges = tuple(_shape_edges(s) for s in self.shapes)
+        self._edges = tuple(shape_edges(s) for s in self.shapes)
         self._flat_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._geodesic_last: tuple | None = None
         self._build_grids()
@@ -488,7 +490,7 @@ class ObstacleMap:
         index, inside = self._cell_index(x, y)
         return np.where(inside, self._flat("distance", self._distance).take(index), 10.0)
 
-    def _clearance_at(self, x: float, y: float) -> float:
+    def clearance_at(self, x: float, y: float) -> float:
         """:meth:`clearance` at one point (x, y) [m]."""
         nx, ny = self.shape_cells
         ix = math.floor((x - self._ox) / self.cell_m)
@@ -618,7 +620,7 @@ class ObstacleMap:
         index = np.minimum(np.maximum(ix, 0), nx - 1) * ny + np.minimum(np.maximum(iy, 0), ny - 1)
         return np.where(inside, self._flat("geodesic", dist).take(index), np.inf)
 
-    def _geodesic_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
+    def geodesic_at_point(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
         """:meth:`geodesic_at` at one point."""
         dist = self.geodesic(goal_xy, cell_m)
         ix = math.floor((x - self._ox) / cell_m)
@@ -647,9 +649,9 @@ class ObstacleMap:
         long as the straight line (within its raster stretch), the smoothed downhill
         direction of :meth:`geodesic` where it detours, blended in between; straight at the
         goal where the geodesic is undefined (cut off, outside the raster)."""
-        return self._path_headings(goal_xy, x, y, cell_m, False)[0]
+        return self.path_headings_and_geodesic(goal_xy, x, y, cell_m, False)[0]
 
-    def _path_headings(self, goal_xy, x, y, cell_m: float, with_geodesic: bool):
+    def path_headings_and_geodesic(self, goal_xy, x, y, cell_m: float, with_geodesic: bool):
         """(:meth:`path_headings`, :meth:`geodesic_at` or None) at the points (x, y)."""
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
         dist = self.geodesic(goal_xy, cell_m)
@@ -673,7 +675,7 @@ class ObstacleMap:
         vy = (1.0 - detour) * dy / d + detour * self._flat("heading_y", uy).take(index)
         return np.arctan2(vy, vx), np.where(inside, geo, np.inf) if with_geodesic else None
 
-    def _path_heading_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
+    def path_heading_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
         """:meth:`path_headings` at one point (the same arithmetic on floats)."""
         dist = self.geodesic(goal_xy, cell_m)
         ux, uy = self._headings(dist, cell_m)
@@ -752,12 +754,12 @@ class ObstacleMap:
             idx = np.flatnonzero(near[:, j])
             # The sole lies inside its circumcircle and contains the circle of its half
             # width: the centre's distance settles most cases without the exact test.
-            d_centre = _points_shape_distance_xy(cx[idx], cy[idx], shape, edges)
+            d_centre = points_shape_distance_xy(cx[idx], cy[idx], shape, edges)
             hit = d_centre < SOLE_HALF_WIDTH_M + margin
             unsure = ~hit & (d_centre < SOLE_CIRCUMRADIUS_M + margin)
             if unsure.any():
                 k = idx[unsure]
-                d = _rectangles_shape_distance(
+                d = rectangles_shape_distance_edges(
                     cx[k], cy[k], c[k], s[k], SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, shape, edges
                 )
                 hit[unsure] = d < shape.radius + margin
@@ -767,9 +769,9 @@ class ObstacleMap:
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:
         """(n, n_shapes) bool: which obstacles block each foothold (sole plus margin)."""
         x, y, yaw = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw))
-        return self._foothold_collisions(x, y, yaw, np.cos(yaw), np.sin(yaw))
+        return self.foothold_collisions_trig(x, y, yaw, np.cos(yaw), np.sin(yaw))
 
-    def _foothold_collisions(self, x, y, yaw, c, s) -> np.ndarray:
+    def foothold_collisions_trig(self, x, y, yaw, c, s) -> np.ndarray:
         """:meth:`foothold_collisions` of float arrays (n,), with cos and sin of ``yaw``."""
         return self._collisions(
             x, y, yaw, self.sole_margin_m, None, None, self._blocks_foothold, self._distance, (c, s)
@@ -779,9 +781,9 @@ class ObstacleMap:
         """(n,) bool: the soles at sole frames (x, y, yaw) [m, m, rad] lie on free floor."""
         return ~self.foothold_collisions(x, y, yaw).any(axis=1)
 
-    def _footholds_free(self, x, y, yaw, c, s) -> np.ndarray:
+    def footholds_free_trig(self, x, y, yaw, c, s) -> np.ndarray:
         """:meth:`footholds_free` of float arrays (n,), with cos and sin of ``yaw`` given."""
-        return ~self._foothold_collisions(x, y, yaw, c, s).any(axis=1)
+        return ~self.foothold_collisions_trig(x, y, yaw, c, s).any(axis=1)
 
     def swing_collisions(self, x, y, yaw, z_sole) -> np.ndarray:
         """(n, n_shapes) bool: obstacles met by the swept foot and lower leg.
@@ -791,9 +793,9 @@ class ObstacleMap:
             z_sole: Sole height at each sample [m], (n,).
         """
         x, y, yaw, z = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, yaw, z_sole))
-        return self._swing_collisions(x, y, yaw, z, np.cos(yaw), np.sin(yaw))
+        return self.swing_collisions_trig(x, y, yaw, z, np.cos(yaw), np.sin(yaw))
 
-    def _swing_collisions(self, x, y, yaw, z, c, s) -> np.ndarray:
+    def swing_collisions_trig(self, x, y, yaw, z, c, s) -> np.ndarray:
         """:meth:`swing_collisions` of float arrays (n,), with cos and sin of ``yaw`` given."""
         return self._collisions(
             x,

@@ -42,6 +42,7 @@ import numpy as np
 
 from planner.exceptions import PlanningError
 from planner.footstep_plan import (
+    FixedFootstepsMixin,
     Foothold,
     FootstepLimits,
     FootstepPlan,
@@ -143,7 +144,7 @@ class _Curve(_Segment):
 
 
 @dataclass(frozen=True)
-class FreeSpaceFootsteps:
+class FreeSpaceFootsteps(FixedFootstepsMixin):
     """Footstep generator for an obstacle-free, flat floor; a ``FootstepPlanner``.
 
     Attributes:
@@ -219,7 +220,7 @@ class FreeSpaceFootsteps:
             max_steps: Most footholds to return, >= 0.
 
         Returns:
-            Footholds at the stance's z with ``clearance_m`` None. Ends with the feet
+            Footholds at the stance's z with the nominal swing (``swing`` None). Ends with the feet
             parallel at nominal width about ``goal`` (reason "goal"), or after
             ``max_steps`` footholds (reason "horizon"). Empty with reached_goal True when
             the robot already stands at the goal (see ``stop_tol_m``).

@@ -4,8 +4,8 @@ A footstep planner turns the robot's current feet and a goal pose into a sequenc
 footholds (Hildebrandt et al. 2016, Sec. II; notes ``methods.md`` Sec. 4). It is called
 before every step with the current feet, so only ``footholds[0]`` is certain to be
 executed. The free-space generator (:mod:`planner.footstep_generator`), the explicit list of
-a scene file (:mod:`planner.explicit_footsteps`) and a later A* planner among obstacles all
-implement :class:`FootstepPlanner`.
+a scene file (:mod:`planner.explicit_footsteps`) and the A* planner among obstacles
+(:mod:`planner.astar_footsteps`) all implement :class:`FootstepPlanner`.
 
 Frames: every pose is a foot's *sole frame* in the world: origin on the sole, x along the
 foot's heading, y to the foot's left, z up. A step is judged in the sole frame of the stance
@@ -16,13 +16,13 @@ foot (the foot that stays on the ground while the other one swings), see
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Protocol
 
 from planner.exceptions import PlanningError
-from scenes import FEET, Pose2D
-
-DEFAULT_CLEARANCE_M = 0.03  # swing parameter dz_clear of a normal step [m] (methods.md Sec. 4)
+from planner.swing_parameters import SwingParameters
+from scenes import FEET, Obstacle, Pose2D
 
 # Slack on the limits in step_is_reachable, in [m] and [rad], so that a step planned exactly
 # on a limit is not rejected for rounding.
@@ -57,10 +57,13 @@ class Foothold:
         y: Sole frame origin along world y in [m].
         z: Sole frame origin along world z (height of the floor under the foot) in [m].
         yaw: Heading of the sole frame about world z in [rad], 0 along +x.
-        clearance_m: Swing parameter dz_clear in [m] for the step that lands here, >= 0;
-            None for the controller's default (:data:`DEFAULT_CLEARANCE_M`).
-        step_over: The swing that lands here passes over an obstacle (the planner raised
-            it); the recording highlights such footholds.
+        swing: The swing parameters (dz, dy; H is set by the planning unit) of the step that
+            lands here, as the footstep planner chose them (raised over an obstacle, or a
+            scene footstep's ``clearance``); None for the nominal swing
+            (:data:`planner.swing_parameters.NOMINAL_SWING`).
+        step_over: The swing that lands here passes over an obstacle (the A* planner raised
+            it, or a scene footstep asks for a raised clearance); the recording highlights
+            such footholds.
     """
 
     foot: str
@@ -68,7 +71,7 @@ class Foothold:
     y: float
     z: float
     yaw: float
-    clearance_m: float | None = None
+    swing: SwingParameters | None = None
     step_over: bool = False
 
     def __post_init__(self) -> None:
@@ -83,13 +86,10 @@ class Foothold:
             if not math.isfinite(value):
                 raise PlanningError(f"Foothold.{name} must be finite, got {value!r}")
             object.__setattr__(self, name, float(value))
-        if self.clearance_m is not None:
-            if not (math.isfinite(self.clearance_m) and self.clearance_m >= 0.0):
-                raise PlanningError(
-                    f"Foothold.clearance_m must be None or finite and >= 0 m, "
-                    f"got {self.clearance_m!r}"
-                )
-            object.__setattr__(self, "clearance_m", float(self.clearance_m))
+        if self.swing is not None and not isinstance(self.swing, SwingParameters):
+            raise PlanningError(
+                f"Foothold.swing must be None or a SwingParameters, got {self.swing!r}"
+            )
 
     @property
     def pose(self) -> Pose2D:
@@ -116,8 +116,41 @@ class FootstepPlan:
     reason: str
 
 
+@dataclass(frozen=True)
+class SearchStats:
+    """What a searching planner's last :meth:`FootstepPlanner.plan` did.
+
+    Attributes:
+        expansions: States expanded.
+        generated: Valid children generated.
+        cost: Path cost of the returned plan (before cutting to ``max_steps``).
+        elapsed_s: Wall time [s].
+        reason: The plan's reason.
+        committed: The plan is the rest of the committed plan (the search ran out).
+    """
+
+    expansions: int
+    generated: int
+    cost: float
+    elapsed_s: float
+    reason: str
+    committed: bool = False
+
+
 class FootstepPlanner(Protocol):
-    """Anything that plans footholds from the current feet to a goal."""
+    """Anything that plans footholds from the current feet to a goal.
+
+    Every capability the episode and the replanning use is named here, so that no caller
+    probes for it; a planner without it implements it as a no-op
+    (:class:`FixedFootstepsMixin`). The swing parameters of a step travel on its foothold
+    (:attr:`Foothold.swing`, :attr:`Foothold.step_over`).
+
+    Attributes:
+        supports_exclusions: :meth:`exclude` changes later plans (the episode's replans
+            ask for alternatives only then).
+    """
+
+    supports_exclusions: bool
 
     def plan(self, stance: Foothold, swing: Foothold, goal: Pose2D, max_steps: int) -> FootstepPlan:
         """Plan up to ``max_steps`` footholds.
@@ -129,6 +162,70 @@ class FootstepPlanner(Protocol):
             max_steps: Most footholds to return, >= 0.
         """
         ...
+
+    @property
+    def last_stats(self) -> SearchStats | None:
+        """The search behind the last plan (None: the planner does not search)."""
+        ...
+
+    @property
+    def replan_search_s(self) -> float:
+        """Most wall time one replanning search takes [s] (0: no search, or one bounded by
+        a count of expansions only)."""
+        ...
+
+    def update_obstacles(self, obstacles: Iterable[Obstacle]) -> None:
+        """Plan with these obstacles (world frame, e.g. moving ones where they are now)."""
+        ...
+
+    def exclude(self, item: Foothold | tuple[Foothold, Foothold]) -> None:
+        """Avoid a foothold, or a transition ``(stance, foothold)``, in later plans until
+        :meth:`clear_exclusions`."""
+        ...
+
+    def clear_exclusions(self) -> None:
+        """Forget everything :meth:`exclude` added."""
+        ...
+
+    def forget_plan(self) -> None:
+        """Drop a committed plan: the next plan starts afresh."""
+        ...
+
+    def step_taken(self) -> None:
+        """The step to the last plan's ``footholds[0]`` was executed."""
+        ...
+
+
+class FixedFootstepsMixin:
+    """The :class:`FootstepPlanner` capabilities of a planner that neither searches nor
+    sees obstacles (the free-space generator, a scene's explicit list): all no-ops."""
+
+    supports_exclusions = False
+
+    @property
+    def last_stats(self) -> SearchStats | None:
+        """None: no search."""
+        return None
+
+    @property
+    def replan_search_s(self) -> float:
+        """0: no search."""
+        return 0.0
+
+    def update_obstacles(self, obstacles: Iterable[Obstacle]) -> None:
+        """Nothing: the plans do not depend on obstacles."""
+
+    def exclude(self, item: Foothold | tuple[Foothold, Foothold]) -> None:
+        """Nothing: there are no alternatives (``supports_exclusions`` is False)."""
+
+    def clear_exclusions(self) -> None:
+        """Nothing to forget."""
+
+    def forget_plan(self) -> None:
+        """Nothing: no plan is committed."""
+
+    def step_taken(self) -> None:
+        """Nothing: the plans start from the current feet."""
 
 
 @dataclass(frozen=True)
@@ -298,12 +395,13 @@ def goal_reached(
 
 
 __all__ = [
-    "DEFAULT_CLEARANCE_M",
     "REACH_TOLERANCE",
+    "FixedFootstepsMixin",
     "Foothold",
     "FootstepLimits",
     "FootstepPlan",
     "FootstepPlanner",
+    "SearchStats",
     "foothold_at",
     "goal_reached",
     "other_foot",

@@ -1,9 +1,10 @@
 """The planning unit called before every step: footsteps, step time, walking pattern.
 
 Footholds come from a `FootstepPlanner` (the free-space generator, explicit scene footsteps,
-later the A* planner among obstacles), the step time from eq. (9), the initial movement
-parameters p_mv from the footholds (clearance dz, sagittal dy = 0, nominal H), and the
-pattern from `traj` (eq. 1) over the horizon.
+the A* planner among obstacles), the step time from eq. (9), the initial movement
+parameters p_mv from the footholds' swing parameters (dz and dy as the footstep planner set
+them, else the nominal ones; H the config's), and the pattern from `traj` (eq. 1) over the
+horizon. `StepPlan.params[i].swing` is step i's `SwingParameters`.
 """
 
 from __future__ import annotations
@@ -75,18 +76,20 @@ class PlanningUnit:
             )
         self.velocity_mps = v
 
-    def step_params(self, stance: Foothold, foothold: Foothold, dy_m: float = 0.0) -> StepParams:
+    def step_params(self, stance: Foothold, foothold: Foothold) -> StepParams:
         """p_wp of one step: eq. (9) step time (on the control grid) and the initial p_mv.
 
-        dz is the foothold's clearance (set by the planner where the leg steps over an
-        obstacle) or the nominal 0.03 m; dy the planner's sagittal swing offset (0 normally).
+        dz and dy are the foothold's swing (raised by the planner where the leg steps over
+        an obstacle), else the config's nominal swing; H is the config's.
         """
         dl = step_length_along((stance.x, stance.y), (foothold.x, foothold.y), stance.yaw)
         t = step_time_s(dl, self.velocity_mps, self.t_min, self.t_max)
         t = max(self.dt, round(t / self.dt) * self.dt)
-        dz = foothold.clearance_m if foothold.clearance_m is not None else self.config.clearance_m
-        movement = MovementParams.from_reduced(dz, dy_m, self.config.com_height_m, self.config)
-        return StepParams(foothold, t, movement)
+        if foothold.swing is None:
+            swing = self.config.nominal_swing
+        else:
+            swing = foothold.swing.with_com_height(self.config.com_height_m)
+        return StepParams(foothold, t, MovementParams.from_swing(swing, self.config))
 
     def plan(self, state: PatternState, swing_foot: str, goal: Pose2D) -> StepPlan:
         t0 = time.perf_counter()
@@ -100,10 +103,8 @@ class PlanningUnit:
             return StepPlan(pattern, plan, (), time.perf_counter() - t0, True)
         params = []
         feet = dict(state.feet)
-        swing_params = getattr(self.footsteps, "swing_params", {}) or {}
-        for i, f in enumerate(plan.footholds[: self.config.horizon_steps]):
-            dy = float(swing_params.get(i, (None, 0.0))[1])
-            params.append(self.step_params(feet[other_foot(f.foot)], f, dy))
+        for f in plan.footholds[: self.config.horizon_steps]:
+            params.append(self.step_params(feet[other_foot(f.foot)], f))
             feet[f.foot] = f
         pattern = traj(state, params, self.config, self.masses, stop_at_end=True)
         return StepPlan(pattern, plan, tuple(params), time.perf_counter() - t0, False)

@@ -2,9 +2,9 @@
 
 When the nominal swing of a step (dz = 0.03 m, dy = 0) would hit a low obstacle, the step
 planner (:mod:`planner.astar_footsteps`) raises the swing: it sets the vertical offset dz of
-the middle swing control point above the straight line lift-off -> touch-down (kept in
-:attr:`~planner.footstep_plan.Foothold.clearance_m`) and the sagittal offset dy along the
-step (returned by :attr:`planner.astar_footsteps.AStarFootsteps.swing_params`), and it may
+the middle swing control point above the straight line lift-off -> touch-down and the
+sagittal offset dy along the step (both kept in the foothold's
+:attr:`~planner.footstep_plan.Foothold.swing`, which is then a ``step_over``), and it may
 lengthen the step so that lift-off lies behind and touch-down in front of the obstacle with
 margins for heel and toe (the sole margin of :mod:`planner.foothold_validity`).
 
@@ -63,9 +63,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.exceptions import PlanningError
+from planner.swing_parameters import (
+    NOMINAL_COM_HEIGHT_M,
+    NOMINAL_DZ_M,
+    SAGITTAL_FACTORS,
+    VERTICAL_FACTORS,
+)
 from planner.swing_spline import DEFAULT_SWING_SPLINE
+from robot.model import SOLE_BACK_M, SOLE_FRONT_M, SOLE_HALF_WIDTH_M
 
-COM_HEIGHT_M = 0.88  # nominal walking CoM height (paper Fig. 10) [m]
 JOINT_MARGIN_RAD = math.radians(5.0)  # the controller keeps joints this far inside [rad]
 SAFETY_MARGIN_M = 0.05  # subtracted from the kinematic extremes [m]
 STEP_OVER_MARGIN_M = 0.03  # least sole height above an obstacle's top (kinematic limit) [m]
@@ -84,18 +90,11 @@ MAX_STEP_LENGTH_KINEMATIC_M = 0.8061
 MAX_STEP_OVER_HEIGHT_M = MAX_SWING_SOLE_HEIGHT_M - STEP_OVER_MARGIN_M - SAFETY_MARGIN_M
 MAX_STEP_OVER_LENGTH_M = MAX_STEP_LENGTH_KINEMATIC_M - SAFETY_MARGIN_M
 
-# Sole geometry (sim/assets/lola.xml: foot box and toe box) [m].
-SOLE_BACK_M = 0.08
-SOLE_FRONT_M = 0.18
-SOLE_WIDTH_M = 0.12
+# Sole geometry (robot.model, read from the MJCF's foot and toe boxes) [m].
+SOLE_WIDTH_M = 2.0 * SOLE_HALF_WIDTH_M
 SOLE_MARGIN_M = 0.02  # free floor around the sole of a foothold [m]
 MAX_STEP_OVER_DEPTH_M = MAX_STEP_OVER_LENGTH_M - (SOLE_BACK_M + SOLE_FRONT_M) - 2.0 * SOLE_MARGIN_M
 
-# Control-point factors of the walking pattern (WalkingConfig.vertical_factors and
-# sagittal_factors) and the nominal dz.
-VERTICAL_FACTORS = (0.8, 1.0, 0.8)
-SAGITTAL_FACTORS = (0.5, 1.0, 0.5)
-NOMINAL_CLEARANCE_M = 0.03
 MAX_SAGITTAL_OFFSET_M = 0.3  # largest |dy| the design uses [m]
 # |dy| at most this fraction of the swing length keeps the foot moving forward all the
 # swing (the profile's limit is 0.409).
@@ -148,7 +147,7 @@ def _leg_ik(dx: float, h: float, thigh: float, shank: float) -> tuple[float, flo
     return a, k, k - a
 
 
-def derive_step_over_limits(com_height_m: float = COM_HEIGHT_M) -> StepOverLimits:
+def derive_step_over_limits(com_height_m: float = NOMINAL_COM_HEIGHT_M) -> StepOverLimits:
     """Compute the step-over limits from the robot model (see the module docstring).
 
     Needs pinocchio and ``robot.kinematics`` (imported here, so that the planner itself does
@@ -358,7 +357,7 @@ def design_step_over(
         swing exceeds :data:`MAX_SWING_SOLE_HEIGHT_M`.
     """
     if not intervals:
-        return StepOverDesign(NOMINAL_CLEARANCE_M, 0.0)
+        return StepOverDesign(NOMINAL_DZ_M, 0.0)
     for start, end, top in intervals:
         if top > MAX_STEP_OVER_HEIGHT_M or end - start > MAX_STEP_OVER_DEPTH_M:
             return None
@@ -367,7 +366,7 @@ def design_step_over(
         if abs(dy) > MAX_SAGITTAL_RATIO * swing_length_m + 1e-12:
             continue
         s = LINE_PROFILE * swing_length_m + SAGITTAL_PROFILE * dy  # sole frame along the step
-        dz = NOMINAL_CLEARANCE_M
+        dz = NOMINAL_DZ_M
         for start, end, top in intervals:
             over = (s + SOLE_FRONT_M + SOLE_MARGIN_M > start) & (
                 s - SOLE_BACK_M - SOLE_MARGIN_M < end
@@ -392,7 +391,6 @@ __all__ = [
     "MAX_STEP_OVER_HEIGHT_M",
     "MAX_STEP_OVER_LENGTH_M",
     "MAX_SWING_SOLE_HEIGHT_M",
-    "NOMINAL_CLEARANCE_M",
     "SOLE_BACK_M",
     "SOLE_FRONT_M",
     "SOLE_MARGIN_M",
@@ -451,10 +449,10 @@ def design_step_over_batch(
         0.0,
     )
     need = np.where(np.isfinite(vert) & (vert <= 1e-6), np.inf, need)
-    dz = np.maximum(need.max(axis=2), NOMINAL_CLEARANCE_M)  # (k, c)
+    dz = np.maximum(need.max(axis=2), NOMINAL_DZ_M)  # (k, c)
     dz = np.where((dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M) & allowed, dz, np.inf)
     best = np.argmin(dz, axis=1)
     rows = np.arange(len(dz))
     dz_best, dy_best = dz[rows, best], dys[rows, best]
     ok = np.isfinite(dz_best) & ~too_high & ~too_deep & any_hit
-    return ok, np.where(ok, dz_best, NOMINAL_CLEARANCE_M), np.where(ok, dy_best, 0.0)
+    return ok, np.where(ok, dz_best, NOMINAL_DZ_M), np.where(ok, dy_best, 0.0)

@@ -7,7 +7,9 @@ the stance sole). The footstep planner sets dz and dy (raised over an obstacle),
 planning unit H; the pattern, the optimiser, summary.json (`params_ref`, `params_opt` with
 the keys "dz", "dy", "H") and the recording all read this one value.
 
-The nominal values are defined here and nowhere else.
+The nominal values and the fixed factors by which the outer control points follow the
+middle ones (the n3 set's mapping to the spline's three control points) are defined here and
+nowhere else.
 """
 
 from __future__ import annotations
@@ -23,6 +25,12 @@ NOMINAL_DZ_M = 0.03
 NOMINAL_DY_M = 0.0
 #: Nominal walking CoM height H above the soles [m] (the paper's Fig. 10, Lola's `home`).
 NOMINAL_COM_HEIGHT_M = 0.88
+#: Vertical offsets of the swing spline's three control points per unit dz.
+VERTICAL_FACTORS = (0.8, 1.0, 0.8)
+#: Sagittal offsets of the swing spline's three control points per unit dy.
+SAGITTAL_FACTORS = (0.5, 1.0, 0.5)
+#: dz above NOMINAL_DZ_M by more than this [m] (or dy != 0) is a raised swing.
+RAISED_TOL_M = 1e-9
 
 
 @dataclass(frozen=True)
@@ -54,6 +62,16 @@ class SwingParameters:
                 f"SwingParameters.com_height_m must be > 0 m, got {self.com_height_m!r}"
             )
 
+    @property
+    def raised(self) -> bool:
+        """The swing is raised above the nominal one (a step over an obstacle): dz above
+        :data:`NOMINAL_DZ_M` or dy not zero."""
+        return self.dz_m > NOMINAL_DZ_M + RAISED_TOL_M or self.dy_m != 0.0
+
+    def with_com_height(self, com_height_m: float) -> SwingParameters:
+        """The same dz and dy with CoM height H = ``com_height_m`` [m]."""
+        return SwingParameters(self.dz_m, self.dy_m, com_height_m)
+
     def as_dict(self) -> dict[str, float]:
         """The summary.json form: {"dz": [m], "dy": [m], "H": [m]} (a contract)."""
         return {"dz": self.dz_m, "dy": self.dy_m, "H": self.com_height_m}
@@ -65,3 +83,13 @@ class SwingParameters:
 
 
 NOMINAL_SWING = SwingParameters()
+
+__all__ = [
+    "NOMINAL_COM_HEIGHT_M",
+    "NOMINAL_DY_M",
+    "NOMINAL_DZ_M",
+    "NOMINAL_SWING",
+    "SAGITTAL_FACTORS",
+    "VERTICAL_FACTORS",
+    "SwingParameters",
+]

@@ -24,9 +24,10 @@ Upper body: yaw = the mean of the two feet's yaws, roll and pitch zero.
 
 Movement parameters p_mv of a step (`MovementParams`): the swing foot's three vertical and
 three sagittal control-point offsets (dz_j, dy_j; see `SwingFootTrajectory`) and H. The
-paper's reduced set (n_opt = 3) maps (dz, dy, H) to them with fixed factors
-(`MovementParams.from_reduced`): dz is the middle vertical offset (the clearance), dy the
-middle sagittal offset.
+paper's reduced set (n_opt = 3), one `planner.swing_parameters.SwingParameters`, maps to
+them with the fixed factors of `planner.swing_parameters` (`MovementParams.from_swing`): dz
+is the middle vertical offset, dy the middle sagittal offset; `StepParams.swing` reads it
+back.
 """
 
 from __future__ import annotations
@@ -45,6 +46,14 @@ from planner.com_collocation import (
 from planner.com_height import CoMHeightProfile
 from planner.exceptions import PlanningError
 from planner.footstep_plan import Foothold, other_foot
+from planner.swing_parameters import (
+    NOMINAL_COM_HEIGHT_M,
+    NOMINAL_DY_M,
+    NOMINAL_DZ_M,
+    SAGITTAL_FACTORS,
+    VERTICAL_FACTORS,
+    SwingParameters,
+)
 from planner.swing_spline import SwingFootTrajectory
 
 FEET = ("left", "right")  # index 0 = left, 1 = right in every (..., 2, ...) array
@@ -64,7 +73,7 @@ class WalkingConfig:
         support_point_forward_m: Reference CoP in single support, ahead of the sole frame
             along the foot [m] (the middle of the main sole).
         com_height_m: Nominal H [m] (CoM height above the stance sole).
-        clearance_m: Nominal dz [m] (middle vertical control point above the line).
+        dz_m: Nominal dz [m] (middle vertical control point above the line).
         vertical_factors: Vertical offsets of the three control points per unit dz.
         sagittal_factors: Sagittal offsets of the three control points per unit dy.
         horizon_steps: n_steps, the steps the CoM plan looks ahead (including this one).
@@ -78,12 +87,17 @@ class WalkingConfig:
     stop_hold_s: float = 1.0
     knot_spacing_s: float = 0.02
     support_point_forward_m: float = 0.015
-    com_height_m: float = 0.88
-    clearance_m: float = 0.03
-    vertical_factors: tuple[float, float, float] = (0.8, 1.0, 0.8)
-    sagittal_factors: tuple[float, float, float] = (0.5, 1.0, 0.5)
+    com_height_m: float = NOMINAL_COM_HEIGHT_M
+    dz_m: float = NOMINAL_DZ_M
+    vertical_factors: tuple[float, float, float] = VERTICAL_FACTORS
+    sagittal_factors: tuple[float, float, float] = SAGITTAL_FACTORS
     horizon_steps: int = 3
     time_quantum_s: float = 0.0015
+
+    @property
+    def nominal_swing(self) -> SwingParameters:
+        """The swing of a step the footstep planner did not raise: dz, dy = 0, H."""
+        return SwingParameters(self.dz_m, NOMINAL_DY_M, self.com_height_m)
 
     def quantize(self, duration_s: float) -> float:
         """The duration rounded to a whole number (>= 1) of time quanta [s]."""
@@ -141,23 +155,35 @@ class MovementParams:
     com_height_m: float
 
     @classmethod
+    def from_swing(cls, swing: SwingParameters, config: WalkingConfig) -> MovementParams:
+        """The paper's n_opt = 3 set: offsets = dz, dy times the config's fixed factors."""
+        return cls(
+            tuple(float(f * swing.dz_m) for f in config.vertical_factors),
+            tuple(float(f * swing.dy_m) for f in config.sagittal_factors),
+            float(swing.com_height_m),
+        )
+
+    @classmethod
     def from_reduced(
         cls, dz_m: float, dy_m: float, com_height_m: float, config: WalkingConfig
     ) -> MovementParams:
-        """The paper's n_opt = 3 set: offsets = dz, dy times the fixed factors."""
-        return cls(
-            tuple(float(f * dz_m) for f in config.vertical_factors),
-            tuple(float(f * dy_m) for f in config.sagittal_factors),
-            float(com_height_m),
-        )
+        """:meth:`from_swing` of ``SwingParameters(dz_m, dy_m, com_height_m)`` [m]."""
+        return cls.from_swing(SwingParameters(dz_m, dy_m, com_height_m), config)
 
     @property
     def dz_m(self) -> float:
+        """dz: the middle vertical control-point offset [m]."""
         return self.vertical_m[1]
 
     @property
     def dy_m(self) -> float:
+        """dy: the middle sagittal control-point offset [m]."""
         return self.sagittal_m[1]
+
+    @property
+    def swing(self) -> SwingParameters:
+        """The reduced set (dz, dy, H) of these movement parameters (the middle offsets)."""
+        return SwingParameters(self.vertical_m[1], self.sagittal_m[1], self.com_height_m)
 
 
 @dataclass(frozen=True)
@@ -171,6 +197,12 @@ class StepParams:
     def __post_init__(self) -> None:
         if not self.step_time_s > 0.0:
             raise PlanningError(f"step_time_s must be > 0, got {self.step_time_s}")
+
+    @property
+    def swing(self) -> SwingParameters:
+        """The step's swing parameters (dz, dy, H): what summary.json's ``params_ref``
+        holds (``swing.as_dict()``)."""
+        return self.movement.swing
 
 
 @dataclass(frozen=True)
@@ -201,7 +233,7 @@ def transform_state(state: PatternState, yaw_rad: float, t_xy_m: np.ndarray) -> 
 
     def move(f: Foothold) -> Foothold:
         x, y = R @ np.array([f.x, f.y]) + t_xy_m
-        return Foothold(f.foot, float(x), float(y), f.z, f.yaw + yaw_rad, f.clearance_m)
+        return Foothold(f.foot, float(x), float(y), f.z, f.yaw + yaw_rad, f.swing, f.step_over)
 
     com = state.com_pos_m.copy()
     com[:2] = R @ com[:2] + t_xy_m

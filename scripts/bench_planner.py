@@ -144,7 +144,7 @@ def main() -> None:
     while len(starts) < args.runs:
         pose = Pose2D(rng.uniform(0.0, 5.5), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3))
         feet = [foothold_at(pose, foot, limits.nominal_width_m) for foot in ("right", "left")]
-        obstacle_map = planner._obstacle_map((-1.0, -2.0, 8.0, 2.0))
+        obstacle_map = planner.obstacle_map((-1.0, -2.0, 8.0, 2.0))
         if all(obstacle_map.footholds_free(f.x, f.y, f.yaw)[0] for f in feet):
             starts.append(feet)
     print(f"machine: {machine()}")

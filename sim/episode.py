@@ -84,9 +84,7 @@ VIDEO_SIZE = (640, 480)
 def _replan_search_s(footsteps) -> float:
     """Most wall time a replanning search of `footsteps` takes [s] (0: no search, or one
     bounded by expansions only, `--deterministic`)."""
-    if isinstance(footsteps, AStarFootsteps) and not footsteps.config.deterministic:
-        return footsteps.config.max_time_s
-    return 0.0
+    return footsteps.replan_search_s
 
 
 @dataclass(frozen=True)
@@ -362,13 +360,12 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             )
         if motion.active:
             # a snapshot at planning time, not extrapolated over the step
-            if hasattr(footsteps, "update_obstacles"):
-                footsteps.update_obstacles(motion.snapshot(float(data.time)))
+            footsteps.update_obstacles(motion.snapshot(float(data.time)))
             if step_optimizer is not None:
                 motion.move(data, float(data.time), (step_optimizer.law.collision,))
         t_planning = time.perf_counter()
         plan = unit.plan(state, swing_foot, goal)
-        stats = getattr(footsteps, "last_stats", None)  # the search of the plan executed
+        stats = footsteps.last_stats  # the search of the plan executed
         pattern = plan.pattern
         if not plan.is_stop:
             still_since = None  # walking (again, after a command): a new rest must be seen
@@ -415,12 +412,12 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
                     step_budget,
                     _replan_search_s(footsteps),
                     MAX_REPLANS,
-                    enabled=options.optimizer.optimize and hasattr(footsteps, "exclude"),
+                    enabled=options.optimizer.optimize and footsteps.supports_exclusions,
                 )
                 replans = outcome.replans
                 if outcome.plan is not plan:
                     plan, opt = outcome.plan, outcome.opt
-                    stats = getattr(footsteps, "last_stats", None)
+                    stats = footsteps.last_stats
                     f = plan.params[0].foothold
                     record["target"] = [f.x, f.y, f.z, f.yaw]
                     record["step_time_s"] = plan.params[0].step_time_s
@@ -595,8 +592,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             f = plan.params[0].foothold
             sole = data.site(f"lola/{f.foot}_sole").xpos
             foothold_err.append(float(np.hypot(sole[0] - f.x, sole[1] - f.y)))
-            if isinstance(footsteps, ExplicitFootsteps):
-                footsteps.consume()
+            footsteps.step_taken()
             state = pattern.end_state()
             # localisation: move the plan onto where the landed (next stance) foot really is
             site = data.site(f"lola/{f.foot}_sole")

@@ -24,7 +24,6 @@ from planner.foothold_validity import (
     soles_apart,
 )
 from planner.footstep_plan import (
-    DEFAULT_CLEARANCE_M,
     Foothold,
     FootstepLimits,
     foothold_at,
@@ -33,6 +32,7 @@ from planner.footstep_plan import (
     step_in_stance_frame,
     step_is_reachable,
 )
+from planner.swing_parameters import NOMINAL_DZ_M, SwingParameters
 from scenes import Obstacle, Pose2D, parse_scene
 
 LIMITS = FootstepLimits()
@@ -78,7 +78,8 @@ def check_plan(planner: AStarFootsteps, stance: Foothold, swing: Foothold, plan,
         stance_now = previous[other_foot(f.foot)]
         gap = soles_gap_m(stance_now, f)
         assert gap >= FOOT_GAP_M - 1e-9, f"foothold {index} {f} {gap:.3f} m from the stance"
-        over = f.clearance_m is not None and f.clearance_m > DEFAULT_CLEARANCE_M
+        over = f.swing is not None and f.swing.raised
+        assert f.step_over == over  # a raised swing is a step-over, and only it
         reach = planner.step_over_limits if over else planner.limits
         ok, why = step_is_reachable(stance_now, f, reach)
         assert ok, f"step {index} to {f}: {why}"
@@ -351,7 +352,7 @@ def test_random_courses_footholds_free_and_reachable(tmp_path) -> None:
         stance, swing = start_feet(scene.start)
         plan = planner.plan(stance, swing, scene.goal, 40)
         check_plan(planner, stance, swing, plan, scene.obstacles)
-        assert set(planner.swing_params) == set(range(len(plan.footholds)))
+        assert all(f.swing is None or f.swing.raised for f in plan.footholds)
         reached += plan.reached_goal
         if plan.reached_goal:
             assert goal_reached(plan.footholds[-1], plan.footholds[-2], scene.goal)
@@ -368,11 +369,11 @@ def test_low_bar_is_stepped_over(tmp_path) -> None:
         check_plan(planner, stance, swing, plan, scene.obstacles)
         feet = {stance.foot: stance, swing.foot: swing}
         over = []
-        for index, f in enumerate(plan.footholds):
+        for f in plan.footholds:
             lift = feet[f.foot]
-            if f.clearance_m is not None and f.clearance_m > DEFAULT_CLEARANCE_M:
+            if f.swing is not None and f.swing.dz_m > NOMINAL_DZ_M:
                 assert lift.x + step_over.SOLE_FRONT_M < 1.475 < 1.525 < f.x - step_over.SOLE_BACK_M
-                assert planner.swing_params[index][0] == f.clearance_m
+                assert f.step_over and f.swing.dz_m >= height + step_over.STEP_OVER_CLEARANCE_M
                 over.append(f.foot)
             feet[f.foot] = f
         assert sorted(over) == ["left", "right"]  # both feet cross the bar, raised
@@ -385,7 +386,7 @@ def test_tall_wall_is_walked_around(tmp_path) -> None:
     plan = planner.plan(stance, swing, scene.goal, 40)
     assert plan.reached_goal
     check_plan(planner, stance, swing, plan, scene.obstacles)
-    assert all(f.clearance_m is None for f in plan.footholds)
+    assert all(f.swing is None and not f.step_over for f in plan.footholds)
     crossing = [f for f in plan.footholds if 1.2 < f.x < 1.8]
     assert crossing and all(f.y > 0.6 for f in crossing)
 
@@ -475,7 +476,8 @@ def replan_episode(planner: AStarFootsteps, stance, swing, goal, steps: int = 40
         if not plan.footholds:
             assert plan.reached_goal
             return executed
-        executed.append((plan.footholds[0], planner.swing_params[0]))
+        swing_now = plan.footholds[0].swing or SwingParameters()
+        executed.append((plan.footholds[0], (swing_now.dz_m, swing_now.dy_m)))
         stance, swing = plan.footholds[0], stance
     raise AssertionError("the robot did not reach the goal")
 
@@ -490,7 +492,7 @@ def test_straight_free_walk_is_the_nominal_gait(tmp_path) -> None:
         forward, left, dyaw = step_in_stance_frame(previous, f)
         assert abs(f.yaw) < 1e-9 and abs(dyaw) < 1e-9  # zero (relative) yaw
         assert abs(abs(left) - WIDTH) < 1e-9  # nominal width
-        assert f.clearance_m is None
+        assert f.swing is None
         previous = f
     # Equal steps of the longest normal length, then the closing steps.
     forwards = [
@@ -511,7 +513,7 @@ def test_paper_simulation_bar_is_stepped_over_once_per_foot() -> None:
     over = []
     for f, (dz, dy) in executed:
         stance_now = feet[other_foot(f.foot)]
-        if f.clearance_m is not None:
+        if f.step_over:
             over.append(f.foot)
             forward = step_in_stance_frame(stance_now, f)[0]
             assert forward <= step_over.MAX_DYNAMIC_STEP_OVER_LENGTH_M + 1e-9
@@ -538,9 +540,7 @@ def test_committed_plan_is_kept_when_the_search_runs_out(tmp_path) -> None:
     again = planner.plan(landed, stance, scene.goal, 40)
     assert again.reached_goal and planner.last_stats.committed
     assert again.footholds == full.footholds[1:]
-    assert planner.swing_params[0][0] == pytest.approx(
-        full.footholds[1].clearance_m or DEFAULT_CLEARANCE_M
-    )
+    assert again.footholds[0].swing == full.footholds[1].swing  # the swing rides along
     check_plan(planner, landed, stance, again, scene.obstacles)
     # an obstacle on a committed foothold: the rest no longer holds
     f = full.footholds[3]

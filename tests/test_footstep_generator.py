@@ -22,6 +22,7 @@ from planner.footstep_plan import (
     step_is_reachable,
     wrap_angle,
 )
+from planner.swing_parameters import SwingParameters
 from scenes import Footstep, Pose2D
 
 LIMITS = FootstepLimits()
@@ -202,7 +203,7 @@ def test_footholds_take_the_stance_height_and_default_clearance() -> None:
     stance = dataclasses.replace(stance, z=0.05)
     plan = FreeSpaceFootsteps().plan(stance, swing, Pose2D(1.0, 0.5, 0.3), max_steps=80)
     assert plan.reached_goal
-    assert {(f.z, f.clearance_m) for f in plan.footholds} == {(0.05, None)}
+    assert {(f.z, f.swing) for f in plan.footholds} == {(0.05, None)}
 
 
 def test_same_input_same_plan() -> None:
@@ -299,10 +300,10 @@ def test_explicit_footsteps_are_consumed_in_order() -> None:
     goal = Pose2D(0.6, 0.0, 0.0)
 
     plan = planner.plan(stance, swing, goal, max_steps=10)
-    assert [(f.foot, f.x, f.y, f.z, f.clearance_m) for f in plan.footholds] == [
-        ("left", 0.3, 0.095, 0.02, 0.05),
-        ("right", 0.6, -0.095, 0.02, None),
-        ("left", 0.6, 0.095, 0.02, None),
+    assert [(f.foot, f.x, f.y, f.z, f.swing, f.step_over) for f in plan.footholds] == [
+        ("left", 0.3, 0.095, 0.02, SwingParameters(dz_m=0.05), True),
+        ("right", 0.6, -0.095, 0.02, None, False),
+        ("left", 0.6, 0.095, 0.02, None, False),
     ]
     assert (plan.reached_goal, plan.reason) == (True, "goal")
     assert planner.plan(stance, swing, goal, max_steps=1) == FootstepPlan(

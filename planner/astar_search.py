@@ -1,0 +1,591 @@
+"""One search of the A* footstep planner (:mod:`planner.astar_footsteps`, whose module
+docstring describes states, actions, validity, costs, heuristic and limits).
+
+:class:`Search` holds the state of one :meth:`~planner.astar_footsteps.AStarFootsteps.plan`:
+the expansion of a state into its valid children (the hot loop: batched numpy over the
+action set, the cheap checks first, the results cached per state and lift-off across plans)
+and the weighted A* loop itself.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from planner.astar_commitment import not_excluded
+from planner.astar_config import GEODESIC_CELL_M, GOAL_TOL_M, PLAN_GOAL_TOL_M, PLAN_GOAL_TOL_RAD
+from planner.astar_swing import (
+    is_raised,
+    raise_swings,
+    step_foothold,
+    swing_clears_stance,
+    swing_hits,
+    upper_body_clear,
+)
+from planner.foothold_validity import (
+    FOOT_GAP_M,
+    SOLE_CENTRE_FORWARD_M,
+    SWING_FOOT_GAP_M,
+    sole_centres,
+    soles_apart,
+    soles_apart_centred,
+)
+from planner.footstep_plan import (
+    Foothold,
+    foothold_at,
+    goal_reached,
+    other_foot,
+    stance_midpoint,
+    step_in_stance_frame,
+    step_is_reachable,
+    wrap_angle,
+)
+from planner.swing_parameters import NOMINAL_DZ_M
+from scenes import Pose2D
+
+SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
+SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
+
+
+@dataclass(slots=True)
+class Node:
+    """A search state: the foot placed last at (x, y, yaw), reached from ``parent`` (an
+    index, -1 for the root, whose lift-off is the given swing foot) with path cost ``g``,
+    swing (dz, dy) [m], ``goal`` whether it closes at the goal, ``depth`` steps deep."""
+
+    x: float
+    y: float
+    yaw: float
+    foot: str
+    parent: int
+    g: float
+    dz: float
+    dy: float
+    goal: bool
+    depth: int
+
+
+@dataclass(frozen=True)
+class Step:
+    """A successor of a search state (public for tests and tools).
+
+    Attributes:
+        foothold: The new foothold (with ``swing`` set and ``step_over`` for a step over).
+        cost: Cost of the step.
+        dz_m: Swing clearance dz [m].
+        dy_m: Swing sagittal offset dy [m].
+        closes_at_goal: The step closes the feet at the goal.
+    """
+
+    foothold: Foothold
+    cost: float
+    dz_m: float
+    dy_m: float
+    closes_at_goal: bool
+
+
+def search_region(feet, goal: Pose2D, obstacles, padding_m: float) -> tuple[float, ...]:
+    """The search area (x0, y0, x1, y1) [m]: the box around feet, goal and obstacles grown
+    by ``padding_m``."""
+    xs = [f.x for f in feet] + [goal.x]
+    ys = [f.y for f in feet] + [goal.y]
+    for o in obstacles:
+        xs.append(o.pos[0])
+        ys.append(o.pos[1])
+    pad = padding_m
+    return (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)
+
+
+class Search:
+    """One A* search (state of :meth:`AStarFootsteps.plan`).
+
+    Args:
+        planner: The :class:`~planner.astar_footsteps.AStarFootsteps` (its limits, config,
+            actions, costs, heuristic, swing samples, obstacle map and expansion cache).
+        stance, swing: The current feet; goal: the goal stance's midpoint.
+        exclusions: (stance or None, foothold) pairs to avoid.
+        t0: Start of the planning (``time.perf_counter()``) [s].
+        region: The search area, default :func:`search_region`.
+        max_steps: The plan's horizon; first: the first plan (its limits).
+
+    Attributes:
+        expansion_cap: Fewer expansions (a committed plan holds), or None.
+        expansion_budget: Other expansions (it no longer holds), or None.
+    """
+
+    def __init__(
+        self,
+        planner,
+        stance: Foothold,
+        swing: Foothold,
+        goal: Pose2D,
+        exclusions,
+        t0: float,
+        region=None,
+        max_steps: int | None = None,
+        first: bool = False,
+    ) -> None:
+        self.max_steps = max_steps
+        self.first = first
+        cfg = planner.config
+        self.time_limit_s = cfg.first_plan_time_s if first else cfg.max_time_s
+        self.expansion_cap: int | None = None
+        self.expansion_budget: int | None = None
+        self.p = planner
+        self.cfg = planner.config
+        self.goal = goal
+        self.stance = stance
+        self.swing = swing
+        self.exclusions = exclusions
+        self.t0 = t0
+        pad = self.cfg.search_padding_m
+        self.region = region or search_region([stance, swing], goal, planner.scene_obstacles, pad)
+        self.map = planner.obstacle_map(self.region)
+        self.cache = planner.expansion_cache(self.map, goal)
+        self.expansions = 0
+        self.generated = 0
+
+    # Candidate generation ------------------------------------------------------------
+
+    def children(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> list[Step]:
+        """The valid steps from the stance (x, y, yaw, foot) with the swing foot at ``lift``."""
+        out = self.expand(x, y, yaw, foot, lift)
+        new_foot = other_foot(foot)
+        steps = []
+        for cx, cy, cyaw, cost, dz, dy, closes in zip(*out, strict=True):
+            foothold = step_foothold(new_foot, cx, cy, 0.0, wrap_angle(cyaw), float(dz), float(dy))
+            steps.append(Step(foothold, float(cost), float(dz), float(dy), bool(closes)))
+        return steps
+
+    def reference_headings(self, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
+        """Path heading [rad] at midpoints (mx, my) (k,): the geodesic's direction
+        (:meth:`~planner.foothold_validity.ObstacleMap.path_headings`), turned towards the
+        goal yaw within ``goal_blend_m`` of the goal."""
+        goal, cfg = self.goal, self.cfg
+        ref = self.map.path_headings((goal.x, goal.y), mx, my, GEODESIC_CELL_M)
+        if cfg.goal_blend_m > 0.0:
+            d = np.hypot(mx - goal.x, my - goal.y)
+            blend = np.minimum(1.0, np.maximum(0.0, 1.0 - d / cfg.goal_blend_m))
+            ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
+        return ref
+
+    def _reference_heading_at(self, mx: float, my: float) -> float:
+        """:meth:`reference_headings` at one midpoint (the same arithmetic on floats)."""
+        goal, cfg = self.goal, self.cfg
+        ref = self.map.path_heading_at((goal.x, goal.y), mx, my, GEODESIC_CELL_M)
+        if cfg.goal_blend_m > 0.0:
+            d = float(np.hypot(mx - goal.x, my - goal.y))
+            blend = min(1.0, max(0.0, 1.0 - d / cfg.goal_blend_m))
+            ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
+        return ref
+
+    def expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
+        """Valid children as arrays (x, y, yaw, cost, dz, dy, closes_at_goal), each (k,),
+        inside the search area and not excluded."""
+        return self.children_arrays(x, y, yaw, foot, lift)[:7]
+
+    def children_arrays(self, x, y, yaw, foot: str, lift) -> tuple:
+        """:meth:`expand` and the children's heuristics (the 8th array, see
+        :meth:`AStarFootsteps.heuristics`); cached per state and lift-off."""
+        key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw)
+        out = self.cache.get(key)
+        if out is None:
+            out = self._expand(x, y, yaw, foot, lift)
+            self.cache[key] = out
+        cx, cy, cyaw = out[0], out[1], out[2]
+        r = self.region
+        keep = (cx >= r[0]) & (cx <= r[2]) & (cy >= r[1]) & (cy <= r[3])
+        if self.exclusions:
+            keep &= not_excluded(
+                self.exclusions, self.cfg, foot, x, y, yaw, other_foot(foot), cx, cy, cyaw
+            )
+        if keep.all():
+            return out
+        return tuple(v[keep] for v in out)
+
+    def _nominal(self, x, y, yaw, c, s, side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The nominal steps (forward, left, turn) (k,) in the stance frame: the midpoint
+        advances along the path heading, the new foot at nominal width turned to it; as long
+        as the limits allow, and also the length that ends at the goal."""
+        lim = self.p.limits
+        half = 0.5 * side * lim.nominal_width_m
+        m0x, m0y = x - half * s, y + half * c  # closed stance of the stance foot
+        ref = self._reference_heading_at(m0x, m0y)
+        shrink = 1.0 - 1e-6
+        if side > 0:
+            lo, hi = -lim.max_inward_turn_rad * shrink, lim.max_turn_rad * shrink
+        else:
+            lo, hi = -lim.max_turn_rad * shrink, lim.max_inward_turn_rad * shrink
+        dpsi = min(max(wrap_angle(ref - yaw), lo), hi)
+        phi = 0.5 * dpsi  # direction of the midpoint's advance in the stance frame
+        # Stance frame: forward = a + b L, side * left = e + q L for an advance L [m].
+        a, b = -half * math.sin(dpsi), math.cos(phi)
+        e = 0.5 * lim.nominal_width_m * (1.0 + math.cos(dpsi))
+        q = side * math.sin(phi)
+        longest = (lim.max_step_length_m * shrink - a) / b
+        if q > 1e-12:
+            longest = min(longest, (lim.max_width_m * shrink - e) / q)
+        elif q < -1e-12:
+            longest = min(longest, (e - lim.min_width_m / shrink) / -q)
+        if longest <= 1e-3 or e < lim.min_width_m:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        lengths = [longest]
+        to_goal = math.hypot(self.goal.x - m0x, self.goal.y - m0y)
+        if to_goal < longest - 1e-3:
+            lengths.append(to_goal)
+        length = np.array(lengths)
+        return a + b * length, side * (e + q * length), np.full(len(length), dpsi)
+
+    def _actions(self, x, y, yaw, foot, new_foot, side, c, s) -> tuple:
+        """The candidate steps (forward, lateral, turn, only_over) (k,) in the stance frame:
+        the action set (without the step-over ones far from obstacles), the nominal steps
+        and, near the goal, the exact goal foothold."""
+        p, cfg, lim = self.p, self.cfg, self.p.limits
+        far = self.map.clearance_at(x, y) > cfg.max_step_over_length_m + 0.5
+        acts = p.actions_far if far else p.actions
+        fwd, lat, turn = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
+        only_over = acts[:, 3] > 0.0
+        extra = []
+        if cfg.nominal_actions:
+            extra.append(self._nominal(x, y, yaw, c, s, side))
+        # The exact goal foothold, near the goal.
+        half = -0.5 * side * lim.nominal_width_m
+        mid_x, mid_y = x - half * s, y + half * c
+        if math.hypot(mid_x - self.goal.x, mid_y - self.goal.y) < SNAP_RADIUS_M:
+            target = foothold_at(self.goal, new_foot, lim.nominal_width_m)
+            here = Foothold(foot, x, y, 0.0, yaw)
+            if step_is_reachable(here, target, lim)[0]:
+                f, l_, t_ = step_in_stance_frame(here, target)
+                extra.append((np.array([f]), np.array([l_]), np.array([t_])))
+        if extra:
+            fwd = np.concatenate([fwd] + [v[0] for v in extra])
+            lat = np.concatenate([lat] + [v[1] for v in extra])
+            turn = np.concatenate([turn] + [v[2] for v in extra])
+            only_over = np.concatenate([only_over, np.zeros(len(fwd) - len(only_over), bool)])
+        return fwd, lat, turn, only_over
+
+    def _placeable(self, x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c) -> tuple:
+        """Indices of the candidates (k,) whose upper body clears the tall obstacles, whose
+        sole lies apart from the stance sole and on free floor, and whose nominal swing
+        keeps apart from the stance sole; with those swings' samples (the rows of
+        ``clear``) for the obstacle test."""
+        # Each check is per candidate, so the cheap ones run first and the exact ones only
+        # on the candidates still left (the same result as testing all).
+        scx = cx + SOLE_CENTRE_FORWARD_M * cos_c  # sole centres (sole_centres)
+        scy = cy + SOLE_CENTRE_FORWARD_M * sin_c
+        # the upper body (over the point between the stance foot and the new foothold) clear
+        # of tall obstacles, the sole apart from the stance foot ...
+        keep = upper_body_clear(self.map, x, y, cx, cy)
+        keep &= soles_apart_centred(scx, scy, cyaw, (x, y, yaw), FOOT_GAP_M)
+        idx = np.flatnonzero(keep)
+        # ... and on free floor
+        if len(idx):
+            free = self.map.footholds_free_trig(cx[idx], cy[idx], cyaw[idx], cos_c[idx], sin_c[idx])
+            idx = idx[free]
+        # ... and apart from the stance foot on the way there (the nominal swing's samples,
+        # also those of the obstacle test below)
+        lx, ly, lyaw = lift.x, lift.y, lift.yaw
+        line = self.p.swing_samples.line[None, :]
+        ex, ey = cx[idx] - lx, cy[idx] - ly
+        dyaw = (cyaw[idx] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
+        sx = (lx + line * ex[:, None]).ravel()
+        sy = (ly + line * ey[:, None]).ravel()
+        syaw = (lyaw + line * dyaw[:, None]).ravel()
+        cos_s, sin_s = np.cos(syaw), np.sin(syaw)
+        if len(idx):
+            apart = soles_apart_centred(
+                sx + SOLE_CENTRE_FORWARD_M * cos_s,
+                sy + SOLE_CENTRE_FORWARD_M * sin_s,
+                syaw,
+                (x, y, yaw),
+                SWING_FOOT_GAP_M,
+            )
+            clear = apart.reshape(len(idx), -1).all(axis=1)
+        else:
+            clear = np.zeros(0, dtype=bool)
+        return idx, clear, scx, scy, (ex, ey, dyaw, sx, sy, syaw, cos_s, sin_s)
+
+    def _swings(self, lift, only_over, clear, swept) -> tuple:
+        """(valid, dz, dy, over_cost) (k,) of the k placeable candidates (``clear`` of the
+        swept samples): the nominal swing must miss every obstacle, or a raised one over
+        the low obstacles it meets; longer steps are valid only as steps over."""
+        p, cfg = self.p, self.cfg
+        ex, ey, dyaw, sx, sy, syaw, cos_s, sin_s = swept
+        k = int(clear.sum())
+        n_line = p.swing_samples.line.size
+        dz = np.full(k, NOMINAL_DZ_M)
+        dy = np.zeros(k)
+        # Nominal swing from the lift-off to each foothold (dz nominal, dy = 0).
+        ex, ey, dyaw = ex[clear], ey[clear], dyaw[clear]
+        rows = np.repeat(clear, n_line)
+        hits = self.map.swing_collisions_trig(
+            sx[rows],
+            sy[rows],
+            syaw[rows],
+            np.tile(p.swing_samples.vertical * NOMINAL_DZ_M, k),
+            cos_s[rows],
+            sin_s[rows],
+        )
+        hits = hits.reshape(k, n_line, -1).any(axis=1)  # (k, n_shapes)
+        hit_any = hits.any(axis=1)
+        valid = ~(only_over & ~hit_any)  # longer steps only over an obstacle
+        over_cost = np.zeros(k)
+        if hit_any.any():
+            lx, ly, lyaw = lift.x, lift.y, lift.yaw
+            j = np.flatnonzero(hit_any & valid)
+            ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex[j], ey[j], hits[j])
+            if ok.any():
+                # The raised swing must clear everything (also what it now passes).
+                jj = j[ok]
+                moves = (ex[jj], ey[jj], dyaw[jj], dz_j[ok], dy_j[ok])
+                again = swing_hits(self.map, p.swing_samples, lx, ly, lyaw, *moves).any(axis=1)
+                ok[np.flatnonzero(ok)[again]] = False
+            valid[j[~ok]] = False
+            dz[j[ok]], dy[j[ok]] = dz_j[ok], dy_j[ok]
+            over_cost[j[ok]] = cfg.step_over_height_weight * (dz_j[ok] - NOMINAL_DZ_M)
+            return valid, dz, dy, over_cost, j[ok]
+        return valid, dz, dy, over_cost, None
+
+    def _expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
+        """:meth:`children_arrays` before the search area and exclusions (uncached)."""
+        p, cfg, lim = self.p, self.cfg, self.p.limits
+        new_foot = other_foot(foot)
+        side = 1.0 if new_foot == "left" else -1.0
+        c, s = math.cos(yaw), math.sin(yaw)
+        fwd, lat, turn, only_over = self._actions(x, y, yaw, foot, new_foot, side, c, s)
+        cx = x + c * fwd - s * lat
+        cy = y + s * fwd + c * lat
+        cyaw = yaw + turn
+        cos_c, sin_c = np.cos(cyaw), np.sin(cyaw)
+        idx, clear, scx, scy, swept = self._placeable(x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c)
+        idx = idx[clear]
+        fwd, lat, turn, cx, cy, cyaw, only_over, scx, scy = (
+            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over, scx, scy)
+        )
+        k = len(idx)
+        if k == 0:
+            dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
+            return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
+        valid, dz, dy, over_cost, raised = self._swings(lift, only_over, clear, swept)
+        if raised is not None:
+            short = fwd[raised] <= lim.max_step_length_m + 1e-9
+            over_cost[raised[short]] += cfg.step_over_cost  # longer ones carry it in the base
+        sel = np.flatnonzero(valid)
+        fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy = (
+            v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy)
+        )
+        clearance = self.map.clearance(scx, scy)
+        cost = p.base_cost(fwd, side * lat, turn) + cfg.turn_weight * np.abs(turn) + over_cost
+        cost = cost + cfg.clearance_weight * np.maximum(
+            0.0, 1.0 - clearance / cfg.clearance_distance_m
+        )
+        trig = (sin_c[idx][sel], cos_c[idx][sel])
+        cost, h_children = self._heading_and_heuristic(cost, cx, cy, cyaw, side, trig)
+        closes = (
+            (np.abs(fwd) < SIDE_BY_SIDE_TOL)
+            & (np.abs(side * lat - lim.nominal_width_m) < SIDE_BY_SIDE_TOL)
+            & (np.abs(turn) < SIDE_BY_SIDE_TOL)
+        )
+        if closes.any():
+            self._closing(foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes)
+        return cx, cy, cyaw, cost, dz, dy, closes, h_children
+
+    def _heading_and_heuristic(self, cost, cx, cy, cyaw, side, trig) -> tuple:
+        """The cost with the heading term, and the children's heuristics: both at the
+        midpoints of the closed stances beside the new footholds (the reference heading's
+        and :meth:`AStarFootsteps.heuristics` for the new foot), one raster lookup for
+        both. ``trig`` is (sin, cos) of the children's yaws."""
+        cfg, goal = self.cfg, self.goal
+        hmap = self.map if cfg.grid_heuristic else None
+        half_new = 0.5 * side * self.p.limits.nominal_width_m
+        sin_f, cos_f = trig
+        mx, my = cx + half_new * sin_f, cy - half_new * cos_f
+        d_goal = np.hypot(mx - goal.x, my - goal.y)
+        geo = None
+        if cfg.heading_weight > 0.0:
+            ref, geo = self.map.path_headings_and_geodesic(
+                (goal.x, goal.y), mx, my, GEODESIC_CELL_M, hmap is not None
+            )
+            if cfg.goal_blend_m > 0.0:
+                blend = np.minimum(1.0, np.maximum(0.0, 1.0 - d_goal / cfg.goal_blend_m))
+                ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
+            deviation = np.abs((cyaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
+            cost = cost + cfg.heading_weight * deviation
+        elif hmap is not None:
+            geo = hmap.geodesic_at((goal.x, goal.y), mx, my, GEODESIC_CELL_M)
+        h_children = self.p.heuristics_mid(cyaw, d_goal, geo if hmap is not None else None, goal)
+        return cost, h_children
+
+    def _closing(self, foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes) -> None:
+        """Of the side-by-side candidates ``closes`` (changed in place), those that close at
+        the goal; their ``cost`` (in place) gains the goal offset term."""
+        cfg = self.cfg
+        for i in np.flatnonzero(closes):
+            here = Foothold(foot, x, y, 0.0, yaw)
+            there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))
+            closes[i] = goal_reached(here, there, self.goal, PLAN_GOAL_TOL_M, PLAN_GOAL_TOL_RAD)
+            if closes[i]:
+                mid = stance_midpoint(here, there)
+                offset = math.hypot(mid.x - self.goal.x, mid.y - self.goal.y)
+                cost[i] += cfg.goal_offset_weight * offset
+
+    def transition_valid(
+        self,
+        stance: Foothold,
+        lift: Foothold,
+        target: Foothold,
+        dz: float,
+        dy: float,
+        slack: bool = False,
+    ) -> bool:
+        """Is the step from ``stance`` with the swing foot at ``lift`` to ``target`` with
+        swing parameters (dz, dy) valid: the checks of the search's children (with
+        ``slack``, the reach limits grown by the commitment tolerances)."""
+        p, cfg = self.p, self.cfg
+        if target.foot == stance.foot or lift.foot != target.foot:
+            return False
+        raised = is_raised(dz, dy)
+        reach = p.step_over_limits if raised else p.limits
+        if slack:
+            tm, tr = cfg.commit_tol_m, cfg.commit_tol_rad
+            reach = replace(
+                reach,
+                max_step_length_m=reach.max_step_length_m + tm,
+                max_backward_m=reach.max_backward_m + tm,
+                max_width_m=reach.max_width_m + tm,
+                min_width_m=max(0.5 * reach.min_width_m, reach.min_width_m - tm),
+                max_turn_rad=reach.max_turn_rad + tr,
+                max_inward_turn_rad=reach.max_inward_turn_rad + tr,
+            )
+        if not step_is_reachable(stance, target, reach)[0]:
+            return False
+        cx, cy, cyaw = (np.array([v]) for v in (target.x, target.y, target.yaw))
+        ok = self.map.footholds_free(cx, cy, cyaw)
+        ok &= upper_body_clear(self.map, stance.x, stance.y, cx, cy)
+        ok &= soles_apart(cx, cy, cyaw, (stance.x, stance.y, stance.yaw), FOOT_GAP_M)
+        if not ok[0]:
+            return False
+        stance_pose = (stance.x, stance.y, stance.yaw)
+        if not swing_clears_stance(p.swing_samples.line, lift, cx, cy, cyaw, stance_pose)[0]:
+            return False
+        dyaw = np.array([wrap_angle(target.yaw - lift.yaw)])
+        ex, ey = cx - lift.x, cy - lift.y
+        dz_a, dy_a = np.array([dz]), np.array([dy])
+        samples = p.swing_samples
+        hits = swing_hits(self.map, samples, lift.x, lift.y, lift.yaw, ex, ey, dyaw, dz_a, dy_a)
+        if hits.any():
+            return False
+        if self.exclusions:
+            keep = not_excluded(
+                self.exclusions, cfg, *(stance.foot, *stance_pose), target.foot, cx, cy, cyaw
+            )
+            return bool(keep[0])
+        return True
+
+    # Search -------------------------------------------------------------------------
+
+    def _key(self, x: float, y: float, yaw: float, foot: str, goal: bool) -> tuple:
+        r, a = self.cfg.key_resolution_m, self.cfg.key_resolution_rad
+        yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
+        return (foot, round(x / r), round(y / r), round(yaw / a), goal)
+
+    def _budget(self) -> tuple[int, bool]:
+        """(most expansions, goal reachable by the connectivity test) of this search."""
+        cfg = self.cfg
+        budget = cfg.first_plan_expansions if self.first else cfg.max_expansions
+        if self.expansion_budget is not None:
+            budget = self.expansion_budget
+        if self.expansion_cap is not None:
+            budget = min(budget, self.expansion_cap)
+        reachable = self.map.connected(
+            np.array(
+                [
+                    sole_centres(np.array([f.x]), np.array([f.y]), np.array([f.yaw]))
+                    for f in (self.stance, self.swing)
+                ]
+            ).reshape(2, 2),
+            (self.goal.x, self.goal.y),
+            GOAL_TOL_M + 0.15,
+        )
+        if not reachable:
+            budget = min(budget, cfg.unreachable_expansions)
+        return budget, reachable
+
+    def run(self) -> tuple[list[Node], int, str]:
+        """Search; returns (nodes, index of the plan's last node, reason)."""
+        cfg, p = self.cfg, self.p
+        s = self.stance
+        nodes = [Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, NOMINAL_DZ_M, 0.0, False, 0)]
+        horizon = self.max_steps if cfg.stop_at_horizon and self.max_steps is not None else None
+        budget, reachable = self._budget()
+        weight = cfg.heuristic_weight
+        hmap = self.map if cfg.grid_heuristic else None
+        open_heap = [(weight * p.heuristic(s, self.goal, hmap), 0.0, 0, 0)]
+        closed: set[tuple] = set()
+        best_g: dict[tuple, float] = {}  # cheapest path pushed per cell
+        best, best_h = 0, open_heap[0][0]
+        heappop = heapq.heappop
+        while open_heap:
+            _, neg_g, _, i = heappop(open_heap)
+            n = nodes[i]
+            key = self._key(n.x, n.y, n.yaw, n.foot, n.goal)
+            if key in closed:
+                continue
+            closed.add(key)
+            if n.goal:
+                return nodes, i, "goal"
+            if horizon is not None and n.depth >= horizon and reachable:
+                return nodes, i, "horizon"
+            h = p.heuristic_at(n.x, n.y, n.yaw, n.foot, self.goal, hmap)
+            if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
+                best, best_h = i, h
+            if self.expansions >= budget or (
+                not cfg.deterministic and time.perf_counter() - self.t0 > self.time_limit_s
+            ):
+                return nodes, best, "limit" if reachable else "unreachable"
+            self.expansions += 1
+            self._push_children(i, n, nodes, open_heap, closed, best_g)
+        return nodes, best, "unreachable"
+
+    def _push_children(self, i: int, n: Node, nodes, open_heap, closed, best_g) -> None:
+        """Expand node ``i`` (``n``): append its children not yet closed or reached more
+        cheaply to ``nodes`` and push them on ``open_heap``."""
+        cfg = self.cfg
+        # the lift-off: only its x, y, yaw are used (the parent node has them)
+        lift = nodes[n.parent] if n.parent >= 0 else self.swing
+        cx, cy, cyaw, cost, dz, dy, closes, hh = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
+        if len(cx) == 0:
+            return
+        hh = np.where(closes, 0.0, hh)
+        g = n.g + cost
+        f_values = (g + cfg.heuristic_weight * hh).tolist()
+        g = g.tolist()
+        new_foot = other_foot(n.foot)
+        depth = n.depth + 1
+        r, a = cfg.key_resolution_m, cfg.key_resolution_rad
+        cyaw = (cyaw + math.pi) % (2.0 * math.pi) - math.pi
+        keys = zip(
+            np.round(cx / r).astype(int).tolist(),
+            np.round(cy / r).astype(int).tolist(),
+            np.round(cyaw / a).astype(int).tolist(),
+            closes.tolist(),
+            strict=True,
+        )
+        cx, cy, cyaw, dz, dy = cx.tolist(), cy.tolist(), cyaw.tolist(), dz.tolist(), dy.tolist()
+        heappush = heapq.heappush
+        for k, (kx, ky, kyaw, goal_k) in enumerate(keys):
+            key_k = (new_foot, kx, ky, kyaw, goal_k)
+            gk = g[k]
+            if key_k in closed or best_g.get(key_k, math.inf) <= gk:
+                continue
+            best_g[key_k] = gk
+            nodes.append(Node(cx[k], cy[k], cyaw[k], new_foot, i, gk, dz[k], dy[k], goal_k, depth))
+            heappush(open_heap, (f_values[k], -gk, len(nodes) - 1, len(nodes) - 1))
+            self.generated += 1
+
+
+__all__ = ["Node", "Search", "Step", "search_region"]
