@@ -350,7 +350,8 @@ class AStarFootsteps:
             kept = committed_remainder(
                 self._committed, goal, stance, swing, self.config, search.transition_valid
             )
-            search.expansion_cap, search.expansion_budget = search_limits(kept, self.config)
+            rest = None if kept is None else kept[0]
+            search.expansion_cap, search.expansion_budget = search_limits(rest, self.config)
         committed = kept is not None
         if committed and search.expansion_cap == 0:
             steps, cost = kept

@@ -147,107 +147,113 @@ def _leg_ik(dx: float, h: float, thigh: float, shank: float) -> tuple[float, flo
     return a, k, k - a
 
 
-def derive_step_over_limits(com_height_m: float = NOMINAL_COM_HEIGHT_M) -> StepOverLimits:
-    """Compute the step-over limits from the robot model (see the module docstring).
+class _SagittalLegs:
+    """The robot model's sagittal leg chain (pinocchio, imported here so that the planner
+    itself does not depend on it) for :func:`derive_step_over_limits`: segment lengths
+    [m], the joint ranges shrunk by :data:`JOINT_MARGIN_RAD`, and postures with the
+    whole-body CoM at ``com_height_m`` [m]."""
 
-    Needs pinocchio and ``robot.kinematics`` (imported here, so that the planner itself does
-    not depend on them).
-    """
-    import pinocchio as pin
+    def __init__(self, com_height_m: float) -> None:
+        import pinocchio as pin
 
-    from robot.kinematics import load_pin_model
+        from robot.kinematics import load_pin_model
 
-    model = load_pin_model()
-    data = model.createData()
-    lo = model.lowerPositionLimit + JOINT_MARGIN_RAD
-    hi = model.upperPositionLimit - JOINT_MARGIN_RAD
+        self.pin = pin
+        self.com_height_m = com_height_m
+        model = self.model = load_pin_model()
+        self.data = model.createData()
+        self.lo = model.lowerPositionLimit + JOINT_MARGIN_RAD
+        self.hi = model.upperPositionLimit - JOINT_MARGIN_RAD
+        self.thigh = -float(model.jointPlacements[model.getJointId("left_knee")].translation[2])
+        ankle = model.getJointId("left_ankle_adduction")
+        self.shank = -float(model.jointPlacements[ankle].translation[2])
+        self.sole_frame = model.getFrameId("left_sole")
+        self.ankle_to_sole = -float(model.frames[self.sole_frame].placement.translation[2])
+        hip = model.getJointId("left_hip_rotation")
+        self.hip_below_root = -float(model.jointPlacements[hip].translation[2])
+        self.leg_q = [self.jq(f"{side}_{j}") for side in ("left", "right") for j in _LEG_JOINTS]
 
-    def jq(name: str) -> int:
-        return model.idx_qs[model.getJointId(name)]
+    def jq(self, name: str) -> int:
+        """Index of joint ``name`` in q."""
+        return self.model.idx_qs[self.model.getJointId(name)]
 
-    thigh = -float(model.jointPlacements[model.getJointId("left_knee")].translation[2])
-    shank = -float(model.jointPlacements[model.getJointId("left_ankle_adduction")].translation[2])
-    sole_frame = model.getFrameId("left_sole")
-    ankle_to_sole = -float(model.frames[sole_frame].placement.translation[2])
-    hip_below_root = -float(
-        model.jointPlacements[model.getJointId("left_hip_rotation")].translation[2]
-    )
-
-    def configuration(root_z: float, legs: dict[str, tuple[float, float, float]]) -> np.ndarray:
-        q = pin.neutral(model)
+    def configuration(self, root_z: float, legs: dict) -> np.ndarray:
+        """q with the root at height ``root_z`` [m] and each side's (hip flexion, knee,
+        ankle flexion) [rad] from ``legs``."""
+        q = self.pin.neutral(self.model)
         q[2] = root_z
         for side, (a, k, p) in legs.items():
-            q[jq(f"{side}_hip_flexion")] = a
-            q[jq(f"{side}_knee")] = k
-            q[jq(f"{side}_ankle_flexion")] = p
+            q[self.jq(f"{side}_hip_flexion")] = a
+            q[self.jq(f"{side}_knee")] = k
+            q[self.jq(f"{side}_ankle_flexion")] = p
         return q
 
-    leg_q = [jq(f"{side}_{j}") for side in ("left", "right") for j in _LEG_JOINTS]
-
-    def in_limits(q: np.ndarray) -> bool:
+    def in_limits(self, q: np.ndarray) -> bool:
         """The sagittal leg joints (the only ones moved) within their shrunk ranges."""
+        leg_q, lo, hi = self.leg_q, self.lo, self.hi
         return bool(np.all(q[leg_q] >= lo[leg_q] - 1e-12) and np.all(q[leg_q] <= hi[leg_q] + 1e-12))
 
-    def stance_at_com(half_step: float) -> tuple[float, np.ndarray] | None:
+    def _com_z(self, root_z: float, half_step: float) -> float | None:
+        """CoM height [m] with the root at ``root_z`` and the soles flat ``half_step``
+        before / behind the hip; None when out of reach."""
+        h = root_z - self.hip_below_root - self.ankle_to_sole
+        front = _leg_ik(half_step, h, self.thigh, self.shank)
+        rear = _leg_ik(-half_step, h, self.thigh, self.shank)
+        if front is None or rear is None:
+            return None
+        q = self.configuration(root_z, {"left": front, "right": rear})
+        return float(self.pin.centerOfMass(self.model, self.data, q)[2])
+
+    def stance_at_com(self, half_step: float) -> tuple[float, np.ndarray] | None:
         """Root height and q with both soles flat ``half_step`` before/behind the hip and
         the CoM at ``com_height_m``; None when out of reach."""
-
-        def com_z(root_z: float) -> float | None:
-            h = root_z - hip_below_root - ankle_to_sole
-            front = _leg_ik(half_step, h, thigh, shank)
-            rear = _leg_ik(-half_step, h, thigh, shank)
-            if front is None or rear is None:
-                return None
-            q = configuration(root_z, {"left": front, "right": rear})
-            return float(pin.centerOfMass(model, data, q)[2])
-
+        thigh, shank, base = self.thigh, self.shank, self.hip_below_root + self.ankle_to_sole
         reach = thigh + shank
         if half_step >= reach:
             return None
         # Highest root with both ankles in reach; the CoM rises with the root.
-        z_hi = hip_below_root + ankle_to_sole + math.sqrt(reach * reach - half_step * half_step)
+        z_hi = base + math.sqrt(reach * reach - half_step * half_step)
         z_hi -= 1e-9
-        z_lo = hip_below_root + ankle_to_sole + 0.1 * reach
-        top = com_z(z_hi)
-        if top is None or top < com_height_m:
+        z_lo = base + 0.1 * reach
+        top = self._com_z(z_hi, half_step)
+        if top is None or top < self.com_height_m:
             return None
         for _ in range(60):
             mid = 0.5 * (z_lo + z_hi)
-            c = com_z(mid)
-            if c is not None and c > com_height_m:
+            c = self._com_z(mid, half_step)
+            if c is not None and c > self.com_height_m:
                 z_hi = mid
             else:
                 z_lo = mid
         root_z = 0.5 * (z_lo + z_hi)
-        h = root_z - hip_below_root - ankle_to_sole
-        q = configuration(
-            root_z,
-            {
-                "left": _leg_ik(half_step, h, thigh, shank),
-                "right": _leg_ik(-half_step, h, thigh, shank),
-            },
-        )
-        return root_z, q
+        h = root_z - self.hip_below_root - self.ankle_to_sole
+        front, rear = _leg_ik(half_step, h, thigh, shank), _leg_ik(-half_step, h, thigh, shank)
+        return root_z, self.configuration(root_z, {"left": front, "right": rear})
 
-    walking = stance_at_com(0.0)
-    if walking is None:
-        raise PlanningError(f"the robot cannot stand with its CoM at {com_height_m} m")
-    root_z, q_walk = walking
-    hip_height = root_z - hip_below_root
-    walking_knee = float(q_walk[jq("left_knee")])
 
-    # Longest step: bisection on the sole distance while the posture stays in limits.
+def _max_step_length(legs: _SagittalLegs) -> float:
+    """Longest step [m]: bisection on the sole distance while the posture stays in limits."""
+
     def step_ok(length: float) -> bool:
-        result = stance_at_com(0.5 * length)
-        return result is not None and in_limits(result[1])
+        result = legs.stance_at_com(0.5 * length)
+        return result is not None and legs.in_limits(result[1])
 
-    l_lo, l_hi = 0.0, 2.0 * (thigh + shank)
+    l_lo, l_hi = 0.0, 2.0 * (legs.thigh + legs.shank)
     for _ in range(50):
         mid = 0.5 * (l_lo + l_hi)
         l_lo, l_hi = (mid, l_hi) if step_ok(mid) else (l_lo, mid)
-    max_length = l_lo
+    return l_lo
 
-    # Highest swing sole at mid-step: grid over hip flexion, knee and ankle of the swing leg.
+
+def _max_swing_sole(legs: _SagittalLegs, root_z: float, hip_height: float) -> float:
+    """Highest lowest-sole-point [m] of the swing foot at mid-step: a grid over hip
+    flexion, knee and ankle of the swing leg, its optimum checked with the full model.
+
+    Raises:
+        PlanningError: the planar chain disagrees with pinocchio.
+    """
+    lo, hi, jq = legs.lo, legs.hi, legs.jq
+    thigh, shank, ankle_to_sole = legs.thigh, legs.shank, legs.ankle_to_sole
     a = np.linspace(lo[jq("left_hip_flexion")], hi[jq("left_hip_flexion")], 400)[:, None, None]
     k = np.linspace(lo[jq("left_knee")], hi[jq("left_knee")], 400)[None, :, None]
     p = np.linspace(lo[jq("left_ankle_flexion")], hi[jq("left_ankle_flexion")], 120)[None, None, :]
@@ -262,22 +268,42 @@ def derive_step_over_limits(com_height_m: float = NOMINAL_COM_HEIGHT_M) -> StepO
     lowest = np.minimum(heel_z, toe_z)
     lowest = np.where(np.abs(centre_x) <= 0.01, lowest, -np.inf)  # mid-step: under the hip
     best = np.unravel_index(int(np.argmax(lowest)), lowest.shape)
-    max_sole = float(lowest[best])
     # Check the grid optimum with the full model: the sole frame where the planar chain says.
-    q_swing = configuration(
+    q_swing = legs.configuration(
         root_z,
         {
             "right": _leg_ik(0.0, hip_height - ankle_to_sole, thigh, shank),
             "left": (float(a[best[0], 0, 0]), float(k[0, best[1], 0]), float(p[0, 0, best[2]])),
         },
     )
-    pin.framesForwardKinematics(model, data, q_swing)
-    sole_pin_z = float(data.oMf[sole_frame].translation[2])
+    legs.pin.framesForwardKinematics(legs.model, legs.data, q_swing)
+    sole_pin_z = float(legs.data.oMf[legs.sole_frame].translation[2])
     if abs(sole_pin_z - float(sole_z[best])) > 1e-6:
         raise PlanningError(
             f"planar leg chain disagrees with pinocchio: sole z {float(sole_z[best]):.6f} m "
             f"vs {sole_pin_z:.6f} m"
         )
+    return float(lowest[best])
+
+
+def derive_step_over_limits(com_height_m: float = NOMINAL_COM_HEIGHT_M) -> StepOverLimits:
+    """Compute the step-over limits from the robot model (see the module docstring).
+
+    Needs pinocchio and ``robot.kinematics`` (imported on the call, so that the planner
+    itself does not depend on them).
+
+    Raises:
+        PlanningError: the robot cannot stand with its CoM at ``com_height_m`` [m].
+    """
+    legs = _SagittalLegs(com_height_m)
+    walking = legs.stance_at_com(0.0)
+    if walking is None:
+        raise PlanningError(f"the robot cannot stand with its CoM at {com_height_m} m")
+    root_z, q_walk = walking
+    hip_height = root_z - legs.hip_below_root
+    walking_knee = float(q_walk[legs.jq("left_knee")])
+    max_length = _max_step_length(legs)
+    max_sole = _max_swing_sole(legs, root_z, hip_height)
     max_over_length = max_length - SAFETY_MARGIN_M
     return StepOverLimits(
         walking_hip_height_m=hip_height,
