@@ -145,6 +145,9 @@ class ObstacleMap:
         self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
         self._every = np.ones(n, dtype=bool)
         self._edges = tuple(shape_edges(s) for s in self.shapes)
+        # the last geodesic raster (goal key, distances, cell) and its headings (ux, uy)
+        self._geodesic_cache: tuple | None = None
+        self._heading_cache: tuple | None = None
         self._flat_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._geodesic_last: tuple | None = None
         self._build_grids()
@@ -283,7 +286,7 @@ class ObstacleMap:
         if last is not None and last[0] == gx and last[1] == gy and last[2] == cell_m:
             return last[3]
         key = (round(goal_xy[0], 6), round(goal_xy[1], 6), cell_m)
-        cached = getattr(self, "_geodesic_cache", None)
+        cached = self._geodesic_cache
         if cached is not None and cached[0] == key:
             self._geodesic_last = (gx, gy, cell_m, cached[1])
             return cached[1]
@@ -371,7 +374,7 @@ class ObstacleMap:
 
     def _headings(self, dist: np.ndarray, cell_m: float) -> tuple[np.ndarray, np.ndarray]:
         """The smoothed downhill direction (ux, uy) of the geodesic ``dist``, cached."""
-        cached = getattr(self, "_heading_cache", None)
+        cached = self._heading_cache
         if cached is None:
             finite = np.isfinite(dist)
             top = float(dist[finite].max()) + 1.0 if finite.any() else 1.0
