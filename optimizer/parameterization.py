@@ -50,7 +50,7 @@ class KinematicBounds:
     knee_min_deg: float = 50.0
     knee_max_deg: float = 100.0
     dy_fraction: float = 0.4
-    min_clearance_m: float = NOMINAL_DZ_M
+    min_dz_m: float = NOMINAL_DZ_M
 
     @classmethod
     def from_robot(cls, model: pin.Model | None = None) -> KinematicBounds:
@@ -98,12 +98,14 @@ class KinematicBounds:
         """Bounds of the movement parameters of a step of this length [m]."""
         dy = self.dy_fraction * max(step_length_m, 0.05)
         return {
-            "vertical": (self.min_clearance_m, self.max_clearance_m(com_height_m)),
+            "vertical": (self.min_dz_m, self.max_dz_m(com_height_m)),
             "sagittal": (-dy, dy),
             "H": self.com_height_range(step_length_m),
         }
 
-    def max_clearance_m(self, com_height_m: float) -> float:
+    def max_dz_m(self, com_height_m: float) -> float:
+        """Largest dz [m]: the sole height the swing foot reaches at mid-swing with the
+        stance leg at CoM height ``com_height_m`` [m] (module docstring)."""
         hip_z = com_height_m - self.com_above_hip_m
         # thigh at most horizontal, the shank bent knee_max from it: it hangs
         # (knee_max - 90 deg) behind the vertical

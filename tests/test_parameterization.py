@@ -70,7 +70,7 @@ def test_bounds_follow_the_leg_geometry(limits):
     # the nominal height lies inside, and longer steps allow less height (knees reach)
     assert h_lo < CONFIG.com_height_m < h_hi
     assert limits.com_height_range(0.5)[1] < h_hi
-    assert 0.1 < limits.max_clearance_m(0.88) < 0.5
+    assert 0.1 < limits.max_dz_m(0.88) < 0.5
 
 
 def test_a_third_parameterization_needs_no_change_to_the_optimiser(limits):
