@@ -8,6 +8,12 @@ the feet, because a simulated foot never lands exactly where it was sent and a p
 robot may not have landed where planned at all. As a guard against a forgotten
 ``consume``, :meth:`~ExplicitFootsteps.plan` checks that the swing foot is the foot of the
 next remaining step.
+
+A step's ``clearance`` (scene key; :attr:`scenes.Footstep.clearance_m`) becomes its swing
+dz (:attr:`~planner.footstep_plan.Foothold.swing`); a clearance above the nominal dz
+(:data:`~planner.swing_parameters.NOMINAL_DZ_M`) marks the foothold a step-over
+(:attr:`~planner.footstep_plan.Foothold.step_over`): the list carries no obstacle geometry,
+and a scene raises the swing of a step exactly where it steps over something.
 """
 
 from __future__ import annotations
@@ -15,35 +21,37 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from planner.footstep_plan import Foothold, FootstepPlan, goal_reached
-from planner.swing_parameters import NOMINAL_DZ_M
+from planner.exceptions import PlanningError
+from planner.footstep_plan import FixedFootstepsMixin, Foothold, FootstepPlan, goal_reached
+from planner.swing_parameters import SwingParameters
 from scenes import Footstep, Pose2D
 
 
-class ExplicitFootsteps:
+class ExplicitFootsteps(FixedFootstepsMixin):
     """Replays a fixed list of footsteps; a ``FootstepPlanner``.
 
     Args:
         footsteps: The steps in order, each a :class:`scenes.Footstep` (sole pose x [m],
-            y [m], yaw [rad] in the world frame; optional ``clearance_m`` [m], passed on).
+            y [m], yaw [rad] in the world frame; optional ``clearance_m`` [m]: the
+            swing's dz, see the module docstring).
         floor_z: Height of the floor under every step in [m].
 
     Raises:
-        ValueError: A step is not a ``Footstep``, two consecutive steps use the same foot,
+        PlanningError: A step is not a ``Footstep``, two consecutive steps use the same foot,
             or ``floor_z`` is not finite.
     """
 
     def __init__(self, footsteps: Sequence[Footstep], floor_z: float = 0.0) -> None:
         if not math.isfinite(floor_z):
-            raise ValueError(f"floor_z must be finite, got {floor_z!r}")
+            raise PlanningError(f"floor_z must be finite, got {floor_z!r}")
         steps = tuple(footsteps)
         for i, step in enumerate(steps):
             if not isinstance(step, Footstep):
-                raise ValueError(
+                raise PlanningError(
                     f"footsteps[{i}] must be a scenes.Footstep, got {type(step).__name__} {step!r}"
                 )
             if i > 0 and step.foot == steps[i - 1].foot:
-                raise ValueError(
+                raise PlanningError(
                     f"footsteps[{i}] uses the {step.foot} foot like footsteps[{i - 1}]; "
                     "explicit footsteps must alternate between left and right"
                 )
@@ -54,8 +62,8 @@ class ExplicitFootsteps:
                 y=s.pose.y,
                 z=float(floor_z),
                 yaw=s.pose.yaw,
-                clearance_m=s.clearance_m,
-                step_over=s.clearance_m is not None and s.clearance_m > NOMINAL_DZ_M,
+                swing=None if s.clearance_m is None else SwingParameters(dz_m=s.clearance_m),
+                step_over=s.clearance_m is not None and SwingParameters(s.clearance_m).raised,
             )
             for s in steps
         )
@@ -81,16 +89,20 @@ class ExplicitFootsteps:
         """Mark the next ``n`` steps as executed.
 
         Raises:
-            ValueError: ``n`` is negative or more than the remaining steps.
+            PlanningError: ``n`` is negative or more than the remaining steps.
         """
         left = len(self._footholds) - self._consumed
         if isinstance(n, bool) or not isinstance(n, int) or n < 0 or n > left:
-            raise ValueError(
+            raise PlanningError(
                 f"consume(n) needs an integer 0 <= n <= {left} (steps remaining of "
                 f"{len(self._footholds)}), got {n!r}"
             )
         self._consumed += n
         self._planned = False
+
+    def step_taken(self) -> None:
+        """The next step was executed: :meth:`consume` it."""
+        self.consume()
 
     def plan(self, stance: Foothold, swing: Foothold, goal: Pose2D, max_steps: int) -> FootstepPlan:
         """The remaining steps, at most ``max_steps``.
@@ -101,13 +113,13 @@ class ExplicitFootsteps:
         or "horizon" (reached_goal False) when ``max_steps`` cuts the list.
 
         Raises:
-            ValueError: The next remaining step is not for the swing foot (at the first call:
+            PlanningError: The next remaining step is not for the swing foot (at the first call:
                 the list starts with the wrong foot; after a plan: a missing
                 :meth:`consume`), or
                 max_steps is negative.
         """
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
-            raise ValueError(f"max_steps must be an integer >= 0, got {max_steps!r}")
+            raise PlanningError(f"max_steps must be an integer >= 0, got {max_steps!r}")
         remaining = self.remaining
         if remaining and remaining[0].foot != swing.foot:
             i = self._consumed
@@ -123,7 +135,7 @@ class ExplicitFootsteps:
                     f"is {swing.foot}; was consume() called once after each executed step? "
                     f"({i} of {len(self._footholds)} consumed)"
                 )
-            raise ValueError(problem)
+            raise PlanningError(problem)
         self._planned = True
         if len(remaining) > max_steps:
             return FootstepPlan(remaining[:max_steps], False, "horizon")

@@ -23,7 +23,7 @@ from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
 from planner.astar_footsteps import AStarConfig, AStarFootsteps
 from planner.explicit_footsteps import ExplicitFootsteps
 from planner.footstep_generator import FreeSpaceFootsteps
-from planner.footstep_plan import Foothold
+from planner.footstep_plan import Foothold, FootstepPlanner
 from planner.mass_model import mass_model_from_robot
 from planner.planning_unit import PlanningUnit
 from planner.walking_pattern import PatternState, WalkingConfig, standing_state
@@ -76,7 +76,7 @@ class EpisodeSetup:
     n_sub: int  # MuJoCo steps per control tick
     law: ControlLaw
     controller: WholeBodyController
-    footsteps: object  # the footstep planner (ExplicitFootsteps, AStarFootsteps, ...)
+    footsteps: FootstepPlanner  # ExplicitFootsteps, FreeSpaceFootsteps or AStarFootsteps
     unit: PlanningUnit
     step_optimizer: StepOptimizer | None
     sensors: Sensors

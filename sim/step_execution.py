@@ -23,7 +23,6 @@ import mujoco
 import numpy as np
 
 from optimizer.rollout import fill_reference
-from planner.explicit_footsteps import ExplicitFootsteps
 from planner.walking_pattern import PatternState, StepPattern, transform_state
 from robot.model import CONTROL_PERIOD_S
 from sim.end_conditions import EndConditions
@@ -118,8 +117,7 @@ def touch_down(
     f = plan.params[0].foothold
     site = data.site(f"lola/{f.foot}_sole")
     trace.foothold_err.append(float(np.hypot(site.xpos[0] - f.x, site.xpos[1] - f.y)))
-    if isinstance(setup.footsteps, ExplicitFootsteps):
-        setup.footsteps.consume()
+    setup.footsteps.step_taken()
     state = pattern.end_state()
     real_yaw = math.atan2(site.xmat[3], site.xmat[0])
     ideal = state.feet[f.foot]

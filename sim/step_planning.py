@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from optimizer.replan import optimise_with_replans
-from planner.astar_footsteps import AStarFootsteps
 from planner.footstep_plan import Foothold, other_foot
 from planner.walking_pattern import PatternState, StepPattern
 from scenes import Pose2D
@@ -54,14 +53,6 @@ class StepDetail:
     plan: object = None  # the planning unit's StepPlan
 
 
-def _replan_search_s(footsteps) -> float:
-    """Most wall time a replanning search of `footsteps` takes [s] (0: no search, or one
-    bounded by expansions only, `--deterministic`)."""
-    if isinstance(footsteps, AStarFootsteps) and not footsteps.config.deterministic:
-        return footsteps.config.max_time_s
-    return 0.0
-
-
 def _progress_m(feet: dict, foothold: Foothold, goal: Pose2D) -> float:
     """How much closer to the goal the foot gets with this foothold [m]."""
     before = feet[foothold.foot]
@@ -84,13 +75,12 @@ def plan_step(
     footsteps, data = setup.footsteps, setup.data
     if setup.motion.active:
         # a snapshot at planning time, not extrapolated over the step
-        if hasattr(footsteps, "update_obstacles"):
-            footsteps.update_obstacles(setup.motion.snapshot(float(data.time)))
+        footsteps.update_obstacles(setup.motion.snapshot(float(data.time)))
         if setup.step_optimizer is not None:
             setup.motion.move(data, float(data.time), (setup.step_optimizer.law.collision,))
     t_planning = time.perf_counter()
     plan = setup.unit.plan(state, swing_foot, goal)
-    stats = getattr(footsteps, "last_stats", None)  # the search of the plan executed
+    stats = footsteps.last_stats  # the search of the plan executed
     pattern = plan.pattern
     if not plan.is_stop:
         f = plan.params[0].foothold
@@ -108,7 +98,7 @@ def plan_step(
                 setup, trace, plan, state, swing_foot, goal, step_index, record, t_planning
             )
             if chosen is not plan:
-                plan, stats = chosen, getattr(footsteps, "last_stats", None)
+                plan, stats = chosen, footsteps.last_stats
         _finish_record(setup, record, stats, pattern)
         trace.steps.append(record)
     if setup.recorder is not None:
@@ -158,9 +148,9 @@ def _optimise_step(
         replan,
         adopt,
         step_budget,
-        _replan_search_s(footsteps),
+        footsteps.replan_search_s,
         MAX_REPLANS,
-        enabled=setup.options.optimizer.optimize and hasattr(footsteps, "exclude"),
+        enabled=setup.options.optimizer.optimize and footsteps.supports_exclusions,
     )
     if outcome.plan is not plan:
         plan = outcome.plan
