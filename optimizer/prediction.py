@@ -1,9 +1,9 @@
 """Predictive kinematic evaluation of one step (paper Sec. III-A/B, eqs. 3 and 13-14).
 
 The step's pattern is integrated with forward Euler at 6 x the control cycle (9 ms) with
-the very control law the controller runs (`ControlLaw.step`: eq. 10 with the nullspace
+the very control law the controller runs (`optimizer/rollout.py`: eq. 10 with the nullspace
 criteria, eqs. 11-12 collision avoidance), from the planned state at the end of the
-previous step. The prediction returns the cost
+previous step. The prediction returns the cost (`optimizer/cost.py`)
 
     H_opt = c_q sum_i dt_i (qd_i^T qd_i + c_jl H_jl,i + c_coll H_coll,i)           (3)
 
@@ -21,7 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from optimizer.rollout import fill_reference, time_grid
+from optimizer.cost import StepCost
+from optimizer.exceptions import OptimizerError
+from optimizer.rollout import Rollout, rollout, time_grid
 from planner.walking_pattern import StepPattern
 from robot.control_law import ControlLaw, TaskReference
 from robot.model import JOINT_NAMES
@@ -54,7 +56,7 @@ class PredictionConfig:
 
     def __post_init__(self) -> None:
         if not self.dt_s > 0:
-            raise ValueError(f"dt_s must be > 0, got {self.dt_s}")
+            raise OptimizerError(f"dt_s must be > 0, got {self.dt_s}")
 
 
 @dataclass
@@ -74,15 +76,51 @@ class Prediction:
     cost_terms: dict = field(default_factory=dict)
 
 
+class PredictionRecorder:
+    """The prediction's side of a rollout (a `RolloutObserver`): the cost of eq. (3) and what
+    the verdict and the recording read, per integration step.
+
+    Attributes:
+        cost: The cost's sums (`StepCost`).
+        env, slf: Smallest environment / self distance per step [m] (n,) (inf: none near).
+        com: Predicted CoM per step [m] (n, 3).
+        soles: Predicted sole positions per step [m] (n, 2, 3).
+    """
+
+    def __init__(self, law: ControlLaw, cost: StepCost, n: int):
+        self.law = law
+        self.cost = cost
+        self.env = np.full(n, np.inf)
+        self.slf = np.full(n, np.inf)
+        self.com = np.empty((n, 3))
+        self.soles = np.empty((n, 2, 3))
+        self.left, self.right = law.sole_frames
+        cost.reset()
+
+    def before(self, i: int, q: np.ndarray, ref: TaskReference) -> None:
+        del i, q, ref
+
+    def after(self, i: int, q: np.ndarray, ref: TaskReference, v: np.ndarray, dt_s: float) -> None:
+        del ref
+        law = self.law
+        self.cost.add(dt_s, v, q, law.h_coll)
+        self.env[i] = law.min_env_distance_m
+        self.slf[i] = law.min_self_distance_m
+        self.com[i] = law.com_m
+        oMf = law.data.oMf
+        self.soles[i, 0] = oMf[self.left].translation
+        self.soles[i, 1] = oMf[self.right].translation
+
+
 class Predictor:
     """Integrates one step with its own control-law instance (own pinocchio data)."""
 
     def __init__(self, law: ControlLaw, config: PredictionConfig = PredictionConfig()):
         self.law = law
         self.config = config
+        self.cost = StepCost(law, config.c_q, config.c_jl, config.c_coll)
         m = law.model
-        active_joints = law.active_dofs[law.active_dofs >= 6] - 6
-        self._active_joint_v = law.active_dofs[law.active_dofs >= 6]
+        active_joints = self.cost.joint_q - 7
         lo, hi = m.lowerPositionLimit[7:], m.upperPositionLimit[7:]
         margin = np.array(
             [
@@ -94,9 +132,7 @@ class Predictor:
         )[active_joints]
         self._lo = lo[active_joints] + margin
         self._hi = hi[active_joints] - margin
-        self._active_joint_q = 7 + active_joints
-        self._q_c = law._q_mid[active_joints]
-        self._inv_range2 = 1.0 / (hi - lo)[active_joints] ** 2
+        self._active_joint_q = self.cost.joint_q
 
     @property
     def active_joint_names(self) -> list[str]:
@@ -109,64 +145,62 @@ class Predictor:
         qa = q[:, self._active_joint_q]
         return np.maximum(qa - self._hi, self._lo - qa).max(axis=0)
 
+    def recorder(self, n: int) -> PredictionRecorder:
+        """A fresh observer of a rollout of n integration steps (resets the cost)."""
+        return PredictionRecorder(self.law, self.cost, n)
+
     def predict(self, q0: np.ndarray, pattern: StepPattern) -> Prediction:
+        """The step of `pattern` integrated from q0 (nq,): cost, verdict and what it saw."""
         t0 = time.perf_counter()
-        cfg, law = self.config, self.law
-        t = time_grid(pattern.t_start_s, pattern.t_end_s, cfg.dt_s)
-        samples = pattern.sample(t[:-1])
-        n = t.size - 1
-        q = np.empty((n + 1, law.model.nq))
-        q[0] = q0
-        ref = TaskReference()
-        law.reset()
-        env = np.full(n, np.inf)
-        slf = np.full(n, np.inf)
-        com = np.empty((n, 3))
-        soles = np.empty((n, 2, 3))
-        reason = "feasible"
-        c_qd = c_jl = c_coll = 0.0
-        pos_rows = np.r_[0:3, 6:9, 12:15]
-        for i in range(n):
-            dt = t[i + 1] - t[i]
-            fill_reference(samples, i, ref)
-            try:
-                q[i + 1] = law.step(q[i], ref, dt)
-            except np.linalg.LinAlgError:
-                reason = "singularity"
-                q[i + 1 :] = q[i]
-                break
-            v = law.v
-            qd = v[self._active_joint_v]
-            c_qd += dt * float(qd @ qd)
-            dq = q[i, self._active_joint_q] - self._q_c
-            c_jl += dt * float(np.sum(dq * dq * self._inv_range2))
-            c_coll += dt * law.h_coll
-            env[i] = law.min_env_distance_m
-            slf[i] = law.min_self_distance_m
-            com[i] = law.com_m
-            soles[i, 0] = law.data.oMf[law.sole_frames[0]].translation
-            soles[i, 1] = law.data.oMf[law.sole_frames[1]].translation
-            if reason == "feasible":
-                qa = q[i + 1, self._active_joint_q]
-                if np.any(qa < self._lo) or np.any(qa > self._hi):
-                    reason = "joint_limit"
-                elif env[i] < 0.0:
-                    reason = "collision"
-                elif slf[i] < 0.0:
-                    reason = "self_collision"
-                elif np.abs(law.error[pos_rows]).max() > cfg.max_task_error_m:
-                    reason = "task_error"
-        cost = cfg.c_q * (c_qd + cfg.c_jl * c_jl + cfg.c_coll * c_coll)
+        n = time_grid_size(pattern, self.config.dt_s)
+        rec = self.recorder(n)
+        run = rollout(self.law, q0, pattern, self.config.dt_s, observer=rec, reset=True)
+        return self.result(run, rec, time.perf_counter() - t0)
+
+    def verdict(self, run: Rollout, rec: PredictionRecorder) -> str:
+        """The first reason, in time, why the rollout is infeasible ("feasible": none).
+
+        At one step the checks go joint limits (of q_{i+1}), collision, self-collision, task
+        error; a singular system overrides them all.
+        """
+        if run.singular_at is not None:
+            return "singularity"
+        qa = run.q[1:, self._active_joint_q]
+        bad = np.stack(
+            [
+                np.any((qa < self._lo) | (qa > self._hi), axis=1),
+                rec.env < 0.0,
+                rec.slf < 0.0,
+                np.abs(run.task_error[:, POSITION_ROWS]).max(axis=1) > self.config.max_task_error_m,
+            ]
+        )  # (4, n)
+        steps = np.flatnonzero(bad.any(axis=0))
+        if not steps.size:
+            return "feasible"
+        return REASONS[1 + int(np.argmax(bad[:, steps[0]]))]
+
+    def result(self, run: Rollout, rec: PredictionRecorder, wall_time_s: float) -> Prediction:
+        """The `Prediction` of a rollout observed by `rec`."""
+        reason = self.verdict(run, rec)
         return Prediction(
-            t_s=t,
-            q=q,
-            cost=float(cost),
+            t_s=run.t_s,
+            q=run.q,
+            cost=rec.cost.value(),
             feasible=reason == "feasible",
             reason=reason,
-            min_env_distance_m=env,
-            min_self_distance_m=slf,
-            com_m=com,
-            soles_m=soles,
-            wall_time_s=time.perf_counter() - t0,
-            cost_terms={"qd": c_qd, "joint_limit": c_jl, "collision": c_coll},
+            min_env_distance_m=rec.env,
+            min_self_distance_m=rec.slf,
+            com_m=rec.com,
+            soles_m=rec.soles,
+            wall_time_s=wall_time_s,
+            cost_terms=rec.cost.terms(),
         )
+
+
+#: Position rows of the task (CoM, left sole, right sole): the task-error check reads them.
+POSITION_ROWS = np.r_[0:3, 6:9, 12:15]
+
+
+def time_grid_size(pattern: StepPattern, dt_s: float) -> int:
+    """n, the number of integration steps of `pattern`'s step at dt_s [s]."""
+    return time_grid(pattern.t_start_s, pattern.t_end_s, dt_s).size - 1

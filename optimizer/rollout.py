@@ -1,4 +1,5 @@
-"""Kinematic rollout of a walking pattern: eq. (13) integrated with forward Euler.
+"""Kinematic rollout of a walking pattern: eq. (13) integrated with forward Euler, the one
+place where eqs. (13)-(14) run over a step (the prediction and its sensitivities observe it).
 
     q_{i+1} = q_i (+) dt_i * f(q_i, w_d(t_i), wd_d(t_i))                           (14)
 
@@ -11,6 +12,7 @@ ends exactly at the step's end whatever the step time.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -44,14 +46,41 @@ def time_grid(t_start_s: float, t_end_s: float, dt_s: float) -> np.ndarray:
     return t
 
 
+class RolloutObserver(Protocol):
+    """What runs beside the rollout at each integration step i (the prediction's cost and
+    verdict, the forward sensitivities of eq. 15).
+
+    `before(i, q_i, ref)` is called before the control law's `velocity(q_i, ref)` (its
+    state is then the previous step's), `after(i, q_i, ref, v_i, dt_i)` after it and before
+    `advance` (the law's attributes then describe that call; see `ControlLaw`).
+    """
+
+    def before(self, i: int, q: np.ndarray, ref: TaskReference) -> None: ...
+
+    def after(
+        self, i: int, q: np.ndarray, ref: TaskReference, v: np.ndarray, dt_s: float
+    ) -> None: ...
+
+
 @dataclass
 class Rollout:
-    """States of a kinematic rollout on the grid `t_s` (n + 1 samples)."""
+    """States of a kinematic rollout on the grid `t_s` (n + 1 samples).
 
-    t_s: np.ndarray  # (n + 1,)
-    q: np.ndarray  # (n + 1, nq) pinocchio configurations
-    v: np.ndarray  # (n, nv) the law's velocity on each interval
-    task_error: np.ndarray  # (n, 18) w_d - w(q) at each evaluation
+    Attributes:
+        t_s: The grid [s] (n + 1,).
+        q: Pinocchio configurations (n + 1, nq).
+        v: The law's velocity qd on each interval (n, nv).
+        task_error: w_d - w(q) at each evaluation (n, 18) [m, rad].
+        singular_at: The step whose task-space system was singular (the integration stopped
+            there: q holds still from it on; v and task_error are not set from it on), or
+            None.
+    """
+
+    t_s: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    task_error: np.ndarray
+    singular_at: int | None = None
 
 
 def rollout(
@@ -60,8 +89,23 @@ def rollout(
     pattern: StepPattern,
     dt_s: float,
     t_end_s: float | None = None,
+    *,
+    observer: RolloutObserver | None = None,
+    reset: bool = False,
 ) -> Rollout:
-    """Integrate the control law over the step of `pattern` from the configuration q0."""
+    """Integrate the control law over the step of `pattern` from the configuration q0:
+    eqs. (13)-(14), `law.velocity` then `law.advance` at each point of the grid.
+
+    Args:
+        law: The control law (its state, the swing reference's offset, carries over from
+            the last call unless `reset`).
+        q0: Initial configuration (nq,).
+        pattern: The step's walking pattern.
+        dt_s: Integration step [s].
+        t_end_s: End of the integration [s]; default the step's end.
+        observer: Called at each step, see :class:`RolloutObserver`.
+        reset: Start from a reset law (no offset, v_prev = 0), as the prediction does.
+    """
     t = time_grid(pattern.t_start_s, pattern.t_end_s if t_end_s is None else t_end_s, dt_s)
     samples = pattern.sample(t[:-1])
     n = t.size - 1
@@ -70,9 +114,23 @@ def rollout(
     err = np.empty((n, 18))
     q[0] = q0
     ref = TaskReference()
+    if reset:
+        law.reset()
+    out = Rollout(t, q, v, err)
     for i in range(n):
+        dt = t[i + 1] - t[i]
         fill_reference(samples, i, ref)
-        q[i + 1] = law.step(q[i], ref, t[i + 1] - t[i])
-        v[i] = law.v
+        if observer is not None:
+            observer.before(i, q[i], ref)
+        try:
+            vi = law.velocity(q[i], ref)
+        except np.linalg.LinAlgError:
+            q[i + 1 :] = q[i]
+            out.singular_at = i
+            break
+        if observer is not None:
+            observer.after(i, q[i], ref, vi, dt)
+        v[i] = vi
         err[i] = law.error
-    return Rollout(t, q, v, err)
+        q[i + 1] = law.advance(q[i], vi, ref, dt)
+    return out

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
+from robot.exceptions import RobotError
 from robot.kinematics import load_pin_model, mj_to_pin_q
 from robot.model import JOINT_NAMES, home_qpos
 
@@ -82,9 +83,9 @@ class ControlConfig:
 
     def __post_init__(self) -> None:
         if self.damping < 0:
-            raise ValueError(f"damping must be >= 0, got {self.damping}")
+            raise RobotError(f"damping must be >= 0, got {self.damping}")
         if self.k_task_per_s < 0:
-            raise ValueError(f"k_task_per_s must be >= 0, got {self.k_task_per_s}")
+            raise RobotError(f"k_task_per_s must be >= 0, got {self.k_task_per_s}")
 
 
 class TaskReference:
@@ -131,7 +132,27 @@ def rot_z(yaw: float) -> np.ndarray:
 
 
 class ControlLaw:
-    """Eq. (10) on Lola's pinocchio model; one instance per thread of integration."""
+    """Eq. (10) on Lola's pinocchio model; one instance per thread of integration.
+
+    One forward-Euler step of eq. (13)-(14) is :meth:`velocity` (qd at q, and the rate of the
+    swing reference's offset) followed by :meth:`advance` (offset and configuration);
+    :meth:`step` is the two. The prediction and its forward sensitivities
+    (`optimizer/rollout.py`, `optimizer/sensitivity.py`) call them one by one and read:
+
+    - after :meth:`velocity`: `v` (nv,), `J` (18, nv; held columns zero), `xd` (18,),
+      `grad_h` (nv,), `error` (18,), `offset` (6, the offset the call used, after a reset)
+      and `offset_rate` (6), `tracked_reference` (w_d with the offset applied), `data` (the
+      kinematics at q), `distances` (the call's DistanceResult when
+      :meth:`pair_mask_for` gave a mask), `h_coll`, `min_env_distance_m`,
+      `min_self_distance_m`, `com_m`;
+    - before :meth:`velocity`: `v_prev` (the previous call's qd, read by the angular-momentum
+      criterion) and `offset_rate` (the previous call's, which the offset blend uses), and
+      :meth:`resets_offset`;
+    - constants: `nominal_posture` (q_c of the active joints' criteria, nv - 6),
+      `joint_limit_gain` (the diagonal d grad H_y / dq of the joint-limit and posture
+      criteria, nv - 6), `held_dofs` (the held joints' v indices), `active_dofs`,
+      `is_self_pair` / `is_body_pair` (masks over the collision model's pairs), :meth:`blend`.
+    """
 
     def __init__(
         self,
@@ -147,8 +168,8 @@ class ControlLaw:
             env = [collision.pair_mask("env", side=foot) for foot in FEET]
             slf = collision.pair_mask("self")
             body = collision.pair_mask("body")
-            self._is_self_pair = slf
-            self._is_body_pair = body
+            self.is_self_pair = slf  # (n_pairs,) bool
+            self.is_body_pair = body  # (n_pairs,) bool: upper body against an obstacle
             self._pair_masks = {}
             for swing in (-1, 0, 1):
                 for with_self in (False, True):
@@ -168,15 +189,17 @@ class ControlLaw:
         # joint-limit criterion on the active joints (base rows: zero)
         lo = m.lowerPositionLimit[7:]
         hi = m.upperPositionLimit[7:]
-        self._q_mid = mj_to_pin_q(home_qpos())[7:]  # nominal posture q_c
+        self.nominal_posture = mj_to_pin_q(home_qpos())[7:]  # nominal posture q_c
         self._inv_range2 = 1.0 / (hi - lo) ** 2
-        self._jl_gain = 2.0 * config.k_joint_limit * self._inv_range2 + config.k_posture_per_s
+        self.joint_limit_gain = (
+            2.0 * config.k_joint_limit * self._inv_range2 + config.k_posture_per_s
+        )
         # preallocated work arrays
         self.J = np.zeros((N_TASK, m.nv))  # full task Jacobian (world frame)
         self.error = np.zeros(N_TASK)  # w_d - w(q)
         self.xd = np.zeros(N_TASK)
         self.grad_h = np.zeros(m.nv)  # zero on the base and the held joints
-        self._held_dofs = np.array(sorted(held))
+        self.held_dofs = np.array(sorted(held))
         self._lam2_eye = self.config.damping**2 * np.eye(N_TASK)
         self.v = np.zeros(m.nv)
         self.v_prev = np.zeros(m.nv)
@@ -188,7 +211,7 @@ class ControlLaw:
         self.offset_rate = np.zeros(6)
         self._offset_swing = -1
         self._offset_phase = 0.0
-        self._ref = TaskReference()  # the reference with the offset applied
+        self.tracked_reference = TaskReference()  # the reference with the offset applied
         self.distances = None  # last DistanceResult (self and swing-leg pairs)
         self.min_env_distance_m = np.inf
         self.min_self_distance_m = np.inf
@@ -242,17 +265,17 @@ class ControlLaw:
     def nullspace_gradient(self, q: np.ndarray) -> np.ndarray:
         """grad H_y (nv,) at q: zero on the base and the held joints (uses the last qd)."""
         cfg, g = self.config, self.grad_h
-        np.multiply(self._jl_gain, q[7:] - self._q_mid, out=g[6:])
+        np.multiply(self.joint_limit_gain, q[7:] - self.nominal_posture, out=g[6:])
         if cfg.k_angular_momentum > 0.0:
             A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
             g += (cfg.k_angular_momentum * float(A_z @ self.v_prev)) * A_z
         g[:6] = 0.0
-        g[self._held_dofs] = 0.0
+        g[self.held_dofs] = 0.0
         return g
 
     def _apply_offset(self, ref: TaskReference) -> TaskReference:
         """w = w_d + beta(phase) * offset on the swing foot's rows (eq. 11's state)."""
-        out = self._ref
+        out = self.tracked_reference
         out.pos[:] = ref.pos
         out.rot[:] = ref.rot
         out.vel[:] = ref.vel
@@ -260,7 +283,7 @@ class ControlLaw:
         k = ref.swing
         if k < 0 or not self.offset.any():
             return out
-        beta, dbeta = self._blend(ref.swing_phase, ref.swing_duration_s)
+        beta, dbeta = self.blend(ref.swing_phase, ref.swing_duration_s)
         off = self.offset
         out.foot_pos_m[k] += beta * off[:3]
         out.rot[1 + k] = pin.exp3(beta * off[3:]) @ ref.rot[1 + k]
@@ -268,7 +291,7 @@ class ControlLaw:
         out.vel[rows] += beta * self.offset_rate + dbeta * off
         return out
 
-    def _blend(self, phase: float, swing_s: float) -> tuple[float, float]:
+    def blend(self, phase: float, swing_s: float) -> tuple[float, float]:
         """beta and d(beta)/dt [1/s]: 1 until pull_back_phase, smoothstep to 0 at touch-down."""
         p0 = self.config.pull_back_phase
         if phase <= p0:
@@ -284,8 +307,7 @@ class ControlLaw:
         cfg, col = self.config, self.collision
         d_a = cfg.activation_distance_m
         k = ref.swing
-        env_on = k >= 0 and cfg.avoidance
-        mask = self._pair_masks[(k if env_on else -1, cfg.self_collision)]
+        mask = self.pair_mask_for(ref)
         self.h_coll = 0.0
         self.min_env_distance_m = np.inf
         self.min_self_distance_m = np.inf
@@ -296,8 +318,8 @@ class ControlLaw:
             self.distances = res
             if res.distance_m.size:
                 d = res.distance_m
-                is_self = self._is_self_pair[res.pair_index]
-                is_body = self._is_body_pair[res.pair_index]
+                is_self = self.is_self_pair[res.pair_index]
+                is_body = self.is_body_pair[res.pair_index]
                 w = (d_a - d) / d_a**2  # (k,)
                 self.h_coll = float(np.sum((d_a - d) ** 2)) / d_a**2
                 if is_self.any():
@@ -318,12 +340,29 @@ class ControlLaw:
         if k >= 0:
             rate -= self.offset / cfg.offset_return_s
 
+    def pair_mask_for(self, ref: TaskReference) -> np.ndarray | None:
+        """The collision pairs a :meth:`velocity` call for `ref` asks (n_pairs,) or None.
+
+        The self pairs (with `self_collision`), the upper body's obstacle pairs and the swing
+        leg's (with `avoidance`); None: no distance call (then `distances` is an older result).
+        """
+        if self.collision is None:
+            return None
+        cfg = self.config
+        env_on = ref.swing >= 0 and cfg.avoidance
+        return self._pair_masks[(ref.swing if env_on else -1, cfg.self_collision)]
+
+    def resets_offset(self, ref: TaskReference) -> bool:
+        """Whether a :meth:`velocity` call for `ref` (asked before it) starts a new swing, which
+        sets the offset back to zero."""
+        return ref.swing != self._offset_swing or ref.swing_phase < self._offset_phase
+
     def velocity(self, q: np.ndarray, ref: TaskReference) -> np.ndarray:
         """Eq. (10)-(12): qd (nv,) at q; also sets `offset_rate`, the swing reference's rate.
 
         The reference actually tracked is w = w_d + offset on the swing foot's rows.
         """
-        if ref.swing != self._offset_swing or ref.swing_phase < self._offset_phase:
+        if self.resets_offset(ref):
             self.offset[:] = 0.0  # a new swing starts on its planned path
         self._offset_swing, self._offset_phase = ref.swing, ref.swing_phase
         self.kinematics(q)
@@ -334,11 +373,11 @@ class ControlLaw:
         xd += wref.vel
         g = self.nullspace_gradient(q)
         J = self.J  # (18, nv), the held joints' columns are zero
-        J[:, self._held_dofs] = 0.0
+        J[:, self.held_dofs] = 0.0
         if self.collision is not None:
             self._collision_terms(q, ref)
             g[:6] = 0.0
-            g[self._held_dofs] = 0.0
+            g[self.held_dofs] = 0.0
         _, y, info = dposv(J @ J.T + self._lam2_eye, xd + J @ g)
         if info != 0:
             raise np.linalg.LinAlgError(f"task-space system not positive definite (info {info})")
@@ -346,14 +385,22 @@ class ControlLaw:
         self.v_prev[:] = self.v
         return self.v
 
-    def step(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:
-        """One forward-Euler step of eq. (13) for (q, w): returns q_next, advances w."""
-        v = self.velocity(q, ref)
+    def advance(self, q: np.ndarray, v: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:
+        """The rest of one forward-Euler step of eq. (13)-(14) after :meth:`velocity`:
+
+            q_{i+1} = q_i (+) dt qd_i,   offset_{i+1} = offset_i + dt offset_rate_i
+
+        (the offset only during a swing; zero otherwise). Returns q_{i+1} (nq,).
+        """
         if ref.swing >= 0:
             self.offset += dt_s * self.offset_rate
         else:
             self.offset[:] = 0.0
         return pin.integrate(self.model, q, v * dt_s)
+
+    def step(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:
+        """One forward-Euler step of eq. (13) for (q, w): returns q_next, advances w."""
+        return self.advance(q, self.velocity(q, ref), ref, dt_s)
 
     def reset(self) -> None:
         self.v_prev[:] = 0.0

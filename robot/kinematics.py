@@ -65,3 +65,15 @@ def jacobian_pin_to_mj(J_pin: np.ndarray, R_world_root: np.ndarray) -> np.ndarra
     J = J_pin.copy()
     J[:, :3] = J_pin[:, :3] @ R_world_root.T
     return J
+
+
+def joint_supports(model: pin.Model) -> np.ndarray:
+    """0/1 masks (njoints, nv): row j marks the columns of v that move joint j (its
+    supporting joints, the floating base included; the universe row is zero)."""
+    out = np.zeros((model.njoints, model.nv))
+    for j in range(1, model.njoints):
+        for s in model.supports[j]:
+            if s > 0:
+                iv, nv_s = model.joints[s].idx_v, model.joints[s].nv
+                out[j, iv : iv + nv_s] = 1.0
+    return out

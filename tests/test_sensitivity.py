@@ -147,7 +147,7 @@ def test_velocity_derivatives_match_finite_differences(model, bar_scene, seed):
 
     sizes = (nv, 6, 6, nv, 9, 18)
     dirs = [rng.normal(size=(s, 6)) for s in sizes]
-    dirs[0][law._held_dofs] = 0.0  # held joints never move (their sensitivities stay 0)
+    dirs[0][law.held_dofs] = 0.0  # held joints never move (their sensitivities stay 0)
     for b in range(6):  # column b perturbs block b only
         for d in range(6):
             if d != b:
@@ -162,11 +162,11 @@ def test_velocity_derivatives_match_finite_differences(model, bar_scene, seed):
         return v, law.offset_rate.copy()
 
     set_state(offset, rate, v_prev)
-    before = sens.capture(q, ref)
+    state = sens.tangent.capture(ref)
     law.velocity(q, ref)
-    sens.distances(q, ref, before)
-    assert len(before["self_pairs"]) > 0 and len(before["env_pairs"]) > 0
-    dv, d_rate, _ = sens.velocity_tangent(q, ref, before, *dirs)
+    sens.tangent.distances(ref, state)
+    assert len(state.self_pairs) > 0 and len(state.env_pairs) > 0
+    dv, d_rate = sens.tangent(q, ref, state, *dirs)
     h = 1e-6
     for b, name in enumerate(("q", "offset", "rate_prev", "v_prev", "w_d", "wd_d")):
         vp, rp = f([h * d[:, b] for d in dirs])
