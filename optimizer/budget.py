@@ -14,13 +14,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from optimizer.exceptions import OptimizerError
+
 
 class WallClockBudget:
     """At most `seconds` of wall time from construction, read from `clock`."""
 
     def __init__(self, seconds: float, clock: Callable[[], float] = time.perf_counter):
         if not seconds > 0:
-            raise ValueError(f"budget must be > 0 s, got {seconds}")
+            raise OptimizerError(f"budget must be > 0 s, got {seconds}")
         self.seconds = seconds
         self.clock = clock
         self.start = clock()
@@ -51,7 +53,7 @@ class CountBudget:
 
     def __init__(self, max_integrations: int):
         if max_integrations < 1:
-            raise ValueError(f"max_integrations must be >= 1, got {max_integrations}")
+            raise OptimizerError(f"max_integrations must be >= 1, got {max_integrations}")
         self.max_integrations = max_integrations
         self.integrations = 0
 

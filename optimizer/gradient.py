@@ -22,7 +22,14 @@ from typing import Protocol
 
 import numpy as np
 
+from optimizer.exceptions import OptimizerError
 from optimizer.sensitivity import ForwardSensitivity, cost_gradient
+
+#: What the loop charges one analytic gradient (eq. 15, `AnalyticGradient`) in integrations
+#: of the step, for the budget's look-ahead and the deterministic count: ceil(T_grad / T_int)
+#: of the analytic n7 gradient as the loop builds it, which `lola bench` prints
+#: (`t_grad_over_t_int.analytic_n7`). MEASURED_PLACEHOLDER
+ANALYTIC_GRADIENT_COST = 6
 
 
 @dataclass
@@ -70,7 +77,7 @@ def fd_gradient(
         cost_p: cost_fn(p) if known (saves one evaluation).
     """
     if not step > 0:
-        raise ValueError(f"step must be > 0, got {step}")
+        raise OptimizerError(f"step must be > 0, got {step}")
     p = np.asarray(p, float)
     f0 = cost_fn(p) if cost_p is None else cost_p
     grad = np.empty(p.size)
@@ -127,7 +134,8 @@ class AnalyticGradient:
         res = cost_gradient(
             self.sensitivity, self.q0, self.pattern_of, self.apply, p, fd_step=self.fd_step
         )
-        return GradientEstimate(res.grad, 1, res.wall_time_s, [res.wall_time_s])
+        # one pass, not separable into integrations: no time for the integrations' median
+        return GradientEstimate(res.grad, 1, res.wall_time_s, [])
 
 
 GRADIENTS = ("fd", "analytic")

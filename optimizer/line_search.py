@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optimizer.exceptions import OptimizerError
+
 
 @dataclass(frozen=True)
 class ArmijoConfig:
@@ -23,9 +25,9 @@ class ArmijoConfig:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.c < 1.0:
-            raise ValueError(f"Armijo c must be in (0, 1), got {self.c}")
+            raise OptimizerError(f"Armijo c must be in (0, 1), got {self.c}")
         if not 0.0 < self.rho < 1.0:
-            raise ValueError(f"Armijo rho must be in (0, 1), got {self.rho}")
+            raise OptimizerError(f"Armijo rho must be in (0, 1), got {self.rho}")
 
 
 @dataclass

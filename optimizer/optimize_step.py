@@ -9,7 +9,8 @@
        improvement or step; anytime: a budget (wall clock or integration count) stops it
        and the best feasible set found so far is returned, never one costlier than the
        initial set.
-Gradients: forward finite differences (`optimizer/gradient.py`).
+Gradients: forward finite differences, or a provider of `optimizer/gradient.py` (the
+analytic sensitivities of eq. 15 with `--gradient analytic`).
 """
 
 from __future__ import annotations
@@ -92,6 +93,90 @@ def reinit_candidates(p: np.ndarray, labels: tuple[str, ...], config: OptimizerC
             yield cand
 
 
+class _Evaluations:
+    """Predictions charged to the budget, their wall times and the cost history."""
+
+    def __init__(self, predict: Callable[[np.ndarray], Prediction], budget):
+        self.predict = predict
+        self.budget = budget
+        self.times: list[float] = []
+        self.history: list[float] = []
+
+    def run(self, p: np.ndarray) -> Prediction:
+        pred = self.predict(p)
+        self.times.append(pred.wall_time_s)
+        self.budget.charge(1, pred.wall_time_s)
+        return pred
+
+    def trial(self, p: np.ndarray):
+        """A line search's evaluation: (cost, prediction), None when the budget is spent; an
+        infeasible set is never accepted: it counts as infinitely costly."""
+        if not self.budget.allows(1):
+            return None
+        out = self.run(p)
+        return (out.cost if out.feasible else np.inf), out
+
+
+def reinitialise_set(ev: _Evaluations, p_ref, pred_ref, lo, hi, labels, config):
+    """Eq. (2): the first feasible adapted set, (p, prediction, sets tried); the reference
+    itself when none is (or the budget ends first)."""
+    reinit = 0
+    for cand in reinit_candidates(p_ref, labels, config):
+        cand = np.clip(cand, lo, hi)
+        if not ev.budget.allows(1):
+            break
+        reinit += 1
+        trial = ev.run(cand)
+        if trial.feasible:
+            return cand, trial, reinit
+    return p_ref, pred_ref, reinit
+
+
+def _gradient(ev: _Evaluations, p, pred, lo, hi, config, gradient, gradient_cost):
+    """dH/dp at p: forward differences through the evaluations, or the provider's."""
+    if gradient is None:
+        return fd_gradient(lambda x: ev.run(x).cost, p, lo, hi, config.fd_step, pred.cost)
+    est = gradient(p, pred.cost, lo, hi)
+    ev.times.extend(est.integration_times_s)
+    ev.budget.charge(gradient_cost if gradient_cost is not None else est.integrations,
+                     est.wall_time_s)  # fmt: skip
+    return est.grad
+
+
+def descend_from(ev: _Evaluations, p, pred, lo, hi, config, gradient=None, gradient_cost=None):
+    """Eqs. (4)-(6) from the feasible set p: (best set, its prediction, iterations, accepted
+    steps); the cost history grows in `ev.history`."""
+    best_p, best = p, pred
+    iterations = accepted = 0
+    h_next = None  # first line search: a step of `first_step_fraction` of the box
+    cost_n = p.size if gradient_cost is None else gradient_cost
+    for _ in range(config.max_iterations):
+        if not ev.budget.allows(cost_n + 1):  # a gradient and at least one line search step
+            break
+        grad = _gradient(ev, p, pred, lo, hi, config, gradient, gradient_cost)
+        iterations += 1
+        if h_next is None:
+            g_norm = float(np.linalg.norm(grad))
+            span = float(np.linalg.norm(hi - lo))
+            h_next = config.first_step_fraction * span / g_norm if g_norm > 0 else 0.0
+        ls = armijo(ev.trial, p, pred.cost, grad, lo, hi, config.armijo, h0=h_next)
+        if not ls.accepted:
+            ev.history.append(pred.cost)
+            break
+        accepted += 1
+        improvement = (pred.cost - ls.cost) / max(abs(pred.cost), 1e-12)
+        step_len = float(np.linalg.norm(ls.p - p))
+        p, pred = ls.p, ls.payload
+        ev.history.append(pred.cost)
+        # next line search starts a little larger than the accepted step
+        h_next = ls.step_size / config.armijo.rho
+        if pred.cost < best.cost:
+            best_p, best = p, pred
+        if improvement < config.rel_tol or step_len < config.step_tol:
+            break
+    return best_p, best, iterations, accepted
+
+
 def optimize(
     predict: Callable[[np.ndarray], Prediction],
     p0: np.ndarray,
@@ -110,79 +195,22 @@ def optimize(
 
     `gradient`: a `GradientProvider` (`optimizer/gradient.py`); None: forward differences
     through `predict`. `gradient_cost`: what one gradient costs in integrations of the step,
-    for the budget's look-ahead (default: n for differences, the measured ratio for the
-    analytic pass is passed by the caller).
+    for the budget's look-ahead and its charge (default: n for differences, the provider's
+    count otherwise; the loop passes `ANALYTIC_GRADIENT_COST` for the analytic pass).
     """
-    times: list[float] = []
-    history: list[float] = []
-
-    def run(p: np.ndarray) -> Prediction:
-        pred = predict(p)
-        times.append(pred.wall_time_s)
-        budget.charge(1, pred.wall_time_s)
-        return pred
-
+    ev = _Evaluations(predict, budget)
     p_ref = np.clip(np.asarray(p0, float), lo, hi)
-    pred_ref = run(p_ref)
-    p, pred = p_ref, pred_ref
-    reinit = 0
+    pred_ref = ev.run(p_ref)
+    p, pred, reinit = p_ref, pred_ref, 0
     if not pred.feasible and reinitialise:
-        for cand in reinit_candidates(p_ref, labels, config):
-            cand = np.clip(cand, lo, hi)
-            if not budget.allows(1):
-                break
-            reinit += 1
-            trial = run(cand)
-            if trial.feasible:
-                p, pred = cand, trial
-                break
+        p, pred, reinit = reinitialise_set(ev, p_ref, pred_ref, lo, hi, labels, config)
     best_p, best = p, pred
-    history.append(pred.cost)
+    ev.history.append(pred.cost)
     iterations = accepted = 0
-    h_next = None  # first line search: a step of `first_step_fraction` of the box
-    n = p.size
-    cost_n = n if gradient_cost is None else gradient_cost
     if descend and pred.feasible:
-        for _ in range(config.max_iterations):
-            if not budget.allows(cost_n + 1):  # a gradient and at least one line search step
-                break
-            if gradient is None:
-                grad = fd_gradient(lambda x: run(x).cost, p, lo, hi, config.fd_step, pred.cost)
-            else:
-                est = gradient(p, pred.cost, lo, hi)
-                grad = est.grad
-                times.extend(est.integration_times_s)
-                budget.charge(
-                    cost_n if gradient_cost is not None else est.integrations, est.wall_time_s
-                )
-            iterations += 1
-
-            def evaluate(trial: np.ndarray):
-                if not budget.allows(1):
-                    return None
-                out = run(trial)
-                # an infeasible set is never accepted: it counts as infinitely costly
-                return (out.cost if out.feasible else np.inf), out
-
-            if h_next is None:
-                g_norm = float(np.linalg.norm(grad))
-                span = float(np.linalg.norm(hi - lo))
-                h_next = config.first_step_fraction * span / g_norm if g_norm > 0 else 0.0
-            ls = armijo(evaluate, p, pred.cost, grad, lo, hi, config.armijo, h0=h_next)
-            if not ls.accepted:
-                history.append(pred.cost)
-                break
-            accepted += 1
-            improvement = (pred.cost - ls.cost) / max(abs(pred.cost), 1e-12)
-            step_len = float(np.linalg.norm(ls.p - p))
-            p, pred = ls.p, ls.payload
-            history.append(pred.cost)
-            # next line search starts a little larger than the accepted step
-            h_next = ls.step_size / config.armijo.rho
-            if pred.cost < best.cost:
-                best_p, best = p, pred
-            if improvement < config.rel_tol or step_len < config.step_tol:
-                break
+        best_p, best, iterations, accepted = descend_from(
+            ev, p, pred, lo, hi, config, gradient, gradient_cost
+        )
     return StepOptimization(
         p_ref=p_ref,
         p_opt=best_p,
@@ -196,8 +224,8 @@ def optimize(
         accepted_steps=accepted,
         reinit=reinit,
         integrations=budget.integrations,
-        cost_history=history,
+        cost_history=ev.history,
         prediction_ref=pred_ref,
         prediction_opt=best,
-        integration_times_s=times,
+        integration_times_s=ev.times,
     )

@@ -10,12 +10,19 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from optimizer.budget import CountBudget, WallClockBudget
-from optimizer.gradient import GRADIENTS
+from optimizer.exceptions import OptimizerError
+from optimizer.gradient import (
+    ANALYTIC_GRADIENT_COST,
+    GRADIENTS,
+    AnalyticGradient,
+    GradientProvider,
+)
 from optimizer.optimize_step import OptimizerConfig, StepOptimization, optimize
 from optimizer.parameterization import KinematicBounds, make_parameterization
 from optimizer.prediction import PredictionConfig, Predictor
@@ -24,11 +31,6 @@ from planner.footstep_plan import other_foot
 from planner.planning_unit import StepPlan
 from planner.walking_pattern import MassModel, PatternState, StepPattern, WalkingConfig, traj
 from robot.control_law import ControlLaw
-
-#: What one analytic gradient (eq. 15) costs, in integrations of the step, for the budget's
-#: look-ahead and the deterministic count: the sensitivity pass took 3-11 T_int when it was
-#: measured (n3/n7, flat and over a bar).
-ANALYTIC_GRADIENT_COST = 6
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,29 @@ class StepOptimizerConfig:
 
 
 @dataclass
+class StepProblem:
+    """One step's optimisation problem.
+
+    Attributes:
+        predict: p -> the `Prediction` of the step (with its `pattern` attached).
+        p0: The planner's (heuristic) set (m,).
+        lo, hi: The box of p (m,).
+        labels: The parameters' names.
+        gradient: The `GradientProvider` asked for (`--gradient analytic`), or None: forward
+            differences through `predict` (`--gradient fd`).
+        gradient_cost: What one gradient is charged in integrations (None: its count).
+    """
+
+    predict: Callable
+    p0: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    labels: tuple[str, ...]
+    gradient: GradientProvider | None
+    gradient_cost: int | None
+
+
+@dataclass
 class OptimizedStep:
     pattern: StepPattern
     result: StepOptimization
@@ -76,7 +101,9 @@ class StepOptimizer:
         self.masses = masses
         self.predictor = Predictor(law, config.prediction)
         if config.gradient not in GRADIENTS:
-            raise ValueError(f"unknown gradient '{config.gradient}'; available: {list(GRADIENTS)}")
+            raise OptimizerError(
+                f"unknown gradient '{config.gradient}'; available: {list(GRADIENTS)}"
+            )
         self.sensitivity = (
             ForwardSensitivity(self.predictor) if config.gradient == "analytic" else None
         )
@@ -97,12 +124,9 @@ class StepOptimizer:
         seconds = self.config.budget_s if self.config.budget_s is not None else step_time_s
         return WallClockBudget(max(seconds - already_used_s, 1e-3))
 
-    def run(
-        self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan, budget
-    ) -> OptimizedStep:
-        """Evaluate and optimise the first step of `plan` from `state` (ideal model
-        `q_ideal`) within `budget` (from :meth:`budget`; the replans of one step share it)."""
-        t0 = time.perf_counter()
+    def problem(self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan) -> StepProblem:
+        """The optimisation problem of the first step of `plan` from `state` (ideal model
+        `q_ideal`): what :meth:`run` hands to `optimize`, also for `lola bench`."""
         step0, rest = plan.params[0], plan.params[1:]
         # the step's length: from the stance foot to the new foothold (the double support
         # the knees must reach), not the swing's lift-off-to-touch-down distance
@@ -110,23 +134,46 @@ class StepOptimizer:
         length = math.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y)
         lo, hi = self.param.bounds(step0, length)
 
+        def apply(p: np.ndarray):
+            return self.param.apply(p, step0)
+
+        def pattern_of(p: np.ndarray) -> StepPattern:
+            return traj(state, (apply(p), *rest), self.walking, self.masses, stop_at_end=True)
+
         def predict(p: np.ndarray):
-            params = (self.param.apply(p, step0), *rest)
-            pattern = traj(state, params, self.walking, self.masses, stop_at_end=True)
+            pattern = pattern_of(p)
             pred = self.predictor.predict(q_ideal, pattern)
             pred.pattern = pattern
             return pred
 
+        gradient, cost = None, None  # forward differences through predict, n integrations
+        if self.sensitivity is not None:
+            gradient = AnalyticGradient(self.sensitivity, q_ideal, pattern_of, apply)
+            cost = ANALYTIC_GRADIENT_COST
+        return StepProblem(
+            predict, self.param.initial(step0), lo, hi, self.param.labels, gradient, cost
+        )
+
+    def run(
+        self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan, budget
+    ) -> OptimizedStep:
+        """Evaluate and optimise the first step of `plan` from `state` (ideal model
+        `q_ideal`) within `budget` (from :meth:`budget`; the replans of one step share it),
+        with the gradient the configuration asks for."""
+        t0 = time.perf_counter()
+        prob = self.problem(q_ideal, state, plan)
         res = optimize(
-            predict,
-            self.param.initial(step0),
-            lo,
-            hi,
-            self.param.labels,
+            prob.predict,
+            prob.p0,
+            prob.lo,
+            prob.hi,
+            prob.labels,
             budget,
             self.config.descent,
             descend=self.config.optimize,
             reinitialise=self.config.optimize,
+            gradient=prob.gradient,
+            gradient_cost=prob.gradient_cost,
         )
         pattern = res.prediction_opt.pattern if self.config.optimize else plan.pattern
         return OptimizedStep(

@@ -4,7 +4,8 @@ The paper's controller pushes the swing leg away from obstacles along distance g
 (eqs. 11-12), keeps links apart in the nullspace (H_y) and the prediction checks each step for
 collisions; all of them ask this module for signed distances d and dd/dq.
 
-Geometry (a pinocchio `GeometryModel` of coal shapes):
+Geometry (a pinocchio `GeometryModel` of coal shapes, built in `robot/collision_geometry.py`;
+the broadphase's per-selection data in `robot/pair_selection.py`):
 - Robot: the collision geoms of `sim/assets/lola.xml` as MuJoCo compiles them (same bodies,
   sizes and poses as the simulation's contacts), named as in the MJCF: capsules as
   `coal.Capsule(radius, 2 * half_length)` (MuJoCo's capsule frame has its axis along z, as
@@ -59,21 +60,26 @@ only for the candidates. `scripts/bench_distances.py` times it.
 
 from __future__ import annotations
 
-import dataclasses
 import warnings
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import coal
 import mujoco
 import numpy as np
 import pinocchio as pin
-import trimesh
 
 from robot.adjacency import adjacent_bodies
+from robot.collision_geometry import (
+    CullBounds,
+    add_obstacles,
+    add_robot_geometries,
+    obstacle_rotation,
+)
+from robot.exceptions import RobotError
+from robot.kinematics import joint_supports
 from robot.model import SIDES, load_model
+from robot.pair_selection import PairSelection, PairTable
 from scenes import Obstacle, Scene
-from scenes.orientation import obstacle_quat_wxyz
 
 ENV = "env"
 SELF = "self"
@@ -93,7 +99,6 @@ BODY_GEOMS = tuple(f"{side}_{arm}" for side in ("left", "right") for arm in ARM_
 BODY = "body"
 TRUNK_GEOMS = ("torso", "shoulders", "pelvis", "left_thigh", "right_thigh")
 
-_GEOM = mujoco.mjtGeom
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _ONES3 = np.ones(3)
@@ -122,13 +127,13 @@ class CollisionConfig:
 
     def __post_init__(self) -> None:
         if not self.active_distance_m > 0.0:
-            raise ValueError(f"active_distance_m must be > 0, got {self.active_distance_m}")
+            raise RobotError(f"active_distance_m must be > 0, got {self.active_distance_m}")
         if not self.cull_margin_m >= 0.0:
-            raise ValueError(f"cull_margin_m must be >= 0, got {self.cull_margin_m}")
+            raise RobotError(f"cull_margin_m must be >= 0, got {self.cull_margin_m}")
         if not self.sole_rounding_m >= 0.0:
-            raise ValueError(f"sole_rounding_m must be >= 0, got {self.sole_rounding_m}")
+            raise RobotError(f"sole_rounding_m must be >= 0, got {self.sole_rounding_m}")
         if not self.gjk_tolerance > 0.0:
-            raise ValueError(f"gjk_tolerance must be > 0, got {self.gjk_tolerance}")
+            raise RobotError(f"gjk_tolerance must be > 0, got {self.gjk_tolerance}")
 
 
 class DistanceResult(NamedTuple):
@@ -168,57 +173,6 @@ class DistanceResult(NamedTuple):
         return int(self.pair_index.size)
 
 
-def _se3_from_wxyz(quat_wxyz: np.ndarray, pos: np.ndarray) -> pin.SE3:
-    w, x, y, z = (float(c) for c in quat_wxyz)
-    R = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
-    return pin.SE3(R, np.asarray(pos, dtype=float).copy())
-
-
-def _convex(vertices: np.ndarray) -> tuple[coal.Convex, np.ndarray, np.ndarray, float]:
-    """Convex hull of points as a coal shape and its bounding box (centre, half sizes) [m]."""
-    hull = trimesh.convex.convex_hull(np.asarray(vertices, dtype=float))
-    verts = np.asarray(hull.vertices, dtype=float)  # (n, 3)
-    faces = np.asarray(hull.faces, dtype=int)  # (m, 3)
-    points = coal.StdVec_Vec3s()
-    points.extend([v for v in verts])
-    triangles = coal.StdVec_Triangle()
-    triangles.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in faces])
-    lo, hi = verts.min(axis=0), verts.max(axis=0)
-    return coal.Convex(points, triangles), 0.5 * (lo + hi), 0.5 * (hi - lo), 0.0
-
-
-def _obstacle_shape(
-    obstacle: Obstacle,
-) -> tuple[coal.CollisionGeometry, np.ndarray, np.ndarray, float]:
-    """coal shape of an obstacle in its own frame and its bound for the cull.
-
-    The bound is a box (centre and half sizes in the obstacle's frame [m]) swept by a radius
-    [m]: the shape lies inside it.
-    """
-    zero = np.zeros(3)
-    if obstacle.shape == "box":
-        size = np.asarray(obstacle.size, dtype=float)
-        return coal.Box(*size), zero, 0.5 * size, 0.0
-    if obstacle.shape == "sphere":
-        return coal.Sphere(obstacle.radius), zero, zero, float(obstacle.radius)
-    if obstacle.shape in ("cylinder", "capsule"):
-        r, h = float(obstacle.radius), float(obstacle.length)
-        if obstacle.shape == "cylinder":
-            return coal.Cylinder(r, h), zero, np.array([r, r, 0.5 * h]), 0.0
-        return coal.Capsule(r, h), zero, np.array([0.0, 0.0, 0.5 * h]), r
-    # mesh: back into the obstacle's frame, pos + Rz(yaw) @ v_local = v_world
-    R = _obstacle_rotation(obstacle, obstacle.yaw)
-    local = (obstacle.vertices_world() - np.asarray(obstacle.pos)) @ R
-    return _convex(local)
-
-
-def _obstacle_rotation(obstacle: Obstacle, yaw: float) -> np.ndarray:
-    """R_world_obstacle (3, 3) for the obstacle turned to `yaw` [rad]: axis, then yaw."""
-    if yaw != obstacle.yaw:
-        obstacle = dataclasses.replace(obstacle, yaw=yaw)
-    return _se3_from_wxyz(obstacle_quat_wxyz(obstacle), np.zeros(3)).rotation
-
-
 class CollisionModel:
     """Signed distances and distance Jacobians between Lola's SSVs and the scene.
 
@@ -239,83 +193,43 @@ class CollisionModel:
         self.config = config
         self.model = pin_model
         self.geom_model = gm = pin.GeometryModel()
-        # Cull bounds per geometry: a box (centre, half sizes; in the geometry's frame) swept
-        # by a radius. Robot geoms: their bounding spheres (half sizes 0).
-        centres_local: list[np.ndarray] = []
-        halves: list[np.ndarray] = []
-        radii: list[float] = []
-
-        # ---- robot geoms, as MuJoCo compiles lola.xml
+        bounds = CullBounds()
         mj = load_model()
         collision_geoms = [
             g for g in range(mj.ngeom) if mj.geom_contype[g] | mj.geom_conaffinity[g]
         ]
-        self._robot_body: dict[str, str] = {}
-        rounding = float(config.sole_rounding_m)
-        for g in collision_geoms:
-            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_GEOM, g)
-            body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, int(mj.geom_bodyid[g]))
-            size = mj.geom_size[g]
-            kind = mj.geom_type[g]
-            if kind == _GEOM.mjGEOM_CAPSULE:
-                shape = coal.Capsule(float(size[0]), 2.0 * float(size[1]))
-                radius = float(size[0] + size[1])
-            elif kind == _GEOM.mjGEOM_SPHERE:
-                shape, radius = coal.Sphere(float(size[0])), float(size[0])
-            elif kind == _GEOM.mjGEOM_BOX:
-                half = np.asarray(size, dtype=float)
-                if rounding >= float(half.min()):
-                    raise ValueError(
-                        f"sole_rounding_m = {rounding} must be below the smallest half-size "
-                        f"{half.min()} of box geom '{name}'"
-                    )
-                shape = coal.Box(*(2.0 * (half - rounding)))
-                if rounding > 0.0:
-                    shape.setSweptSphereRadius(rounding)
-                radius = float(np.linalg.norm(half - rounding)) + rounding
-            else:
-                raise ValueError(
-                    f"robot collision geom '{name}' has type {_GEOM(kind).name}; supported: "
-                    "capsule, sphere, box"
-                )
-            frame_id = pin_model.getFrameId(body, pin.BODY)
-            if frame_id >= pin_model.nframes:
-                raise ValueError(f"pinocchio model has no body frame '{body}' (geom '{name}')")
-            frame = pin_model.frames[frame_id]
-            placement = frame.placement * _se3_from_wxyz(mj.geom_quat[g], mj.geom_pos[g])
-            gm.addGeometryObject(
-                pin.GeometryObject(name, frame.parentJoint, frame_id, placement, shape)
-            )
-            self._robot_body[name] = body
-            centres_local.append(np.zeros(3))
-            halves.append(np.zeros(3))
-            radii.append(radius)
+        self._robot_body = add_robot_geometries(
+            gm, pin_model, mj, collision_geoms, float(config.sole_rounding_m), bounds
+        )
         self.robot_geometry_names: tuple[str, ...] = tuple(self._robot_body)
         self._n_robot = len(self.robot_geometry_names)
-
-        # ---- obstacles, world-fixed
-        self._obstacles: dict[str, Obstacle] = {}
-        for obstacle in scene.obstacles if scene is not None else ():
-            if obstacle.name in self._robot_body:
-                raise ValueError(
-                    f"obstacle name '{obstacle.name}' is taken by a robot geom; robot geom "
-                    f"names: {sorted(self._robot_body)}"
-                )
-            shape, centre, half, radius = _obstacle_shape(obstacle)
-            R = _obstacle_rotation(obstacle, obstacle.yaw)
-            placement = pin.SE3(R, np.asarray(obstacle.pos, dtype=float))
-            gm.addGeometryObject(pin.GeometryObject(obstacle.name, 0, 0, placement, shape))
-            self._obstacles[obstacle.name] = obstacle
-            centres_local.append(centre)
-            halves.append(half)
-            radii.append(radius)
+        obstacles = scene.obstacles if scene is not None else ()
+        self._obstacles: dict[str, Obstacle] = add_obstacles(
+            gm, obstacles, self._robot_body, bounds
+        )
         self.obstacle_names: tuple[str, ...] = tuple(self._obstacles)
-
-        # ---- pairs
         names = [g.name for g in gm.geometryObjects]
-        gid = {n: i for i, n in enumerate(names)}
+        self._gid = {n: i for i, n in enumerate(names)}
+        pairs, n_leg_env, n_env = self._pair_list(mj, collision_geoms)
+        for g1, g2, _ in pairs:
+            gm.addCollisionPair(pin.CollisionPair(g1, g2))
+        self.geom_data = gm.createData()
+        self._configure_requests()
+        self.n_pairs = len(pairs)
+        self.pair_names: tuple[tuple[str, str], ...] = tuple(
+            (names[g1], names[g2]) for g1, g2, _ in pairs
+        )
+        self._pair_arrays(pairs, n_leg_env, n_env, bounds)
+        self._allocate()
+
+    # ------------------------------------------------------------------ construction helpers
+
+    def _pair_list(self, mj: mujoco.MjModel, collision_geoms: list[int]):
+        """(geom 1, geom 2, group) of every pair (env pairs first: the legs', then the upper
+        body's), and where the leg and the env pairs end."""
+        gid = self._gid
         legs = {side: [f"{side}_{p}" for p in LEG_PARTS] for side in SIDES}
-        pairs: list[tuple[int, int, int]] = []  # (geom 1, geom 2, group)
+        pairs: list[tuple[int, int, int]] = []
         for leg_geom in legs["left"] + legs["right"]:
             for obstacle in self.obstacle_names:
                 pairs.append((gid[leg_geom], gid[obstacle], 0))
@@ -333,12 +247,12 @@ class CollisionModel:
             ba, bb = self._robot_body[a], self._robot_body[b]
             if ba != bb and frozenset((ba, bb)) not in adjacent:
                 pairs.append((gid[a], gid[b], 1))
-        for g1, g2, _ in pairs:
-            gm.addCollisionPair(pin.CollisionPair(g1, g2))
-        self.geom_data = gd = gm.createData()
-        for request in gd.distanceRequests:
-            request.gjk_tolerance = config.gjk_tolerance
-            request.epa_tolerance = config.gjk_tolerance
+        return pairs, n_leg_env, n_env
+
+    def _configure_requests(self) -> None:
+        for request in self.geom_data.distanceRequests:
+            request.gjk_tolerance = self.config.gjk_tolerance
+            request.epa_tolerance = self.config.gjk_tolerance
             request.enable_signed_distance = True
             # pinocchio warm-starts GJK from the pair's previous result; for penetrating
             # curved shapes EPA then lands on different local depths from call to call (seen:
@@ -347,11 +261,9 @@ class CollisionModel:
                 warnings.simplefilter("ignore", DeprecationWarning)
                 request.enable_cached_gjk_guess = False
 
-        n_pairs = len(pairs)
-        self.n_pairs = n_pairs
-        self.pair_names: tuple[tuple[str, str], ...] = tuple(
-            (names[g1], names[g2]) for g1, g2, _ in pairs
-        )
+    def _pair_arrays(self, pairs, n_leg_env: int, n_env: int, bounds: CullBounds) -> None:
+        """Pair indices, groups, supports and cull bounds as arrays."""
+        gm, n_pairs = self.geom_model, self.n_pairs
         self._g1 = np.array([p[0] for p in pairs], dtype=np.intp)
         self._g2 = np.array([p[1] for p in pairs], dtype=np.intp)
         self._group = np.array([p[2] for p in pairs], dtype=np.intp)
@@ -366,30 +278,32 @@ class CollisionModel:
         parent_joint = np.array([g.parentJoint for g in gm.geometryObjects], dtype=np.intp)
         self._j1 = parent_joint[self._g1]
         self._j2 = parent_joint[self._g2]
-        radii_arr = np.array(radii)
-        self._rsum = radii_arr[self._g1] + radii_arr[self._g2]  # (n_pairs,)
+        radii_arr = np.array(bounds.radii)
         # Columns of v that move each joint (supports), as 0/1 floats: (njoints, nv).
-        self._support = np.zeros((pin_model.njoints, pin_model.nv))
-        for j in range(1, pin_model.njoints):
-            for s in pin_model.supports[j]:
-                if s > 0:
-                    iv, nv_s = pin_model.joints[s].idx_v, pin_model.joints[s].nv
-                    self._support[j, iv : iv + nv_s] = 1.0
+        self._support = joint_supports(self.model)
         # Geometry centres in the world (obstacles: kept; robot: read per call).
-        self._centre_local = np.array(centres_local).reshape(-1, 3)
-        self._half = np.array(halves).reshape(-1, 3)  # (ngeoms, 3) [m]
+        self._centre_local = np.array(bounds.centres_local).reshape(-1, 3)
         self._centres = np.zeros((gm.ngeoms, 3))
         self._rotations = np.tile(np.eye(3), (gm.ngeoms, 1, 1))  # robot geoms: identity
         self._yaw_rotation: dict[str, tuple[float, np.ndarray]] = {}  # set_obstacle_pose's
         self._pose_version = 0  # counts obstacle moves
         for name in self.obstacle_names:
-            self._update_obstacle_centre(gid[name])
-        self._gid = gid
-        self._selections: dict[object, _Selection] = {}  # per pair group / mask
+            self._update_obstacle_centre(self._gid[name])
+        self._table = PairTable(
+            g1=self._g1,
+            g2=self._g2,
+            rsum=radii_arr[self._g1] + radii_arr[self._g2],
+            half=np.array(bounds.halves).reshape(-1, 3),  # (ngeoms, 3) [m]
+            n_robot=self._n_robot,
+            ngeoms=gm.ngeoms,
+            env=self._group_masks[ENV],
+            self_=self._group_masks[SELF],
+        )
+        self._selections: dict[object, PairSelection] = {}  # per pair group / mask
 
-        # ---- preallocated buffers (k <= n_pairs rows are used per call)
-        nv = pin_model.nv
-        self._g1_list = self._g1.tolist()
+    def _allocate(self) -> None:
+        """Preallocated buffers (k <= n_pairs rows are used per call)."""
+        n_pairs, nv = self.n_pairs, self.model.nv
         # S(j2) - S(j1) per pair: +1 on the columns moving only object 2, -1 only object 1
         self._support_difference = self._support[self._j2] - self._support[self._j1]
         self._group_list = self._group.tolist()
@@ -401,8 +315,6 @@ class CollisionModel:
         self._s = np.empty((n_pairs, nv))
         self._jd = np.empty((n_pairs, nv))
 
-    # ------------------------------------------------------------------ construction helpers
-
     @staticmethod
     def _adjacent_body_names(mj: mujoco.MjModel, geoms: list[int]) -> set[frozenset[str]]:
         def body(b: int) -> str:
@@ -411,18 +323,18 @@ class CollisionModel:
         pairs = adjacent_bodies(mj, np.array(geoms, dtype=int))
         return {frozenset((body(a), body(b))) for a, b in pairs}
 
-    def _selection(self, pairs: str | np.ndarray) -> _Selection:
+    def _selection(self, pairs: str | np.ndarray) -> PairSelection:
         """The cached cull data of a pair group or mask (built on first use)."""
         if isinstance(pairs, str):
             key: object = pairs
             if key not in self._group_masks:
-                raise ValueError(
+                raise RobotError(
                     f"unknown pairs {pairs!r}; valid: {(ENV, SELF, BODY, ALL)} or a boolean mask"
                 )
         else:
             pairs = np.asarray(pairs)
             if pairs.dtype != bool or pairs.shape != (self.n_pairs,):
-                raise ValueError(
+                raise RobotError(
                     f"pair mask must be boolean of shape ({self.n_pairs},), got "
                     f"{pairs.dtype} {pairs.shape}"
                 )
@@ -432,7 +344,7 @@ class CollisionModel:
             if len(self._selections) > 64:
                 self._selections.clear()
             mask = self._group_masks[pairs] if isinstance(pairs, str) else pairs.copy()
-            sel = _Selection(self, mask)
+            sel = PairSelection(self._table, mask)
             self._selections[key] = sel
         return sel
 
@@ -452,15 +364,15 @@ class CollisionModel:
             side: With group "env": "left" or "right" keeps that leg's pairs (the swing leg).
         """
         if group not in self._group_masks:
-            raise ValueError(
+            raise RobotError(
                 f"unknown pair group {group!r}; valid groups: {(ENV, SELF, BODY, ALL)}"
             )
         mask = self._group_masks[group].copy()
         if side is not None:
             if group != ENV:
-                raise ValueError(f"side selects env pairs only, got group {group!r}")
+                raise RobotError(f"side selects env pairs only, got group {group!r}")
             if side not in SIDES:
-                raise ValueError(f"unknown side {side!r}; valid sides: {SIDES}")
+                raise RobotError(f"unknown side {side!r}; valid sides: {SIDES}")
             on_side = np.array([a.startswith(f"{side}_") for a, _ in self.pair_names])
             mask &= on_side
         return mask
@@ -478,7 +390,7 @@ class CollisionModel:
         yaw = float(yaw)
         cached = self._yaw_rotation.get(name)
         if cached is None or cached[0] != yaw:
-            cached = (yaw, _obstacle_rotation(self._obstacles[name], yaw))
+            cached = (yaw, obstacle_rotation(self._obstacles[name], yaw))
             self._yaw_rotation[name] = cached
         self.geom_model.geometryObjects[g].placement = pin.SE3(
             cached[1], np.asarray(pos, dtype=float)
@@ -514,37 +426,61 @@ class CollisionModel:
         d_a = self.config.active_distance_m if active_distance_m is None else active_distance_m
         d_cull = float(d_a) + self.config.cull_margin_m
         sel = self._selection(pairs)
-        gm, gd = self.geom_model, self.geom_data
-        pin.updateGeometryPlacements(self.model, data_pin, gm, gd)
-
-        # ---- broadphase: bounding spheres, one numpy pass over preallocated arrays
+        pin.updateGeometryPlacements(self.model, data_pin, self.geom_model, self.geom_data)
         if not sel.pairs_list:
             candidates = []
         elif cull:
-            placements = gd.oMg.tolist()
-            centres = self._centres
-            centres[sel.robot_geoms] = np.concatenate(
-                [placements[g].translation for g in sel.robot_geoms_list]
-            ).reshape(-1, 3)  # robot primitives are centred on their placement
-            # distance of the robot geom's sphere centre to the other's bounding box
-            ends, c = sel.ends, sel.local
-            if sel.pose_version != self._pose_version:
-                np.take(self._rotations, sel.geoms[1], axis=0, out=sel.rotations)
-                sel.pose_version = self._pose_version
-            np.take(centres, sel.geoms, axis=0, out=ends)
-            np.subtract(ends[0], ends[1], out=ends[0])
-            np.einsum("ni,nik->nk", ends[0], sel.rotations, out=c)  # R2^T (c1 - c2): (ns, 3)
-            np.abs(c, out=c)
-            np.subtract(c, sel.half, out=c)
-            np.maximum(c, 0.0, out=c)
-            np.multiply(c, c, out=c)
-            np.matmul(c, _ONES3, out=sel.d2)
-            np.less(sel.d2, sel.threshold(d_cull), out=sel.close)
-            candidates = sel.pairs[sel.close].tolist()
+            candidates = self._broadphase(sel, d_cull)
         else:
             candidates = sel.pairs_list
+        active, min_distance = self._narrowphase(candidates, d_a, d_cull)
+        k = len(active)
+        J_d = self._jacobians(k, data_pin)
+        return DistanceResult(
+            pair_index=self._idx[:k],
+            names=tuple([self.pair_names[p] for p in active]),
+            distance_m=self._dist[:k],
+            p1=self._pts[:k, 0],
+            p2=self._pts[:k, 1],
+            normal=self._n[:k],
+            J_d=J_d,
+            min_distance_m={
+                ENV: min_distance[0] if sel.asked[0] else np.inf,
+                SELF: min_distance[1] if sel.asked[1] else np.inf,
+            },
+            n_candidates=len(candidates),
+        )
 
-        # ---- narrowphase on the candidates; read back only the active ones
+    def _broadphase(self, sel: PairSelection, d_cull: float) -> list[int]:
+        """The selection's pairs whose bounds come closer than d_cull [m]: the robot geom's
+        bounding sphere against the other's box bound, one numpy pass over preallocated
+        arrays."""
+        placements = self.geom_data.oMg.tolist()
+        centres = self._centres
+        centres[sel.robot_geoms] = np.concatenate(
+            [placements[g].translation for g in sel.robot_geoms_list]
+        ).reshape(-1, 3)  # robot primitives are centred on their placement
+        # distance of the robot geom's sphere centre to the other's bounding box
+        ends, c = sel.ends, sel.local
+        if sel.pose_version != self._pose_version:
+            np.take(self._rotations, sel.geoms[1], axis=0, out=sel.rotations)
+            sel.pose_version = self._pose_version
+        np.take(centres, sel.geoms, axis=0, out=ends)
+        np.subtract(ends[0], ends[1], out=ends[0])
+        np.einsum("ni,nik->nk", ends[0], sel.rotations, out=c)  # R2^T (c1 - c2): (ns, 3)
+        np.abs(c, out=c)
+        np.subtract(c, sel.half, out=c)
+        np.maximum(c, 0.0, out=c)
+        np.multiply(c, c, out=c)
+        np.matmul(c, _ONES3, out=sel.d2)
+        np.less(sel.d2, sel.threshold(d_cull), out=sel.close)
+        return sel.pairs[sel.close].tolist()
+
+    def _narrowphase(self, candidates: list[int], d_a: float, d_cull: float):
+        """Distances of the candidates; the active ones (d < d_a) into the buffers. Returns
+        their pair indices and the smallest distance per group (env, self), clamped at
+        d_cull [m]."""
+        gm, gd = self.geom_model, self.geom_data
         group_of = self._group_list
         min_distance = [d_cull, d_cull]
         active: list[int] = []
@@ -566,76 +502,25 @@ class CollisionModel:
                 p2s.append(res.getNearestPoint2())
                 normals.append(res.normal)
         k = len(active)
-        idx, dist, pts, n = self._idx, self._dist, self._pts, self._n
         if k:
-            idx[:k] = active
-            dist[:k] = dists
-            pts[:k, 0] = p1s
-            pts[:k, 1] = p2s
-            n[:k] = normals
+            self._idx[:k] = active
+            self._dist[:k] = dists
+            self._pts[:k, 0] = p1s
+            self._pts[:k, 1] = p2s
+            self._n[:k] = normals
+        return active, min_distance
 
-        # ---- Jacobians (module docstring): J_d = [n; p1 x n]^T data.J * (S(j2) - S(j1))
+    def _jacobians(self, k: int, data_pin: pin.Data) -> np.ndarray:
+        """J_d (k, nv) of the k active pairs (module docstring):
+        J_d = [n; p1 x n]^T data.J * (S(j2) - S(j1))."""
         J_d = self._jd[:k]
         if k:
+            n, pts = self._n, self._pts
             w = self._w[:k]
             w[:, :3] = n[:k]
             np.einsum("ijk,aj,ak->ai", _LEVI_CIVITA, pts[:k, 0], n[:k], out=w[:, 3:])
             np.matmul(w, data_pin.J, out=J_d)  # data.J: (6, nv) WORLD joint Jacobians
             s = self._s[:k]
-            np.take(self._support_difference, idx[:k], axis=0, out=s)
+            np.take(self._support_difference, self._idx[:k], axis=0, out=s)
             np.multiply(J_d, s, out=J_d)
-
-        pair_index = idx[:k]
-        return DistanceResult(
-            pair_index=pair_index,
-            names=tuple([self.pair_names[p] for p in active]),
-            distance_m=dist[:k],
-            p1=pts[:k, 0],
-            p2=pts[:k, 1],
-            normal=n[:k],
-            J_d=J_d,
-            min_distance_m={
-                ENV: min_distance[0] if sel.asked[0] else np.inf,
-                SELF: min_distance[1] if sel.asked[1] else np.inf,
-            },
-            n_candidates=len(candidates),
-        )
-
-
-class _Selection:
-    """Cull data of one pair selection: its pairs, the robot geoms whose centres it reads."""
-
-    def __init__(self, cm: CollisionModel, mask: np.ndarray) -> None:
-        self.pairs = np.flatnonzero(mask)  # (ns,) pair indices
-        self.pairs_list = self.pairs.tolist()
-        used = np.zeros(cm.geom_model.ngeoms, dtype=bool)
-        used[cm._g1[mask]] = True
-        used[cm._g2[mask]] = True
-        used[cm._n_robot :] = False
-        self.robot_geoms = np.flatnonzero(used)
-        self.robot_geoms_list = self.robot_geoms.tolist()
-        self.geoms = np.stack([cm._g1[mask], cm._g2[mask]])  # (2, ns)
-        self.ends = np.empty((2, self.pairs.size, 3))  # centres of both ends [m]
-        self.rotations = np.empty((self.pairs.size, 3, 3))  # R_world_geom2
-        self.pose_version = -1  # of the obstacle poses in `rotations`
-        self.local = np.empty((self.pairs.size, 3))  # centre 1 in geom 2's box frame [m]
-        self.half = cm._half[self.geoms[1]]  # (ns, 3) [m]
-        self.d2 = np.empty(self.pairs.size)  # squared centre distances [m^2]
-        self.close = np.empty(self.pairs.size, dtype=bool)
-        self.asked = (
-            bool(mask[cm._group_masks[ENV]].any()),
-            bool(mask[cm._group_masks[SELF]].any()),
-        )
-        self._rsum = cm._rsum[mask]
-        self._thresholds: dict[float, np.ndarray] = {}
-
-    def threshold(self, d_cull: float) -> np.ndarray:
-        """Squared centre distance below which a pair is a candidate [m^2] (-1: never)."""
-        t = self._thresholds.get(d_cull)
-        if t is None:
-            if len(self._thresholds) > 16:
-                self._thresholds.clear()
-            reach = self._rsum + d_cull  # [m]; <= 0: the pair cannot be that close
-            t = np.where(reach > 0.0, reach * reach, -1.0)
-            self._thresholds[d_cull] = t
-        return t
+        return J_d

@@ -4,8 +4,11 @@ Runs `scenes/paper_simulation.toml` once (optimised, deterministic budgets) to g
 planning time of every step and the controller tick, then takes its stepping-over step (the
 step whose predicted swing comes closest to an obstacle) and times, on the same machine in
 the same run: one prediction of that step at 9 ms (T_int), and one gradient of its cost by
-forward differences (n3, n7) and by the analytic sensitivities (n7), each as a ratio to
-T_int. Medians over repeated calls. The paper's figures (C++ on a 4-core i7-4770S): T_int
+forward differences (n3, n7) and by the analytic sensitivities (n7), each built as the loop
+builds it (`StepOptimizer.problem`) and as a ratio to T_int; the analytic n7 ratio is the
+measurement behind `optimizer.gradient.ANALYTIC_GRADIENT_COST`, what the budget is charged
+per analytic gradient (printed beside it). Medians over repeated calls. The paper's figures
+(C++ on a 4-core i7-4770S): T_int
 at most 50 ms without gradients, gradients 5 T_int, the whole planning within
 T_step = 0.7-1.2 s.
 """
@@ -20,6 +23,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from scripts.exceptions import UsageError
 
 PAPER = {
     "t_int_ms": "<= 50 (C++, i7-4770S @ 3.1 GHz, 4 cores)",
@@ -46,101 +51,114 @@ def machine() -> dict:
     }
 
 
-def run_bench(scene_name: str = "paper_simulation", repeats: int = 5, log=print) -> dict:
-    from optimizer.gradient import AnalyticGradient, FiniteDifferenceGradient
-    from optimizer.parameterization import KinematicBounds, make_parameterization
-    from optimizer.prediction import Predictor
-    from optimizer.sensitivity import ForwardSensitivity
+def bench_episode(scene, log=print):
+    """The optimised deterministic episode of `scene` and its stepping-over step (the step
+    whose predicted swing comes closest to an obstacle)."""
     from optimizer.step_optimizer import StepOptimizerConfig
-    from planner.mass_model import mass_model_from_robot
-    from planner.walking_pattern import WalkingConfig, traj
-    from robot.collision_model import CollisionModel
-    from robot.control_law import ControlConfig, ControlLaw
-    from robot.kinematics import load_pin_model
-    from scenes import load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
 
-    scene = load_scene(resolve_scene(scene_name))
-    out = Path("outputs") / "bench" / scene.name
     log(f"running {scene.name} (optimised, deterministic) ...")
     result = run_episode(
         scene,
         EpisodeOptions(
-            out_dir=out,
+            out_dir=Path("outputs") / "bench" / scene.name,
             progress=False,
             record=False,
             optimizer=StepOptimizerConfig(deterministic=True),
         ),
     )
-    s = result.summary
-    plan_ms = [1e3 * st["plan_time_s"] for st in s["steps"]]
     details = [d for d in result.step_details if d.plan is not None and not d.plan.is_stop]
     if not details:
-        raise RuntimeError(f"{scene.name}: the episode planned no step to benchmark")
-    over = min(details, key=lambda d: float(np.min(d.predicted_min_distance_m)))
+        raise UsageError(f"{scene.name}: the episode planned no step to benchmark; choose a "
+                         "scene with a goal away from the start")  # fmt: skip
+    over = stepping_over_step(details)
     log(f"stepping-over step: {over.index} (closest predicted distance "
         f"{1e3 * float(np.min(over.predicted_min_distance_m)):.1f} mm)")  # fmt: skip
+    return result, over
+
+
+def stepping_over_step(details):
+    """The step whose predicted swing comes closest to an obstacle (of an episode's
+    `step_details` with a plan)."""
+    return min(details, key=lambda d: float(np.min(d.predicted_min_distance_m)))
+
+
+def step_problem(scene, detail, parameterization: str, gradient: str):
+    """The loop's optimisation problem of the episode's step `detail` (`StepOptimizer.problem`,
+    with the gradient the loop would use for `--params parameterization --gradient
+    gradient`) and its fresh control law."""
+    from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
+    from planner.mass_model import mass_model_from_robot
+    from planner.walking_pattern import WalkingConfig
+    from robot.collision_model import CollisionModel
+    from robot.control_law import ControlConfig, ControlLaw
+    from robot.kinematics import load_pin_model
 
     model = load_pin_model()
     law = ControlLaw(ControlConfig(), model, collision=CollisionModel(model, scene))
-    predictor = Predictor(law)
-    state, plan, q0 = over.state, over.plan, over.q_start
-    step0, rest = plan.params[0], plan.params[1:]
-    stance = state.feet["right" if step0.foothold.foot == "left" else "left"]
-    length = float(np.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y))
+    config = StepOptimizerConfig(parameterization=parameterization, gradient=gradient)
+    opt = StepOptimizer(law, WalkingConfig(), mass_model_from_robot(model), config)
+    return opt.problem(detail.q_start, detail.state, detail.plan), law
 
-    walking, masses = WalkingConfig(), mass_model_from_robot(model)
-    bounds = KinematicBounds.from_robot(model)
-    out_json: dict = {"scene": scene.name, "step": over.index}
+
+def active_pairs_at_closest(law, prediction) -> int:
+    """Active pairs (all groups) at the prediction's closest moment."""
+    i = int(np.argmin(np.minimum(prediction.min_env_distance_m, prediction.min_self_distance_m)))
+    law.kinematics(prediction.q[i])
+    d_a = law.config.activation_distance_m
+    return law.collision.compute(
+        prediction.q[i], law.data, active_distance_m=d_a, pairs="all"
+    ).n_active
+
+
+def time_gradients(scene, detail, repeats: int) -> tuple[float, dict, int]:
+    """T_int of the n3 prediction [s], the gradients' times [s] (fd n3, fd n7, analytic n7,
+    each as the loop builds it) and the active pairs at the closest moment."""
+    from optimizer.gradient import FiniteDifferenceGradient
+
     t_grad: dict = {}
-    active = 0
     for name in ("n3", "n7"):
-        param = make_parameterization(name, walking, bounds)
-        p = param.initial(step0)
-        lo, hi = param.bounds(step0, length)
-
-        def apply(x, param=param):
-            return param.apply(x, step0)
-
-        def pattern_of(x, apply=apply):
-            return traj(state, (apply(x), *rest), walking, masses, stop_at_end=True)
-
-        def predict(x, pattern_of=pattern_of):
-            return predictor.predict(q0, pattern_of(x))
-
-        pred = predict(p)
+        prob, law = step_problem(scene, detail, name, "fd")
+        pred = prob.predict(prob.p0)
         if name == "n3":
-            t_int = _median_s(lambda p=p: predict(p), repeats)
-            # active pairs at the closest moment of the prediction
-            i = int(np.argmin(np.minimum(pred.min_env_distance_m, pred.min_self_distance_m)))
-            law.kinematics(pred.q[i])
-            res = law.collision.compute(
-                pred.q[i], law.data, active_distance_m=law.config.activation_distance_m, pairs="all"
-            )
-            active = res.n_active
-        fd = FiniteDifferenceGradient(predict)
+            t_int = _median_s(lambda prob=prob: prob.predict(prob.p0), repeats)
+            active = active_pairs_at_closest(law, pred)
+        fd = FiniteDifferenceGradient(prob.predict)
         t_grad[f"fd_{name}"] = _median_s(
-            lambda fd=fd, p=p, c=pred.cost, lo=lo, hi=hi: fd(p, c, lo, hi), repeats
+            lambda fd=fd, prob=prob, c=pred.cost: fd(prob.p0, c, prob.lo, prob.hi), repeats
         )
-        if name == "n7":
-            grad = AnalyticGradient(ForwardSensitivity(predictor), q0, pattern_of, apply)
-            t_grad["analytic_n7"] = _median_s(
-                lambda grad=grad, p=p, c=pred.cost, lo=lo, hi=hi: grad(p, c, lo, hi), repeats
-            )
-    out_json.update(
-        {
-            "t_int_ms": 1e3 * t_int,
-            "t_grad_ms": {k: 1e3 * v for k, v in t_grad.items()},
-            "t_grad_over_t_int": {k: v / t_int for k, v in t_grad.items()},
-            "plan_ms": {"median": float(np.median(plan_ms)), "max": float(np.max(plan_ms))},
-            "tick_us": s["metrics"]["tick_us_median"],
-            "active_pairs": active,
-            "machine": machine(),
-            "paper": PAPER,
-            "episode": {"stop_reason": s["stop_reason"], "collisions": len(s["collisions"])},
-        }
+    prob, _ = step_problem(scene, detail, "n7", "analytic")
+    c = prob.predict(prob.p0).cost
+    t_grad["analytic_n7"] = _median_s(
+        lambda prob=prob, c=c: prob.gradient(prob.p0, c, prob.lo, prob.hi), repeats
     )
-    return out_json
+    return t_int, t_grad, active
+
+
+def run_bench(scene_name: str = "paper_simulation", repeats: int = 5, log=print) -> dict:
+    """The figures of `lola bench` (module docstring) as a dict."""
+    from optimizer.gradient import ANALYTIC_GRADIENT_COST
+    from scenes import load_scene, resolve_scene
+
+    scene = load_scene(resolve_scene(scene_name))
+    result, over = bench_episode(scene, log)
+    s = result.summary
+    plan_ms = [1e3 * st["plan_time_s"] for st in s["steps"]]
+    t_int, t_grad, active = time_gradients(scene, over, repeats)
+    return {
+        "scene": scene.name,
+        "step": over.index,
+        "t_int_ms": 1e3 * t_int,
+        "t_grad_ms": {k: 1e3 * v for k, v in t_grad.items()},
+        "t_grad_over_t_int": {k: v / t_int for k, v in t_grad.items()},
+        "analytic_gradient_cost": ANALYTIC_GRADIENT_COST,
+        "plan_ms": {"median": float(np.median(plan_ms)), "max": float(np.max(plan_ms))},
+        "tick_us": s["metrics"]["tick_us_median"],
+        "active_pairs": active,
+        "machine": machine(),
+        "paper": PAPER,
+        "episode": {"stop_reason": s["stop_reason"], "collisions": len(s["collisions"])},
+    }
 
 
 def print_bench(b: dict, log=print) -> None:
@@ -151,6 +169,8 @@ def print_bench(b: dict, log=print) -> None:
         ratio = b["t_grad_over_t_int"][k]
         paper = PAPER["t_grad_over_t_int"]
         log(f"{'gradient ' + k + ' [ms]':28s}{v:18.1f}   {ratio:.1f} T_int (paper: {paper} T_int)")
+    log(f"{'analytic gradient charged':28s}{b['analytic_gradient_cost']:18d}   integrations "
+        "(ANALYTIC_GRADIENT_COST, from analytic_n7 above)")  # fmt: skip
     plan = b["plan_ms"]
     log(f"{'planning per step [ms]':28s}{plan['median']:9.0f} median {plan['max']:.0f} max"
         f"   {PAPER['plan']}")  # fmt: skip

@@ -1,0 +1,91 @@
+"""The loop's optimiser uses the gradient it is asked for (`lola run --gradient fd|analytic`)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import optimizer.optimize_step as optimize_step
+from optimizer.budget import CountBudget
+from optimizer.gradient import ANALYTIC_GRADIENT_COST, AnalyticGradient
+from optimizer.sensitivity import cost_gradient
+from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
+from planner.footstep_plan import Foothold
+from planner.mass_model import mass_model_from_robot
+from planner.planning_unit import StepPlan
+from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, standing_state
+from robot.control_law import ControlConfig, ControlLaw
+from robot.kinematics import load_pin_model, mj_to_pin_q
+from robot.model import home_qpos
+
+STEP_M = 0.35
+BUDGET = 40  # integrations: room for a few gradients of either kind
+
+
+@pytest.fixture(scope="module")
+def setting():
+    """A flat step forward from home: the ideal model, the state and the plan."""
+    model = load_pin_model()
+    law = ControlLaw(ControlConfig(), model)
+    q0 = mj_to_pin_q(home_qpos())
+    law.kinematics(q0)
+    feet = {}
+    for k, foot in enumerate(("left", "right")):
+        M = law.data.oMf[law.sole_frames[k]]
+        feet[foot] = Foothold(foot, *M.translation, math.atan2(M.rotation[1, 0], M.rotation[0, 0]))
+    walking = WalkingConfig()
+    state = dataclasses.replace(
+        standing_state(0.0, law.com_m.copy(), feet, walking), standing=False
+    )
+    move = MovementParams.from_reduced(0.05, 0.0, 0.87, walking)
+    lf, rf = feet["left"], feet["right"]
+    params = (
+        StepParams(Foothold("left", lf.x + STEP_M, lf.y, 0.0, 0.0), 0.8, move),
+        StepParams(Foothold("right", rf.x + 2 * STEP_M, rf.y, 0.0, 0.0), 0.8, move),
+    )
+    plan = StepPlan(None, None, params, 0.0, False)
+    return model, walking, mass_model_from_robot(model), q0, state, plan
+
+
+def run(setting, gradient, monkeypatch):
+    """One optimisation with `gradient`; which gradient functions it called."""
+    model, walking, masses, q0, state, plan = setting
+    law = ControlLaw(ControlConfig(), model)
+    config = StepOptimizerConfig(gradient=gradient, deterministic=True, max_integrations=BUDGET)
+    opt = StepOptimizer(law, walking, masses, config)
+    calls = {"fd": 0, "analytic": []}
+    fd, analytic = optimize_step.fd_gradient, AnalyticGradient.__call__
+
+    def fd_spy(*args, **kwargs):
+        calls["fd"] += 1
+        return fd(*args, **kwargs)
+
+    def analytic_spy(self, p, *args):
+        est = analytic(self, p, *args)
+        calls["analytic"].append((p.copy(), est.grad.copy(), self))
+        return est
+
+    monkeypatch.setattr(optimize_step, "fd_gradient", fd_spy)
+    monkeypatch.setattr(AnalyticGradient, "__call__", analytic_spy)
+    out = opt.run(q0, state, plan, CountBudget(BUDGET))
+    monkeypatch.undo()
+    return out, calls
+
+
+def test_the_loop_uses_the_gradient_it_is_asked_for(setting, monkeypatch):
+    fd_out, fd_calls = run(setting, "fd", monkeypatch)
+    an_out, an_calls = run(setting, "analytic", monkeypatch)
+    assert fd_calls["fd"] >= 1 and not fd_calls["analytic"]
+    assert an_calls["fd"] == 0 and len(an_calls["analytic"]) == an_out.result.iterations >= 1
+    # each analytic gradient is eq. (15) at the iterate, charged ANALYTIC_GRADIENT_COST
+    p, grad, provider = an_calls["analytic"][0]
+    ref = cost_gradient(provider.sensitivity, provider.q0, provider.pattern_of, provider.apply, p)
+    np.testing.assert_array_equal(grad, ref.grad)
+    np.testing.assert_array_equal(p, an_out.result.p_ref)
+    n_pred = len(an_out.result.integration_times_s)  # predictions only, the passes apart
+    assert an_out.result.integrations == n_pred + ANALYTIC_GRADIENT_COST * len(an_calls["analytic"])
+    # different gradients, different paths (both descend from the same set)
+    assert fd_out.result.cost_history[0] == an_out.result.cost_history[0]
+    assert fd_out.params_opt != an_out.params_opt
+    assert fd_out.result.cost_history != an_out.result.cost_history
