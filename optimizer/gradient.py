@@ -26,10 +26,12 @@ from optimizer.exceptions import OptimizerError
 from optimizer.sensitivity import ForwardSensitivity, cost_gradient
 
 #: What the loop charges one analytic gradient (eq. 15, `AnalyticGradient`) in integrations
-#: of the step, for the budget's look-ahead and the deterministic count: ceil(T_grad / T_int)
-#: of the analytic n7 gradient as the loop builds it, which `lola bench` prints
-#: (`t_grad_over_t_int.analytic_n7`). MEASURED_PLACEHOLDER
-ANALYTIC_GRADIENT_COST = 6
+#: of the step, for the budget's look-ahead and the deterministic count: T_grad / T_int of
+#: the analytic n7 gradient as the loop builds it, rounded up. `lola bench` prints it
+#: (`t_grad_over_t_int.analytic_n7`): 4.2 on paper_simulation's stepping-over step (median
+#: of 15 interleaved repeats; 3.5-4.9 in four runs on 2 shared cores, Python 3.11), beside
+#: 3.3 for forward differences n3 and 7.4 for n7. n3's analytic pass costs less.
+ANALYTIC_GRADIENT_COST = 5
 
 
 @dataclass

@@ -51,9 +51,9 @@ def machine() -> dict:
     }
 
 
-def bench_episode(scene, log=print):
-    """The optimised deterministic episode of `scene` and its stepping-over step (the step
-    whose predicted swing comes closest to an obstacle)."""
+def bench_episode(scene, log=print, gradient: str = "fd"):
+    """The optimised deterministic episode of `scene` (with the loop's `gradient`) and its
+    stepping-over step (the step whose predicted swing comes closest to an obstacle)."""
     from optimizer.step_optimizer import StepOptimizerConfig
     from sim.episode import EpisodeOptions, run_episode
 
@@ -64,7 +64,7 @@ def bench_episode(scene, log=print):
             out_dir=Path("outputs") / "bench" / scene.name,
             progress=False,
             record=False,
-            optimizer=StepOptimizerConfig(deterministic=True),
+            optimizer=StepOptimizerConfig(deterministic=True, gradient=gradient),
         ),
     )
     details = [d for d in result.step_details if d.plan is not None and not d.plan.is_stop]
@@ -111,46 +111,51 @@ def active_pairs_at_closest(law, prediction) -> int:
     ).n_active
 
 
-def time_gradients(scene, detail, repeats: int) -> tuple[float, dict, int]:
+def time_gradients(scene, detail, repeats: int) -> tuple[float, dict, dict, int]:
     """T_int of the n3 prediction [s], the gradients' times [s] (fd n3, fd n7, analytic n7,
-    each as the loop builds it) and the active pairs at the closest moment."""
+    each as the loop builds it), their ratios to T_int and the active pairs at the closest
+    moment. The calls are interleaved (one of each per repeat) and each ratio is the median
+    of the repeats' ratios to the T_int measured next to them, so that a load that changes
+    during the run shifts the times, not the ratios."""
     from optimizer.gradient import FiniteDifferenceGradient
 
-    t_grad: dict = {}
-    for name in ("n3", "n7"):
-        prob, law = step_problem(scene, detail, name, "fd")
-        pred = prob.predict(prob.p0)
-        if name == "n3":
-            t_int = _median_s(lambda prob=prob: prob.predict(prob.p0), repeats)
-            active = active_pairs_at_closest(law, pred)
-        fd = FiniteDifferenceGradient(prob.predict)
-        t_grad[f"fd_{name}"] = _median_s(
-            lambda fd=fd, prob=prob, c=pred.cost: fd(prob.p0, c, prob.lo, prob.hi), repeats
-        )
-    prob, _ = step_problem(scene, detail, "n7", "analytic")
-    c = prob.predict(prob.p0).cost
-    t_grad["analytic_n7"] = _median_s(
-        lambda prob=prob, c=c: prob.gradient(prob.p0, c, prob.lo, prob.hi), repeats
-    )
-    return t_int, t_grad, active
+    calls: dict = {}
+    prob, law = step_problem(scene, detail, "n3", "fd")
+    active = active_pairs_at_closest(law, prob.predict(prob.p0))
+    calls["t_int"] = lambda prob=prob: prob.predict(prob.p0)
+    for name, gradient in (("n3", "fd"), ("n7", "fd"), ("n7", "analytic")):
+        prob, _ = step_problem(scene, detail, name, gradient)
+        c = prob.predict(prob.p0).cost
+        g = prob.gradient if gradient == "analytic" else FiniteDifferenceGradient(prob.predict)
+        calls[f"{gradient}_{name}"] = lambda g=g, prob=prob, c=c: g(prob.p0, c, prob.lo, prob.hi)
+    times: dict = {k: [] for k in calls}
+    for _ in range(repeats):
+        for k, f in calls.items():
+            times[k].append(_median_s(f, 1))
+    t_int = np.array(times.pop("t_int"))
+    t_grad = {k: float(np.median(v)) for k, v in times.items()}
+    ratios = {k: float(np.median(np.array(v) / t_int)) for k, v in times.items()}
+    return float(np.median(t_int)), t_grad, ratios, active
 
 
-def run_bench(scene_name: str = "paper_simulation", repeats: int = 5, log=print) -> dict:
+def run_bench(
+    scene_name: str = "paper_simulation", repeats: int = 5, log=print, gradient: str = "fd"
+) -> dict:
     """The figures of `lola bench` (module docstring) as a dict."""
     from optimizer.gradient import ANALYTIC_GRADIENT_COST
     from scenes import load_scene, resolve_scene
 
     scene = load_scene(resolve_scene(scene_name))
-    result, over = bench_episode(scene, log)
+    result, over = bench_episode(scene, log, gradient)
     s = result.summary
     plan_ms = [1e3 * st["plan_time_s"] for st in s["steps"]]
-    t_int, t_grad, active = time_gradients(scene, over, repeats)
+    t_int, t_grad, ratios, active = time_gradients(scene, over, repeats)
     return {
         "scene": scene.name,
         "step": over.index,
         "t_int_ms": 1e3 * t_int,
         "t_grad_ms": {k: 1e3 * v for k, v in t_grad.items()},
-        "t_grad_over_t_int": {k: v / t_int for k, v in t_grad.items()},
+        "t_grad_over_t_int": ratios,
         "analytic_gradient_cost": ANALYTIC_GRADIENT_COST,
         "plan_ms": {"median": float(np.median(plan_ms)), "max": float(np.max(plan_ms))},
         "tick_us": s["metrics"]["tick_us_median"],
@@ -184,11 +189,17 @@ def add_bench_parser(sub) -> None:
     p.add_argument("--json", help="also write the figures to this JSON file")
     p.add_argument("--scene", default="paper_simulation", help="scene (default paper_simulation)")
     p.add_argument("--repeats", type=int, default=5, help="calls per median (default 5)")
+    p.add_argument(
+        "--gradient",
+        choices=["fd", "analytic"],
+        default="fd",
+        help="the episode's gradient in the loop (as `lola run --gradient`; both are timed)",
+    )
     p.set_defaults(func=cmd_bench)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    b = run_bench(args.scene, args.repeats)
+    b = run_bench(args.scene, args.repeats, gradient=args.gradient)
     print_bench(b)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

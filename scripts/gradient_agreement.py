@@ -2,28 +2,38 @@
 
     python3 -m scripts.gradient_agreement [--steps 20] [--params n7] [--h 1e-5]
 
-Runs the deterministic episodes of the scenes (`--scenes`, optimised mode as `lola run
---deterministic`), takes every planned step, and for each computes the analytic gradient of
+Runs the deterministic episodes of the scenes (`--scenes`, optimised as `lola run
+--deterministic` and heuristic as with `--no-optimize`: other swings, other steps), takes
+every planned step, and for each computes the analytic gradient of
 the predicted cost as the loop builds it (`StepOptimizer.problem` with `--gradient
 analytic`) and central differences (H(p + h e_j) - H(p - h e_j)) / 2h of the same cost at
 the planner's set p. It prints, per step, the ratio |g_analytic - g_cd| / |g_cd|, the pair
 groups active in the step (env: swing leg against an obstacle, body: upper body against an
 obstacle, self) and whether the active pair set of some perturbed rollout differs from the
-nominal one (a switch: the cost is then not differentiable at that resolution, or the pair
-chatters). First paper_simulation's stepping-over step (the one `lola bench` times), then
-the steps of the episodes: steps with all three groups active first, then those with more
-active pair evaluations, up to `--steps`.
+nominal one (a switch: such a parameter is differenced again with a ten times smaller step,
+down to 1e-7; a switch that remains is printed). First paper_simulation's stepping-over
+step (the one `lola bench` times), then the steps of the episodes: those with all three
+groups active first, then those with more active pair evaluations, up to `--steps`.
 """
 
 from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 #: The deterministic CI courses whose episodes give the steps (with obstacles).
-SCENES = ("paper_simulation", "walled_in_goal", "slalom", "paper_experiment", "bar_step_over")
+SCENES = (
+    "paper_simulation",
+    "paper_experiment",
+    "slalom",
+    "bar_step_over",
+    "clutter",
+    "moving_obstacle",
+    "walled_in_goal",
+)
 #: The agreement asked for: |g_analytic - g_cd| / |g_cd| below this.
 AGREEMENT_RTOL = 0.05
 
@@ -36,8 +46,10 @@ class Agreement:
         scene, step: Where the step comes from.
         ratio: |g_analytic - g_cd| / |g_cd|.
         groups: Pair evaluations per group over the nominal rollout {"env", "body", "self"}.
-        switches: Parameters j whose perturbed rollouts (p +- h e_j) change the pair set.
+        switches: Parameters j whose perturbed rollouts (p +- h e_j) change the pair set
+            even at the smallest step.
         grad, grad_cd: The two gradients (m,).
+        h: The difference step of each parameter (m,): smaller where the pair set switched.
     """
 
     scene: str
@@ -47,6 +59,7 @@ class Agreement:
     switches: list
     grad: np.ndarray
     grad_cd: np.ndarray
+    h: list
 
 
 def value_pass(sens, q0, pattern):
@@ -70,8 +83,16 @@ def pair_groups(law, active_pairs) -> dict:
     return out
 
 
-def agreement(scene, detail, parameterization: str = "n7", h: float = 1e-5) -> Agreement:
-    """Analytic against central differences on the episode's step `detail`."""
+def agreement(
+    scene, detail, parameterization: str = "n7", h: float = 1e-5, h_min: float = 1e-7
+) -> Agreement:
+    """Analytic against central differences on the episode's step `detail`.
+
+    A parameter whose perturbed rollouts (p +- h e_j) change the active pair set is
+    differenced again with h / 10, down to h_min: a pair that enters the activation distance
+    between them makes the difference a secant over the kink of the potential's second
+    derivative; while the set stays the same, the cost is smooth there.
+    """
     from optimizer.sensitivity import cost_gradient
     from scripts.bench import step_problem
 
@@ -79,33 +100,73 @@ def agreement(scene, detail, parameterization: str = "n7", h: float = 1e-5) -> A
     grad = prob.gradient
     res = cost_gradient(grad.sensitivity, grad.q0, grad.pattern_of, grad.apply, prob.p0)
     g_cd = np.empty(prob.p0.size)
-    switches = []
+    switches, steps = [], []
     for j in range(prob.p0.size):
-        e = np.zeros(prob.p0.size)
-        e[j] = h
-        plus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 + e))
-        minus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 - e))
-        g_cd[j] = (plus.cost - minus.cost) / (2.0 * h)
-        if not (plus.active_pairs == res.active_pairs == minus.active_pairs):
+        h_j = h
+        while True:
+            e = np.zeros(prob.p0.size)
+            e[j] = h_j
+            plus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 + e))
+            minus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 - e))
+            g_cd[j] = (plus.cost - minus.cost) / (2.0 * h_j)
+            same = plus.active_pairs == res.active_pairs == minus.active_pairs
+            if same or h_j / 10.0 < h_min * (1.0 - 1e-9):
+                break
+            h_j /= 10.0
+        steps.append(h_j)
+        if not same:
             switches.append(j)
     ratio = float(np.linalg.norm(res.grad - g_cd) / np.linalg.norm(g_cd))
     groups = pair_groups(law, res.active_pairs)
-    return Agreement(scene.name, detail.index, ratio, groups, switches, res.grad, g_cd)
+    return Agreement(scene.name, detail.index, ratio, groups, switches, res.grad, g_cd, steps)
 
 
-def episode_steps(scene_name: str, log=print):
-    """The scene and the planned steps of its deterministic optimised episode."""
+def convergence(scene, detail, parameterization: str, hs, log=print) -> None:
+    """Central differences of each parameter at the steps `hs` against the analytic gradient,
+    with the pairs that enter or leave the active set between p - h e_j and p + h e_j (where
+    in the rollout, and the distance there): a disagreement that does not shrink with h is
+    a kink of the cost, not a differencing error."""
+    from optimizer.sensitivity import cost_gradient
+    from scripts.bench import step_problem
+
+    prob, law = step_problem(scene, detail, parameterization, "analytic")
+    grad = prob.gradient
+    res = cost_gradient(grad.sensitivity, grad.q0, grad.pattern_of, grad.apply, prob.p0)
+    log(f"{scene.name} step {detail.index}: analytic {np.array2string(res.grad, precision=5)}")
+    for h in hs:
+        g_cd = np.empty(prob.p0.size)
+        notes = []
+        for j in range(prob.p0.size):
+            e = np.zeros(prob.p0.size)
+            e[j] = h
+            plus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 + e))
+            minus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 - e))
+            g_cd[j] = (plus.cost - minus.cost) / (2.0 * h)
+            for i, (a, b) in enumerate(zip(plus.active_pairs, minus.active_pairs, strict=True)):
+                if a != b:
+                    changed = sorted(set(a) ^ set(b))
+                    names = [law.collision.pair_names[k] for k in changed]
+                    notes.append(f"p{j} step {i}: {names}")
+                    break
+        ratio = float(np.linalg.norm(res.grad - g_cd) / np.linalg.norm(g_cd))
+        log(f"  h {h:7.0e}: ratio {ratio:8.2e}  cd {np.array2string(g_cd, precision=5)}")
+        for note in notes:
+            log(f"    first switch {note}")
+
+
+def episode_steps(scene_name: str, log=print, optimize: bool = True):
+    """The scene and the planned steps of its deterministic episode (optimised or heuristic)."""
     from optimizer.step_optimizer import StepOptimizerConfig
     from scenes import load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
 
     scene = load_scene(resolve_scene(scene_name))
-    log(f"running {scene.name} (optimised, deterministic) ...")
+    log(f"running {scene.name} ({'optimised' if optimize else 'heuristic'}, deterministic) ...")
     options = EpisodeOptions(
-        out_dir=f"outputs/gradient_agreement/{scene.name}",
+        out_dir=Path("outputs") / "gradient_agreement" / scene.name,
         progress=False,
         record=False,
-        optimizer=StepOptimizerConfig(deterministic=True),
+        optimizer=StepOptimizerConfig(optimize=optimize, deterministic=True),
     )
     result = run_episode(scene, options)
     return scene, [d for d in result.step_details if d.plan is not None and not d.plan.is_stop]
@@ -120,8 +181,9 @@ def _order(rows: list[Agreement]) -> list[Agreement]:
 def print_row(r: Agreement, log=print) -> None:
     g = r.groups
     verdict = "ok" if r.ratio < AGREEMENT_RTOL else "DISAGREES"
-    log(f"{r.scene:18s} step {r.step:3d}  ratio {r.ratio:8.2e}  env {g['env']:4d} body "
-        f"{g['body']:4d} self {g['self']:4d}  switches {r.switches}  {verdict}")  # fmt: skip
+    log(f"{r.scene:26s} step {r.step:3d}  ratio {r.ratio:8.2e}  env {g['env']:4d} body "
+        f"{g['body']:4d} self {g['self']:4d}  h_min {min(r.h):.0e}  switches {r.switches}  "
+        f"{verdict}")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -130,17 +192,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--params", choices=["n3", "n7"], default="n7", help="parameter set")
     ap.add_argument("--h", type=float, default=1e-5, help="central-difference step")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help="the episodes' scenes")
+    ap.add_argument("--diagnose", metavar="SCENE:STEP", help="central differences of one "
+                    "step at h = 1e-4 .. 1e-8 and the pairs switching between them")  # fmt: skip
     args = ap.parse_args(argv)
     from scripts.bench import stepping_over_step
 
-    rows: list[Agreement] = []
-    for name in args.scenes:
+    if args.diagnose:
+        name, step = args.diagnose.split(":")
         scene, steps = episode_steps(name)
-        if name == "paper_simulation":
+        detail = next(d for d in steps if d.index == int(step))
+        convergence(scene, detail, args.params, (1e-4, 1e-5, 1e-6, 1e-7, 1e-8))
+        return 0
+
+    rows: list[Agreement] = []
+    for name, optimize in [(n, o) for o in (True, False) for n in args.scenes]:
+        scene, steps = episode_steps(name, optimize=optimize)
+        if name == "paper_simulation" and optimize:
             over = stepping_over_step(steps)
             print("paper_simulation's stepping-over step:")
             print_row(agreement(scene, over, args.params, args.h))
-        rows += [agreement(scene, d, args.params, args.h) for d in steps]
+        for d in steps:
+            r = agreement(scene, d, args.params, args.h)
+            r.scene += "" if optimize else " (heur.)"
+            rows.append(r)
     active = [r for r in _order(rows) if sum(r.groups.values())][: args.steps]
     print(f"{len(active)} steps with active pairs ({args.params}, h = {args.h}):")
     for r in active:

@@ -605,7 +605,7 @@ def write_report(out_dir: Path, results: Mapping[str, Any], scene=None) -> dict:
     return report
 
 
-def variant_config(variant: str, deterministic: bool, max_integrations: int):
+def variant_config(variant: str, deterministic: bool, max_integrations: int, gradient: str = "fd"):
     from optimizer.step_optimizer import StepOptimizerConfig
 
     if variant == "heuristic":
@@ -620,6 +620,7 @@ def variant_config(variant: str, deterministic: bool, max_integrations: int):
         parameterization=variant,
         deterministic=deterministic,
         max_integrations=max_integrations,
+        gradient=gradient,
     )
 
 
@@ -632,6 +633,7 @@ def run_report(
     max_integrations: int = 40,
     time_limit_s: float | None = None,
     log=print,
+    gradient: str = "fd",
 ) -> dict:
     """Run the three episodes of `scene` into out_dir/<variant>/ and write the report."""
     from sim.episode import EpisodeOptions, run_episode
@@ -646,7 +648,7 @@ def run_report(
             progress=False,
             record=False,
             time_limit_s=time_limit_s,
-            optimizer=variant_config(variant, deterministic, max_integrations),
+            optimizer=variant_config(variant, deterministic, max_integrations, gradient),
         )
         result = run_episode(scene, options)
         if log is not None:
@@ -682,6 +684,12 @@ def add_report_parser(subparsers) -> argparse.ArgumentParser:
         metavar="N",
         help="integrations per step in --deterministic mode (default 40)",
     )
+    p.add_argument(
+        "--gradient",
+        choices=["fd", "analytic"],
+        default="fd",
+        help="gradient of the optimised variants' descent (as `lola run --gradient`)",
+    )
     p.set_defaults(func=cmd_report)
     return p
 
@@ -709,6 +717,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         deterministic=args.deterministic,
         seed=args.seed,
         max_integrations=getattr(args, "max_integrations", 40),
+        gradient=getattr(args, "gradient", "fd"),
     )
     ratio = report["fig10"]["mean_V_opt_over_V_ref"]
     print(f"mean V_opt/V_ref (n3): {'–' if ratio is None else f'{ratio:.3f}'}")

@@ -37,6 +37,8 @@ from scenes import parse_scene
 
 STEP_M = 0.45  # step length: the bar fits between lift-off and touch-down
 BAR = {"name": "bar", "shape": "box", "size": [0.04, 0.2, 0.03], "pos": [0.29, 0.095, 0.015]}
+# a post beside the left arm (forearm at y = 0.275 m at home): upper-body pairs active
+POST = {"name": "post", "shape": "box", "size": [0.1, 0.1, 1.6], "pos": [0.25, 0.41, 0.8]}
 FD_H = 1e-5  # central differences of the whole prediction (parameter units, m)
 GRAD_RTOL = 1e-3  # the brief's tolerance; measured ~1e-6 (the CoM rows' forward FD)
 BLOCK_RTOL = 1e-5  # df/dx against central differences; measured 1e-11 .. 4e-7
@@ -54,6 +56,19 @@ def bar_scene(tmp_path_factory):
             "start": {"pose": [-1.0, 0.0, 0.0]},
             "goal": {"pose": [4.0, 0.0, 0.0], "velocity": 0.3},
             "obstacles": [BAR],
+        },
+        source="t",
+        folder=tmp_path_factory.mktemp("scene"),
+    )
+
+
+@pytest.fixture(scope="module")
+def post_scene(tmp_path_factory):
+    return parse_scene(
+        {
+            "start": {"pose": [-1.0, 0.0, 0.0]},
+            "goal": {"pose": [4.0, 0.0, 0.0], "velocity": 0.3},
+            "obstacles": [BAR, POST],
         },
         source="t",
         folder=tmp_path_factory.mktemp("scene"),
@@ -121,13 +136,14 @@ def _central_fd(fn, p, h=FD_H):
 
 # ------------------------------------------------------------------ the building block
 @pytest.mark.parametrize("seed", [0, 1])
-def test_velocity_derivatives_match_finite_differences(model, bar_scene, seed):
+def test_velocity_derivatives_match_finite_differences(model, post_scene, seed):
     """dv and d offset_rate w.r.t. q (tangent space), offset, previous rate, v_prev, w_d, wd_d.
 
-    Activation distance 0.15 m so that self pairs (capsules, boxes) and the bar are active.
+    Activation distance 0.15 m so that self pairs (capsules, boxes), the bar (swing leg) and
+    the post (upper body, the nullspace's obstacle term) are active.
     """
     rng = np.random.default_rng(seed)
-    case = Case(model, bar_scene, "n3", ControlConfig(activation_distance_m=0.15))
+    case = Case(model, post_scene, "n3", ControlConfig(activation_distance_m=0.15))
     law, sens = case.law, case.sensitivity
     pattern = case.pattern_of(case.p0())
     pred = case.predictor.predict(case.q0, pattern)
@@ -165,7 +181,7 @@ def test_velocity_derivatives_match_finite_differences(model, bar_scene, seed):
     state = sens.tangent.capture(ref)
     law.velocity(q, ref)
     sens.tangent.distances(ref, state)
-    assert len(state.self_pairs) > 0 and len(state.env_pairs) > 0
+    assert len(state.self_pairs) > 0 and len(state.env_pairs) > 0 and len(state.body_pairs) > 0
     dv, d_rate = sens.tangent(q, ref, state, *dirs)
     h = 1e-6
     for b, name in enumerate(("q", "offset", "rate_prev", "v_prev", "w_d", "wd_d")):
