@@ -154,8 +154,9 @@ def convergence(scene, detail, parameterization: str, hs, log=print) -> None:
             log(f"    first switch {note}")
 
 
-def episode_steps(scene_name: str, log=print, optimize: bool = True):
-    """The scene and the planned steps of its deterministic episode (optimised or heuristic)."""
+def episode_steps(scene_name: str, log=print, optimize: bool = True, out_dir: Path | None = None):
+    """The scene and the planned steps of its deterministic episode (optimised or heuristic),
+    whose summary goes to out_dir (default outputs/gradient_agreement/<scene>)."""
     from optimizer.step_optimizer import StepOptimizerConfig
     from scenes import load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
@@ -163,7 +164,7 @@ def episode_steps(scene_name: str, log=print, optimize: bool = True):
     scene = load_scene(resolve_scene(scene_name))
     log(f"running {scene.name} ({'optimised' if optimize else 'heuristic'}, deterministic) ...")
     options = EpisodeOptions(
-        out_dir=Path("outputs") / "gradient_agreement" / scene.name,
+        out_dir=out_dir or Path("outputs") / "gradient_agreement" / scene.name,
         progress=False,
         record=False,
         optimizer=StepOptimizerConfig(optimize=optimize, deterministic=True),
