@@ -14,6 +14,12 @@ nominal one (a switch: such a parameter is differenced again with a ten times sm
 down to 1e-7; a switch that remains is printed). First paper_simulation's stepping-over
 step (the one `lola bench` times), then the steps of the episodes: those with all three
 groups active first, then those with more active pair evaluations, up to `--steps`.
+
+Measured (n7, h = 1e-5): the stepping-over step 8e-7; the 20 steps 1e-7 .. 1.9e-3, the
+largest on slalom's step 7 where the arms pass the poles (upper-body pairs against
+cylinders, whose witness points are held on their bodies); two steps (paper_experiment 5,
+bar_step_over 2) needed h = 1e-6 for a parameter whose +-1e-5 rollouts let a foot's pair
+enter the activation distance (2.6 and 18 % with 1e-5, 1e-5 and 2e-6 with 1e-6).
 """
 
 from __future__ import annotations
