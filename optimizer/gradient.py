@@ -22,7 +22,16 @@ from typing import Protocol
 
 import numpy as np
 
+from optimizer.exceptions import OptimizerError
 from optimizer.sensitivity import ForwardSensitivity, cost_gradient
+
+#: What the loop charges one analytic gradient (eq. 15, `AnalyticGradient`) in integrations
+#: of the step, for the budget's look-ahead and the deterministic count: T_grad / T_int of
+#: the analytic n7 gradient as the loop builds it, rounded up. `lola bench` prints it
+#: (`t_grad_over_t_int.analytic_n7`): 4.2 on paper_simulation's stepping-over step (median
+#: of 15 interleaved repeats; 3.5-4.9 in four runs on 2 shared cores, Python 3.11), beside
+#: 3.3 for forward differences n3 and 7.4 for n7. n3's analytic pass costs less.
+ANALYTIC_GRADIENT_COST = 5
 
 
 @dataclass
@@ -70,7 +79,7 @@ def fd_gradient(
         cost_p: cost_fn(p) if known (saves one evaluation).
     """
     if not step > 0:
-        raise ValueError(f"step must be > 0, got {step}")
+        raise OptimizerError(f"step must be > 0, got {step}")
     p = np.asarray(p, float)
     f0 = cost_fn(p) if cost_p is None else cost_p
     grad = np.empty(p.size)
@@ -127,7 +136,8 @@ class AnalyticGradient:
         res = cost_gradient(
             self.sensitivity, self.q0, self.pattern_of, self.apply, p, fd_step=self.fd_step
         )
-        return GradientEstimate(res.grad, 1, res.wall_time_s, [res.wall_time_s])
+        # one pass, not separable into integrations: no time for the integrations' median
+        return GradientEstimate(res.grad, 1, res.wall_time_s, [])
 
 
 GRADIENTS = ("fd", "analytic")
