@@ -34,7 +34,7 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from planner.exceptions import PlanningError
+from optimizer.exceptions import OptimizerError
 from planner.swing_parameters import NOMINAL_DZ_M, SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
 
@@ -210,7 +210,7 @@ def make_parameterization(
     try:
         cls = PARAMETERIZATIONS[name]
     except KeyError:
-        raise PlanningError(
+        raise OptimizerError(
             f"unknown parameterisation '{name}'; available: {sorted(PARAMETERIZATIONS)}"
         ) from None
     return cls(config, limits)

@@ -110,7 +110,7 @@ def write_report(out_dir: Path, results: Mapping[str, Any], scene=None) -> dict:
         if r is None:
             continue
         s = r.summary
-        out = getattr(r, "out_dir", None)
+        out = r.out_dir
         report["episodes"][variant] = {
             "summary": str(Path(out) / "summary.json") if out is not None else None,
             "outcome": figures.outcome(s),
@@ -250,8 +250,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         out,
         deterministic=args.deterministic,
         seed=args.seed,
-        max_integrations=getattr(args, "max_integrations", 40),
-        gradient=getattr(args, "gradient", "fd"),
+        max_integrations=args.max_integrations,
+        gradient=args.gradient,
     )
     ratio = report["fig10"]["mean_V_opt_over_V_ref"]
     print(f"mean V_opt/V_ref (n3): {'–' if ratio is None else f'{ratio:.3f}'}")

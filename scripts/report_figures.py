@@ -66,7 +66,7 @@ def param_h(params: Mapping | None) -> float | None:
 
 
 def _details_by_index(result) -> dict[int, Any]:
-    return {int(d.index): d for d in getattr(result, "step_details", None) or []}
+    return {int(d.index): d for d in result.step_details}
 
 
 def swing_obstacle_distance(path_xyz: np.ndarray, outlines: Sequence[np.ndarray]) -> float | None:

@@ -468,7 +468,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
         workers=args.workers,
         deterministic=args.deterministic,
         record=args.record,
-        progress=not getattr(args, "quiet", False),
+        progress=not args.quiet,
     )
     for mode, t in content["totals"].items():
         print(

@@ -216,7 +216,8 @@ def test_no_bare_value_or_runtime_errors():
             if isinstance(exc, ast.Name) and exc.id in ("ValueError", "RuntimeError"):
                 key = f"{name}:{qual}"
                 if key not in PROGRAMMER_ERROR_CHECKS:
-                    bad.append(f"{MODULES[name].relative_to(ROOT)}:{node.lineno} {key} raises {exc.id}")
+                    where = f"{MODULES[name].relative_to(ROOT)}:{node.lineno}"
+                    bad.append(f"{where} {key} raises {exc.id}")
     assert not bad, "bare errors (raise a LolaError subclass, or list a programmer check):\n" + (
         "\n".join(bad)
     )
