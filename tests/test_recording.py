@@ -484,7 +484,10 @@ def test_footsteps_read_the_step_over_flag_of_the_foothold(paper_experiment, tmp
     rec = EpisodeRecorder(tmp_path / "f.rrd", paper_experiment)
     rec.log_footsteps(
         0.0,
-        [Foothold("left", 0.3, 0.1, 0.0, 0.0), Foothold("right", 0.6, -0.1, 0.0, 0.0, step_over=True)],
+        [
+            Foothold("left", 0.3, 0.1, 0.0, 0.0),
+            Foothold("right", 0.6, -0.1, 0.0, 0.0, step_over=True),
+        ],
     )
     drawn = _footstep_rows(rec.close())
     assert [(c, label) for _, c, _, label in drawn] == [
