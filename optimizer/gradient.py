@@ -26,12 +26,14 @@ from optimizer.exceptions import OptimizerError
 from optimizer.sensitivity import ForwardSensitivity, cost_gradient
 
 #: What the loop charges one analytic gradient (eq. 15, `AnalyticGradient`) in integrations
-#: of the step, for the budget's look-ahead and the deterministic count: T_grad / T_int of
-#: the analytic n7 gradient as the loop builds it, rounded up. `lola bench` prints it
-#: (`t_grad_over_t_int.analytic_n7`): 4.2 on paper_simulation's stepping-over step (median
-#: of 15 interleaved repeats; 3.5-4.9 in four runs on 2 shared cores, Python 3.11), beside
-#: 3.3 for forward differences n3 and 7.4 for n7. n3's analytic pass costs less.
-ANALYTIC_GRADIENT_COST = 5
+#: of the step, per parameterisation, for the budget's look-ahead and the deterministic
+#: count: T_grad / T_int of the analytic gradient as the loop builds it, rounded up with
+#: room for the spread. `lola bench` prints both (`t_grad_over_t_int.analytic_n3`,
+#: `.analytic_n7`) beside these charges. Measured on paper_simulation's stepping-over step
+#: (medians of 15 interleaved repeats, 2 cores, Python 3.11): n3 3.2 T_int (3.0-3.2 over two
+#: runs) -> 4; n7 4.0 T_int (3.5-4.9 over five runs) -> 5; forward differences cost n + 1
+#: integrations (3.0 and 7.2 T_int measured beside them).
+ANALYTIC_GRADIENT_COST: dict[str, int] = {"n3": 4, "n7": 5}
 
 
 @dataclass

@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from optimizer.exceptions import OptimizerError
-from planner.swing_parameters import NOMINAL_DZ_M, SwingParameters
+from planner.swing_parameters import NOMINAL_DZ_M, VERTICAL_FACTORS, SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
 
 
@@ -155,7 +155,7 @@ class ReducedParameterization:
         return SwingParameters(float(p[0]), float(p[1]), float(p[2]))
 
     def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
-        return replace(step, movement=MovementParams.from_swing(self.swing(p), self.config))
+        return replace(step, movement=MovementParams.from_swing(self.swing(p)))
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
         r = self.limits.ranges(step_length_m, self.config.com_height_m)
@@ -190,7 +190,7 @@ class ControlPointParameterization:
         r = self.limits.ranges(step_length_m, self.config.com_height_m)
         lo, hi = _box(r, ("vertical",) * 3 + ("sagittal",) * 3 + ("H",))
         # the floor margin applies to the middle point; the outer ones keep their factors
-        lo[0:3] *= np.asarray(self.config.vertical_factors)
+        lo[0:3] *= np.asarray(VERTICAL_FACTORS)
         return lo, hi
 
     def as_dict(self, p: np.ndarray) -> dict:

@@ -26,7 +26,12 @@ from optimizer.exceptions import OptimizerError
 from optimizer.rollout import Rollout, rollout, time_grid
 from planner.walking_pattern import StepPattern
 from robot.control_law import ControlLaw, TaskReference
-from robot.model import JOINT_NAMES
+from robot.model import CONTROL_PERIOD_S, JOINT_NAMES
+
+#: Control periods per integration step of the prediction (the paper: six, Sec. IV).
+PREDICTION_TICKS = 6
+#: The prediction's forward-Euler step [s] (rounded so that it is 0.009 as written).
+PREDICTION_DT_S = round(PREDICTION_TICKS * CONTROL_PERIOD_S, 12)
 
 REASONS = ("feasible", "joint_limit", "collision", "self_collision", "task_error", "singularity")
 
@@ -36,7 +41,8 @@ class PredictionConfig:
     """Integration step and the cost's weights.
 
     Attributes:
-        dt_s: Integration step [s] (6 x the 1.5 ms control cycle).
+        dt_s: Integration step [s]: PREDICTION_TICKS control periods (9 ms; the paper's six
+            times the control cycle, Sec. IV).
         c_q: Overall weight c_q of eq. (3).
         c_jl: Weight of the joint-limit cost.
         c_coll: Weight of the collision cost.
@@ -46,7 +52,7 @@ class PredictionConfig:
         max_task_error_m: Largest tolerated task error (position rows) [m].
     """
 
-    dt_s: float = 0.009
+    dt_s: float = PREDICTION_DT_S
     c_q: float = 1.0
     c_jl: float = 10.0
     c_coll: float = 10.0

@@ -149,7 +149,7 @@ class StepOptimizer:
         gradient, cost = None, None  # forward differences through predict, n integrations
         if self.sensitivity is not None:
             gradient = AnalyticGradient(self.sensitivity, q_ideal, pattern_of, apply)
-            cost = ANALYTIC_GRADIENT_COST
+            cost = ANALYTIC_GRADIENT_COST[self.param.name]
         return StepProblem(
             predict, self.param.initial(step0), lo, hi, self.param.labels, gradient, cost
         )

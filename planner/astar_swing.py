@@ -23,7 +23,7 @@ import numpy as np
 from planner.foothold_validity import SWING_FOOT_GAP_M, ObstacleMap, soles_apart
 from planner.footstep_plan import Foothold
 from planner.step_over import design_step_over_batch, swing_samples
-from planner.swing_parameters import NOMINAL_DZ_M, RAISED_TOL_M, SwingParameters
+from planner.swing_parameters import SwingParameters, is_raised
 
 
 class SwingSamples(NamedTuple):
@@ -40,17 +40,11 @@ class SwingSamples(NamedTuple):
         return cls(*swing_samples(n))
 
 
-def is_raised(dz_m: float, dy_m: float) -> bool:
-    """A swing (dz [m], dy [m]) raised above the nominal one: a step over an obstacle."""
-    return dz_m > NOMINAL_DZ_M + RAISED_TOL_M or dy_m != 0.0
-
-
 def step_foothold(foot: str, x: float, y: float, z: float, yaw: float, dz_m, dy_m) -> Foothold:
     """The foothold of a planned step; a raised swing (dz [m], dy [m]) rides on it as its
     ``swing`` and makes it a ``step_over``."""
     if is_raised(dz_m, dy_m):
-        swing = SwingParameters(dz_m, dy_m)
-        return Foothold(foot, x, y, z, yaw, swing, True)
+        return Foothold(foot, x, y, z, yaw, SwingParameters(dz_m, dy_m))
     return Foothold(foot, x, y, z, yaw)
 
 

@@ -63,7 +63,6 @@ class ExplicitFootsteps(FixedFootstepsMixin):
                 z=float(floor_z),
                 yaw=s.pose.yaw,
                 swing=None if s.clearance_m is None else SwingParameters(dz_m=s.clearance_m),
-                step_over=s.clearance_m is not None and SwingParameters(s.clearance_m).raised,
             )
             for s in steps
         )

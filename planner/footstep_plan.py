@@ -61,9 +61,10 @@ class Foothold:
             lands here, as the footstep planner chose them (raised over an obstacle, or a
             scene footstep's ``clearance``); None for the nominal swing
             (:data:`planner.swing_parameters.NOMINAL_SWING`).
-        step_over: The swing that lands here passes over an obstacle (the A* planner raised
-            it, or a scene footstep asks for a raised clearance); the recording highlights
-            such footholds.
+
+    :attr:`step_over` (the swing that lands here passes over an obstacle: the A* planner
+    raised it, or a scene footstep asks for a raised clearance; the recording highlights
+    such footholds) follows from ``swing``, so the two cannot disagree.
     """
 
     foot: str
@@ -72,7 +73,6 @@ class Foothold:
     z: float
     yaw: float
     swing: SwingParameters | None = None
-    step_over: bool = False
 
     def __post_init__(self) -> None:
         if self.foot not in FEET:
@@ -90,6 +90,12 @@ class Foothold:
             raise PlanningError(
                 f"Foothold.swing must be None or a SwingParameters, got {self.swing!r}"
             )
+
+    @property
+    def step_over(self) -> bool:
+        """The swing that lands here is raised above the nominal one: a step over an
+        obstacle (:attr:`planner.swing_parameters.SwingParameters.raised`)."""
+        return self.swing is not None and self.swing.raised
 
     @property
     def pose(self) -> Pose2D:

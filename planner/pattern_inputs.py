@@ -24,6 +24,7 @@ from planner.swing_parameters import (
     VERTICAL_FACTORS,
     SwingParameters,
 )
+from robot.model import CONTROL_PERIOD_S
 
 
 @dataclass(frozen=True)
@@ -55,16 +56,13 @@ class WalkingConfig:
     knot_spacing_s: float = 0.02
     support_point_forward_m: float = 0.015
     com_height_m: float = NOMINAL_COM_HEIGHT_M
-    dz_m: float = NOMINAL_DZ_M
-    vertical_factors: tuple[float, float, float] = VERTICAL_FACTORS
-    sagittal_factors: tuple[float, float, float] = SAGITTAL_FACTORS
     horizon_steps: int = 3
-    time_quantum_s: float = 0.0015
+    time_quantum_s: float = CONTROL_PERIOD_S
 
     @property
     def nominal_swing(self) -> SwingParameters:
         """The swing of a step the footstep planner did not raise: dz, dy = 0, H."""
-        return SwingParameters(self.dz_m, NOMINAL_DY_M, self.com_height_m)
+        return SwingParameters(NOMINAL_DZ_M, NOMINAL_DY_M, self.com_height_m)
 
     def quantize(self, duration_s: float) -> float:
         """The duration rounded to a whole number (>= 1) of time quanta [s]."""
@@ -122,20 +120,14 @@ class MovementParams:
     com_height_m: float
 
     @classmethod
-    def from_swing(cls, swing: SwingParameters, config: WalkingConfig) -> MovementParams:
-        """The paper's n_opt = 3 set: offsets = dz, dy times the config's fixed factors."""
+    def from_swing(cls, swing: SwingParameters) -> MovementParams:
+        """The paper's n_opt = 3 set: offsets = dz, dy times the fixed factors of
+        :mod:`planner.swing_parameters` (the same ones the footstep planner designs with)."""
         return cls(
-            tuple(float(f * swing.dz_m) for f in config.vertical_factors),
-            tuple(float(f * swing.dy_m) for f in config.sagittal_factors),
+            tuple(float(f * swing.dz_m) for f in VERTICAL_FACTORS),
+            tuple(float(f * swing.dy_m) for f in SAGITTAL_FACTORS),
             float(swing.com_height_m),
         )
-
-    @classmethod
-    def from_reduced(
-        cls, dz_m: float, dy_m: float, com_height_m: float, config: WalkingConfig
-    ) -> MovementParams:
-        """:meth:`from_swing` of ``SwingParameters(dz_m, dy_m, com_height_m)`` [m]."""
-        return cls.from_swing(SwingParameters(dz_m, dy_m, com_height_m), config)
 
     @property
     def dz_m(self) -> float:
@@ -200,7 +192,7 @@ def transform_state(state: PatternState, yaw_rad: float, t_xy_m: np.ndarray) -> 
 
     def move(f: Foothold) -> Foothold:
         x, y = R @ np.array([f.x, f.y]) + t_xy_m
-        return Foothold(f.foot, float(x), float(y), f.z, f.yaw + yaw_rad, f.swing, f.step_over)
+        return Foothold(f.foot, float(x), float(y), f.z, f.yaw + yaw_rad, f.swing)
 
     com = state.com_pos_m.copy()
     com[:2] = R @ com[:2] + t_xy_m

@@ -89,7 +89,7 @@ class PlanningUnit:
             swing = self.config.nominal_swing
         else:
             swing = foothold.swing.with_com_height(self.config.com_height_m)
-        return StepParams(foothold, t, MovementParams.from_swing(swing, self.config))
+        return StepParams(foothold, t, MovementParams.from_swing(swing))
 
     def plan(self, state: PatternState, swing_foot: str, goal: Pose2D) -> StepPlan:
         t0 = time.perf_counter()

@@ -33,6 +33,12 @@ SAGITTAL_FACTORS = (0.5, 1.0, 0.5)
 RAISED_TOL_M = 1e-9
 
 
+def is_raised(dz_m: float, dy_m: float) -> bool:
+    """A swing (dz [m], dy [m]) raised above the nominal one: a step over an obstacle (the
+    A* expansion calls this on floats, without building a SwingParameters)."""
+    return dz_m > NOMINAL_DZ_M + RAISED_TOL_M or dy_m != 0.0
+
+
 @dataclass(frozen=True)
 class SwingParameters:
     """dz, dy and H of one step.
@@ -66,7 +72,7 @@ class SwingParameters:
     def raised(self) -> bool:
         """The swing is raised above the nominal one (a step over an obstacle): dz above
         :data:`NOMINAL_DZ_M` or dy not zero."""
-        return self.dz_m > NOMINAL_DZ_M + RAISED_TOL_M or self.dy_m != 0.0
+        return is_raised(self.dz_m, self.dy_m)
 
     def with_com_height(self, com_height_m: float) -> SwingParameters:
         """The same dz and dy with CoM height H = ``com_height_m`` [m]."""

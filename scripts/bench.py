@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from scripts.arguments import positive_int
 from scripts.exceptions import UsageError
 
 PAPER = {
@@ -112,7 +113,7 @@ def active_pairs_at_closest(law, prediction) -> int:
 
 
 def time_gradients(scene, detail, repeats: int) -> tuple[float, dict, dict, int]:
-    """T_int of the n3 prediction [s], the gradients' times [s] (fd n3, fd n7, analytic n7,
+    """T_int of the n3 prediction [s], the gradients' times [s] (fd n3, fd n7, analytic n3/n7,
     each as the loop builds it), their ratios to T_int and the active pairs at the closest
     moment. The calls are interleaved (one of each per repeat) and each ratio is the median
     of the repeats' ratios to the T_int measured next to them, so that a load that changes
@@ -123,7 +124,7 @@ def time_gradients(scene, detail, repeats: int) -> tuple[float, dict, dict, int]
     prob, law = step_problem(scene, detail, "n3", "fd")
     active = active_pairs_at_closest(law, prob.predict(prob.p0))
     calls["t_int"] = lambda prob=prob: prob.predict(prob.p0)
-    for name, gradient in (("n3", "fd"), ("n7", "fd"), ("n7", "analytic")):
+    for name, gradient in (("n3", "fd"), ("n7", "fd"), ("n3", "analytic"), ("n7", "analytic")):
         prob, _ = step_problem(scene, detail, name, gradient)
         c = prob.predict(prob.p0).cost
         g = prob.gradient if gradient == "analytic" else FiniteDifferenceGradient(prob.predict)
@@ -174,8 +175,9 @@ def print_bench(b: dict, log=print) -> None:
         ratio = b["t_grad_over_t_int"][k]
         paper = PAPER["t_grad_over_t_int"]
         log(f"{'gradient ' + k + ' [ms]':28s}{v:18.1f}   {ratio:.1f} T_int (paper: {paper} T_int)")
-    log(f"{'analytic gradient charged':28s}{b['analytic_gradient_cost']:18d}   integrations "
-        "(ANALYTIC_GRADIENT_COST, from analytic_n7 above)")  # fmt: skip
+    for name, charge in b["analytic_gradient_cost"].items():
+        log(f"{'analytic ' + name + ' charged':28s}{charge:18d}   integrations "
+            f"(ANALYTIC_GRADIENT_COST, from analytic_{name} above)")  # fmt: skip
     plan = b["plan_ms"]
     log(f"{'planning per step [ms]':28s}{plan['median']:9.0f} median {plan['max']:.0f} max"
         f"   {PAPER['plan']}")  # fmt: skip
@@ -188,7 +190,7 @@ def add_bench_parser(sub) -> None:
     p = sub.add_parser("bench", help="time prediction, gradients, planning and the tick")
     p.add_argument("--json", help="also write the figures to this JSON file")
     p.add_argument("--scene", default="paper_simulation", help="scene (default paper_simulation)")
-    p.add_argument("--repeats", type=int, default=5, help="calls per median (default 5)")
+    p.add_argument("--repeats", type=positive_int, default=5, help="calls per median (default 5)")
     p.add_argument(
         "--gradient",
         choices=["fd", "analytic"],

@@ -30,7 +30,7 @@ import pinocchio as pin
 from robot.collision_model import ALL, ENV, SELF, CollisionModel
 from robot.control_law import ControlConfig, ControlLaw, TaskReference
 from robot.kinematics import load_pin_model, mj_to_pin_q
-from robot.model import home_qpos
+from robot.model import CONTROL_PERIOD_S, SOLE_HALF_WIDTH_M, home_qpos
 from scenes import parse_scene, scenes_dir
 
 N_CALLS = 3000
@@ -87,7 +87,7 @@ def course(model: pin.Model, q: np.ndarray):
          "pos": [BAR_X_M, 0.0, BAR_HEIGHT_M / 2]},
         # beside the stance foot (sole half-width 0.06 m): 4 cm gap
         {"name": "post", "shape": "cylinder", "radius": 0.05, "length": 0.5,
-         "pos": [right[0], right[1] - 0.06 - 0.04 - 0.05, 0.25]},
+         "pos": [right[0], right[1] - SOLE_HALF_WIDTH_M - 0.04 - 0.05, 0.25]},
         {"name": "crate", "shape": "box", "size": [0.3, 0.3, 0.3], "pos": [0.9, 0.45, 0.15],
          "yaw": 0.3},
         {"name": "ball", "shape": "sphere", "radius": 0.12, "pos": [1.2, -0.45, 0.12]},
@@ -202,7 +202,9 @@ def main() -> None:
             ref.foot_pos_m[k] = law.data.oMf[fid].translation
             ref.foot_rot[k] = law.data.oMf[fid].rotation
         ref.swing, ref.swing_phase, ref.swing_duration_s = 0, 0.5, 0.64
-        ticks[avoid] = _median_us(lambda law=law, ref=ref: law.step(q.copy(), ref, 0.0015), N_CALLS)
+        ticks[avoid] = _median_us(
+            lambda law=law, ref=ref: law.step(q.copy(), ref, CONTROL_PERIOD_S), N_CALLS
+        )
     print(f"  controller tick, avoidance off            {ticks[False]:8.1f} us")
     print(f"  controller tick, avoidance on             {ticks[True]:8.1f} us")
     print(f"  ratio on / off                            {ticks[True] / ticks[False]:8.2f}")

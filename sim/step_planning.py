@@ -84,14 +84,13 @@ def plan_step(
     pattern = plan.pattern
     if not plan.is_stop:
         f = plan.params[0].foothold
-        movement = plan.params[0].movement
         record = {
             "index": step_index,
             "swing_foot": f.foot,
             "target": [f.x, f.y, f.z, f.yaw],
             "step_time_s": plan.params[0].step_time_s,
             "plan_time_s": plan.plan_time_s,
-            "params_ref": {"dz": movement.dz_m, "dy": movement.dy_m, "H": movement.com_height_m},
+            "params_ref": plan.params[0].swing.as_dict(),
         }
         if setup.step_optimizer is not None:
             chosen, pattern = _optimise_step(

@@ -8,6 +8,7 @@ import pytest
 from optimizer.rollout import fill_reference, time_grid
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
+from planner.swing_parameters import SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, standing_state, traj
 from robot.collision_model import CollisionModel
 from robot.control_law import ControlConfig, ControlLaw, TaskReference
@@ -54,12 +55,12 @@ def swing_through_bar(avoidance: bool, tmp_path: Path):
         StepParams(
             Foothold("left", lf.x + STEP_M, lf.y, 0.0, 0.0),
             0.8,
-            MovementParams.from_reduced(0.1, 0.0, 0.88, CONFIG),
+            MovementParams.from_swing(SwingParameters(0.1, 0.0, 0.88)),
         ),
         StepParams(
             Foothold("right", rf.x + STEP_M, rf.y, 0.0, 0.0),
             0.8,
-            MovementParams.from_reduced(0.03, 0.0, 0.88, CONFIG),
+            MovementParams.from_swing(SwingParameters(0.03, 0.0, 0.88)),
         ),
     ]
     pattern = traj(state, steps, CONFIG, mass_model_from_robot())

@@ -14,6 +14,7 @@ from optimizer.parameterization import (
 )
 from optimizer.prediction import Prediction
 from planner.footstep_plan import Foothold
+from planner.swing_parameters import VERTICAL_FACTORS, SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
 
 CONFIG = WalkingConfig()
@@ -44,7 +45,7 @@ def step():
     return StepParams(
         Foothold("left", 0.3, 0.1, 0.0, 0.0),
         0.8,
-        MovementParams.from_reduced(0.03, 0.0, 0.88, CONFIG),
+        MovementParams.from_swing(SwingParameters(0.03, 0.0, 0.88)),
     )
 
 
@@ -58,7 +59,7 @@ def test_round_trip_and_bounds(limits):
         assert np.all(lo <= p) and np.all(p <= hi)
     n3 = make_parameterization("n3", CONFIG, limits)
     moved = n3.apply(np.array([0.1, 0.02, 0.9]), step()).movement
-    assert moved.vertical_m == pytest.approx(tuple(0.1 * f for f in CONFIG.vertical_factors))
+    assert moved.vertical_m == pytest.approx(tuple(0.1 * f for f in VERTICAL_FACTORS))
     assert n3.as_dict(np.array([0.1, 0.02, 0.9])) == {"dz": 0.1, "dy": 0.02, "H": 0.9}
     with pytest.raises(ValueError, match="available"):
         make_parameterization("n5", CONFIG, limits)

@@ -6,6 +6,7 @@ from optimizer.prediction import PredictionConfig, Predictor
 from optimizer.rollout import fill_reference
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
+from planner.swing_parameters import SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, standing_state, traj
 from robot.control_law import ControlConfig, ControlLaw, TaskReference
 from robot.kinematics import mj_to_pin_q
@@ -23,7 +24,7 @@ def first_pattern(law, step_time):
         for k, f in enumerate(("left", "right"))
     }
     state = standing_state(0.0, law.com_m.copy(), feet, CONFIG)
-    move = MovementParams.from_reduced(0.05, 0.01, 0.88, CONFIG)
+    move = MovementParams.from_swing(SwingParameters(0.05, 0.01, 0.88))
     steps = [
         StepParams(
             Foothold("left", feet["left"].x + 0.3, feet["left"].y, 0.0, 0.0), step_time, move

@@ -14,7 +14,7 @@ import trimesh
 from rerun.chunk import RrdReader
 
 from planner.footstep_plan import Foothold
-from planner.swing_parameters import NOMINAL_DZ_M
+from planner.swing_parameters import NOMINAL_DZ_M, SwingParameters
 from robot.model import CONTROL_PERIOD_S
 from scenes import load_scene, parse_scene, resolve_scene
 from sim.recording import (
@@ -486,7 +486,7 @@ def test_footsteps_read_the_step_over_flag_of_the_foothold(paper_experiment, tmp
         0.0,
         [
             Foothold("left", 0.3, 0.1, 0.0, 0.0),
-            Foothold("right", 0.6, -0.1, 0.0, 0.0, step_over=True),
+            Foothold("right", 0.6, -0.1, 0.0, 0.0, SwingParameters(0.1)),
         ],
     )
     drawn = _footstep_rows(rec.close())

@@ -22,6 +22,7 @@ from optimizer.sensitivity import (
 )
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
+from planner.swing_parameters import SwingParameters
 from planner.walking_pattern import (
     MovementParams,
     StepParams,
@@ -94,7 +95,7 @@ class Case:
         self.masses = mass_model_from_robot(model)
         state = standing_state(0.0, self.law.com_m.copy(), feet, cfg)
         self.state = dataclasses.replace(state, standing=False)
-        movement = MovementParams.from_reduced(dz_m, 0.0, 0.86, cfg)
+        movement = MovementParams.from_swing(SwingParameters(dz_m, 0.0, 0.86))
         lf, rf = feet["left"], feet["right"]
         self.steps = (
             StepParams(Foothold("left", lf.x + STEP_M, lf.y, 0.0, 0.0), 0.8, movement),

@@ -14,6 +14,7 @@ from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
 from planner.planning_unit import StepPlan
+from planner.swing_parameters import SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, standing_state
 from robot.control_law import ControlConfig, ControlLaw
 from robot.kinematics import load_pin_model, mj_to_pin_q
@@ -38,7 +39,7 @@ def setting():
     state = dataclasses.replace(
         standing_state(0.0, law.com_m.copy(), feet, walking), standing=False
     )
-    move = MovementParams.from_reduced(0.05, 0.0, 0.87, walking)
+    move = MovementParams.from_swing(SwingParameters(0.05, 0.0, 0.87))
     lf, rf = feet["left"], feet["right"]
     params = (
         StepParams(Foothold("left", lf.x + STEP_M, lf.y, 0.0, 0.0), 0.8, move),
@@ -84,8 +85,16 @@ def test_the_loop_uses_the_gradient_it_is_asked_for(setting, monkeypatch):
     np.testing.assert_array_equal(grad, ref.grad)
     np.testing.assert_array_equal(p, an_out.result.p_ref)
     n_pred = len(an_out.result.integration_times_s)  # predictions only, the passes apart
-    assert an_out.result.integrations == n_pred + ANALYTIC_GRADIENT_COST * len(an_calls["analytic"])
+    charge = ANALYTIC_GRADIENT_COST["n3"]  # the default parameterisation
+    assert an_out.result.integrations == n_pred + charge * len(an_calls["analytic"])
     # different gradients, different paths (both descend from the same set)
     assert fd_out.result.cost_history[0] == an_out.result.cost_history[0]
     assert fd_out.params_opt != an_out.params_opt
     assert fd_out.result.cost_history != an_out.result.cost_history
+
+
+def test_every_parameterisation_has_a_measured_analytic_charge():
+    from optimizer.parameterization import PARAMETERIZATIONS
+
+    assert set(ANALYTIC_GRADIENT_COST) == set(PARAMETERIZATIONS)
+    assert all(isinstance(c, int) and c >= 1 for c in ANALYTIC_GRADIENT_COST.values())

@@ -54,7 +54,7 @@ def test_summary_keys_and_raised() -> None:
 
 def test_foothold_swing_reaches_the_step_params_and_the_n3_parameterisation() -> None:
     stance = Foothold("right", 0.0, -0.095, 0.0, 0.0)
-    raised = Foothold("left", 0.3, 0.095, 0.0, 0.0, SwingParameters(0.14, 0.06), True)
+    raised = Foothold("left", 0.3, 0.095, 0.0, 0.0, SwingParameters(0.14, 0.06))
     step = unit().step_params(stance, raised)
     # dz, dy from the foothold, H from the walking config
     assert step.swing == SwingParameters(0.14, 0.06, 0.86)
@@ -69,19 +69,16 @@ def test_foothold_swing_reaches_the_step_params_and_the_n3_parameterisation() ->
     assert n3.as_dict(p) == step.swing.as_dict()
     assert n3.apply(p, step) == step
     assert n3.apply(np.array([0.05, 0.0, 0.9]), step).swing == SwingParameters(0.05, 0.0, 0.9)
-    assert MovementParams.from_reduced(0.05, 0.0, 0.9, CONFIG) == MovementParams.from_swing(
-        SwingParameters(0.05, 0.0, 0.9), CONFIG
-    )
+    move = MovementParams.from_swing(SwingParameters(0.05, 0.0, 0.9))
+    assert move.vertical_m == tuple(f * 0.05 for f in VERTICAL_FACTORS)
+    assert move.swing == SwingParameters(0.05, 0.0, 0.9)
 
 
 def test_nominal_values_are_the_walking_defaults() -> None:
     config = WalkingConfig()
     assert config.nominal_swing == SwingParameters()
-    assert (config.dz_m, config.com_height_m) == (NOMINAL_DZ_M, NOMINAL_COM_HEIGHT_M)
-    assert (config.vertical_factors, config.sagittal_factors) == (
-        VERTICAL_FACTORS,
-        SAGITTAL_FACTORS,
-    )
+    assert config.com_height_m == NOMINAL_COM_HEIGHT_M
+    assert config.nominal_swing.dz_m == NOMINAL_DZ_M
 
 
 def test_explicit_raised_clearance_is_a_step_over() -> None:

@@ -6,6 +6,7 @@ import pytest
 from optimizer.rollout import rollout
 from planner.footstep_plan import Foothold
 from planner.mass_model import mass_model_from_robot
+from planner.swing_parameters import SwingParameters
 from planner.walking_pattern import (
     MovementParams,
     StepParams,
@@ -42,7 +43,7 @@ def straight_steps(state, n, length=0.3, step_time=0.8, dz=0.03):
             StepParams(
                 Foothold(foot, x, y, 0.0, 0.0),
                 step_time,
-                MovementParams.from_reduced(dz, 0.0, CONFIG.com_height_m, CONFIG),
+                MovementParams.from_swing(SwingParameters(dz, 0.0, CONFIG.com_height_m)),
             )
         )
         foot = "right" if foot == "left" else "left"
