@@ -3,7 +3,7 @@
 `PlanningError` sits under the project's base error (:class:`scenes.exceptions.LolaError`),
 so the command line reports it in one line. It is also a ValueError, as the planner's checks
 raised before, so callers that caught ValueError keep working. The collocation's failure
-(:class:`planner.com_collocation.CollocationError`) is one of them.
+(:class:`planner.collocation.CollocationError`) is one of them.
 """
 
 from __future__ import annotations

@@ -128,11 +128,12 @@ def _print_grid(scene, index: int, d, args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _arguments(argv)
-    from scenes import SceneError, load_scene, resolve_scene
+    from scenes import load_scene, resolve_scene
+    from scenes.exceptions import LolaError
 
     try:
         scene = load_scene(resolve_scene(args.scene))
-    except (SceneError, FileNotFoundError) as exc:
+    except (LolaError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     chosen = _chosen_step(scene, args.step)

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: The deterministic CI courses whose episodes give the steps (with obstacles).
+#: The deterministic courses with obstacles whose episodes give the steps (CI courses, clutter).
 SCENES = (
     "paper_simulation",
     "paper_experiment",
@@ -205,9 +205,13 @@ def main(argv: list[str] | None = None) -> int:
     from scripts.bench import stepping_over_step
 
     if args.diagnose:
-        name, step = args.diagnose.split(":")
+        name, _, step = args.diagnose.partition(":")
+        if not step.isdigit():
+            ap.error(f"--diagnose takes SCENE:STEP (a step index), got {args.diagnose!r}")
         scene, steps = episode_steps(name)
-        detail = next(d for d in steps if d.index == int(step))
+        detail = next((d for d in steps if d.index == int(step)), None)
+        if detail is None:
+            ap.error(f"{name} has no step {step}; steps: {[d.index for d in steps]}")
         convergence(scene, detail, args.params, (1e-4, 1e-5, 1e-6, 1e-7, 1e-8))
         return 0
 

@@ -149,6 +149,17 @@ def test_no_private_names_of_other_modules():
                 and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))
             ):
                 bad.append(f"{rel}:{node.lineno} .{node.attr}")
+            if (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Name)
+                and node.func.id in ("getattr", "setattr", "hasattr", "delattr")
+                and len(node.args) >= 2
+                and isinstance(node.args[1], ast.Constant)
+                and isinstance(node.args[1].value, str)
+                and node.args[1].value.startswith("_")
+                and not node.args[1].value.startswith("__")
+            ):
+                bad.append(f"{rel}:{node.lineno} {node.func.id}(..., {node.args[1].value!r})")
         for module, names, line in _imports(name, tree):
             target = _project_module(module)
             if target is None or target == name:

@@ -1,15 +1,17 @@
 """The analytic gradient (eq. 15) as the loop builds it agrees with central differences on the
 steps of paper_simulation's deterministic episode: its stepping-over step and every step with
-an active collision pair (swing leg and self pairs; the upper body's obstacle pairs are
-checked in test_sensitivity.py beside a post, since no shipped scene's episode brings the
-arms this close to an obstacle here; `scripts/gradient_agreement.py` prints the 20 steps of
-the shipped scenes)."""
+an active collision pair (swing leg and self pairs). The upper body's obstacle pairs are
+active only in slalom's episode (the arms pass the posts): `python -m
+scripts.gradient_agreement` checks those among the 20 steps of the shipped scenes it prints,
+and test_sensitivity.py checks the term beside a post."""
 
 import numpy as np
 import pytest
 
 from scripts.bench import stepping_over_step
 from scripts.gradient_agreement import AGREEMENT_RTOL, agreement, episode_steps
+
+pytestmark = pytest.mark.episode  # runs paper_simulation's episode (about 50 s)
 
 H = 1e-5  # central-difference step (parameter units, m)
 

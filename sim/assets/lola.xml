@@ -4,7 +4,7 @@
   Sources: ../shared/notes/lola-robot.md (joint order and measured ranges are [known];
   dimensions and masses are [estimate], a scaled 1.8 m person). The design numbers and their
   reasoning (masses, reflected inertias, servo gains, contact softness) are in README.md beside
-  this file; sim/robot_model.py reads the constants the code needs from this file, never from
+  this file; robot/model.py reads the constants the code needs from this file, never from
   copies of them.
 
   Frames: world x forward, y left, z up. With all joint angles zero the legs are straight and
