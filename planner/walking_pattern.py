@@ -59,8 +59,7 @@ from planner.pattern_inputs import (
     transform_state,
 )
 from planner.swing_spline import SwingFootTrajectory
-
-FEET = ("left", "right")  # index 0 = left, 1 = right in every (..., 2, ...) array
+from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot arrays
 
 
 @dataclass

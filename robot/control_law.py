@@ -37,8 +37,8 @@ from scipy.linalg.lapack import dposv
 from robot.exceptions import RobotError
 from robot.kinematics import load_pin_model, mj_to_pin_q
 from robot.model import JOINT_NAMES, home_qpos
+from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot arrays
 
-FEET = ("left", "right")
 HELD_JOINTS = ("left_toe", "right_toe", "head_pan", "head_tilt")
 N_TASK = 18
 

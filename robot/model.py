@@ -11,6 +11,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from scenes.model import FEET
+
 #: The robot description, shared with the simulation (`sim/assets/lola.xml`): the ideal
 #: robot is built from the same file as the simulated one.
 LOLA_XML = Path(__file__).resolve().parent.parent / "sim" / "assets" / "lola.xml"
@@ -43,7 +45,8 @@ JOINT_NAMES: tuple[str, ...] = (
 N_JOINTS = len(JOINT_NAMES)
 ROOT_BODY = "torso"
 ROOT_JOINT = "root"
-SIDES = ("left", "right")
+#: The feet in the order of every per-foot array (index 0 left, 1 right): the scene format's.
+SIDES = FEET
 SOLE_SITES = {"left": "left_sole", "right": "right_sole"}
 FOOT_BODIES = {"left": "left_foot", "right": "right_foot"}
 TOE_BODIES = {"left": "left_toe", "right": "right_toe"}

@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot arrays
 from sim.scene_builder import ROBOT_PREFIX
 
-FEET = ("left", "right")
 #: Below this vertical force [N] a foot counts as unloaded (its CoP is undefined).
 CONTACT_FORCE_N = 30.0
 
