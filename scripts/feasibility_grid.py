@@ -38,19 +38,27 @@ def _arguments(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--dz", type=_floats, default=_floats("0.12,0.16,0.2,0.24,0.28"))
     ap.add_argument("--dy", type=_floats, default=_floats("-0.3,-0.15,0,0.15,0.3"))
     ap.add_argument("--H", type=_floats, default=_floats("0.8,0.84,0.88"))
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="folder of the heuristic episode's summary.json (default outputs/feasibility_grid/"
+        "<scene>)",
+    )
     return ap.parse_args(argv)
 
 
-def _chosen_step(scene, step: int | None):
-    """(index, StepDetail) of the step to look at from the scene's heuristic episode, or a
-    one-line problem (no step planned, no such step)."""
+def _chosen_step(scene, step: int | None, out_dir: Path | None = None):
+    """(index, StepDetail) of the step to look at from the scene's heuristic episode (its
+    summary.json into `out_dir`, default outputs/feasibility_grid/<scene>), or a one-line
+    problem (no step planned, no such step)."""
     from optimizer.step_optimizer import StepOptimizerConfig
     from sim.episode import EpisodeOptions, run_episode
 
     result = run_episode(
         scene,
         EpisodeOptions(
-            out_dir=Path("outputs") / "feasibility_grid" / scene.name,
+            out_dir=out_dir or Path("outputs") / "feasibility_grid" / scene.name,
             progress=False,
             record=False,
             optimizer=StepOptimizerConfig(optimize=False, deterministic=True),
@@ -136,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     except (LolaError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    chosen = _chosen_step(scene, args.step)
+    chosen = _chosen_step(scene, args.step, args.out)
     if isinstance(chosen, str):
         print(f"error: {chosen}", file=sys.stderr)
         return 2

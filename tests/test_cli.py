@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +11,8 @@ from PIL import Image
 from scenes import list_scenes
 from scenes.exceptions import LolaError
 from scripts import cli
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def lola(*args, cwd=None):
@@ -130,3 +133,19 @@ def test_main_lets_other_exceptions_through_as_bugs(monkeypatch, error):
     monkeypatch.setattr(cli, "cmd_list", fail)
     with pytest.raises(error, match="a bug"):
         cli.main(["list"])
+
+
+@pytest.mark.parametrize("command", [["list"], ["--help"], ["run", "--help"]])
+def test_a_closed_pipe_ends_a_command_quietly(command):
+    """`lola list | head`: the reader goes away before the command writes; no traceback,
+    exit code 141 (128 + SIGPIPE) when a write failed, 0 if everything was written."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "scripts.cli", *command],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=ROOT,
+    )
+    proc.stdout.close()  # before the command has imported what it needs and printed
+    _, err = proc.communicate(timeout=120)
+    assert b"Traceback" not in err and b"BrokenPipeError" not in err, err.decode()
+    assert proc.returncode in (0, cli.CLOSED_PIPE_EXIT)

@@ -8,11 +8,12 @@ import pytest
 from scripts.feasibility_grid import main
 
 
-def test_grid_reports_the_prediction_of_each_set(capsys):
+def test_grid_reports_the_prediction_of_each_set(capsys, tmp_path):
     # bar_step_over's step 2 swings over the bar: the nominal 3 cm swing passes through it,
     # a swing raised to 14 cm clears it
     args = ["bar_step_over", "--step", "2", "--dz", "0.03,0.14", "--dy=0", "--H", "0.85"]
-    assert main(args) == 0
+    assert main([*args, "--out", str(tmp_path / "episode")]) == 0
+    assert (tmp_path / "episode" / "summary.json").is_file()  # the episode's, not the repo's
     out = capsys.readouterr().out.splitlines()
     rows = {float(r.split()[0]): r for r in out if r[:7].strip().replace(".", "").isdigit()}
     assert sorted(rows) == [0.03, 0.14]
