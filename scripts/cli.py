@@ -37,7 +37,9 @@ def cmd_list(args: argparse.Namespace) -> int:
 
     for path in list_scenes():
         scene = load_scene(path)
-        print(f"{path.stem:24s} {len(scene.obstacles):2d} obstacles  {scene.description}")
+        n = len(scene.obstacles)
+        noun = "obstacle " if n == 1 else "obstacles"
+        print(f"{path.stem:24s} {n:2d} {noun}  {scene.description}")
     return 0
 
 
@@ -200,12 +202,23 @@ def add_run_parser(sub) -> None:
     p.set_defaults(func=cmd_run)
 
 
+def _version() -> str:
+    """The installed package's version (pyproject.toml's)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("lola")
+    except PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="lola",
         description="Lola walks obstacle courses in MuJoCo with predictive kinematic "
         "evaluation and optimisation of every step (Hildebrandt et al. 2016).",
     )
+    parser.add_argument("--version", action="version", version=f"lola {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     p = sub.add_parser("list", help="one line per scene in scenes/")

@@ -149,3 +149,19 @@ def test_a_closed_pipe_ends_a_command_quietly(command):
     _, err = proc.communicate(timeout=120)
     assert b"Traceback" not in err and b"BrokenPipeError" not in err, err.decode()
     assert proc.returncode in (0, cli.CLOSED_PIPE_EXIT)
+
+
+def test_version_is_the_installed_package_version(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.strip() == f"lola {version('lola')}"
+
+
+def test_list_counts_obstacles_in_words(capsys):
+    assert cli.main(["list"]) == 0
+    lines = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()}
+    assert " 1 obstacle " in lines["bar_step_over"]  # one obstacle, not "1 obstacles"
+    assert " 0 obstacles " in lines["flat"]
