@@ -142,4 +142,57 @@ class AnalyticGradient:
         return GradientEstimate(res.grad, 1, res.wall_time_s, [])
 
 
+@dataclass
+class MixedGradient:
+    """Eq. (15) for the first `n_analytic` components and forward differences through
+    `predict` for the rest (the swing pitch and the toe-off of `FootPitchExtension`, whose
+    reference sensitivities the pass does not model): the analytic pass sees the base set
+    only, with the rest held at the iterate's values.
+
+    Attributes:
+        sensitivity, q0: As for `AnalyticGradient`.
+        pattern_of, apply: p -> the step's pattern / StepParams, for the whole p.
+        predict: p -> the step's `Prediction`, for the whole p.
+        n_analytic: How many leading components the analytic pass differentiates.
+        step: Forward-difference step of the rest.
+    """
+
+    sensitivity: ForwardSensitivity
+    q0: np.ndarray
+    pattern_of: Callable
+    apply: Callable
+    predict: Callable
+    n_analytic: int
+    step: float = 1e-4
+    name: str = "analytic"
+
+    def __call__(self, p, cost_p, lo, hi) -> GradientEstimate:
+        t0 = time.perf_counter()
+        p = np.asarray(p, float)
+        k = self.n_analytic
+        rest_p = p[k:].copy()
+
+        def whole(base: np.ndarray) -> np.ndarray:
+            return np.concatenate([base, rest_p])
+
+        analytic = AnalyticGradient(
+            self.sensitivity,
+            self.q0,
+            lambda base: self.pattern_of(whole(base)),
+            lambda base: self.apply(whole(base)),
+        )(p[:k], cost_p, lo[:k], hi[:k])
+        times: list[float] = []
+
+        def cost(x: np.ndarray) -> float:
+            pred = self.predict(np.concatenate([p[:k], x]))
+            times.append(pred.wall_time_s)
+            return pred.cost
+
+        rest = fd_gradient(cost, rest_p, lo[k:], hi[k:], self.step, cost_p)
+        wall = time.perf_counter() - t0
+        return GradientEstimate(
+            np.concatenate([analytic.grad, rest]), analytic.integrations + len(times), wall, times
+        )
+
+
 GRADIENTS = ("fd", "analytic")

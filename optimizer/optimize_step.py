@@ -15,13 +15,14 @@ analytic sensitivities of eq. 15 with `--gradient analytic`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from optimizer.gradient import fd_gradient
-from optimizer.line_search import ArmijoConfig, armijo
+from optimizer.line_search import ArmijoConfig, armijo, scaled_direction
 from optimizer.prediction import Prediction
 
 
@@ -35,9 +36,13 @@ class OptimizerConfig:
         step_tol: Stop when the accepted step is shorter than this (parameter units).
         fd_step: Forward-difference step of the gradient (parameter units, m).
         first_step_fraction: The first line search tries a step this fraction of the
-            bounds' diagonal long (gradients have the cost's arbitrary scale).
+            bounds' diagonal long in the box's unit coordinates (gradients have the cost's
+            arbitrary scale); the direction is the box-scaled projected gradient
+            (`optimizer.line_search.scaled_direction`), so every free parameter moves.
         reinit_dz_m: Increments of dz tried by the re-initialisation [m].
         reinit_dy_m: Increments of dy tried after that [m].
+        reinit_step_over_pitch_rad: Swing pitch changes of the step-over grid [rad].
+        reinit_toe_off_rad: Toe-off change of the step-over grid [rad].
         armijo: Line-search constants c and rho.
     """
 
@@ -48,6 +53,13 @@ class OptimizerConfig:
     first_step_fraction: float = 0.2
     reinit_dz_m: tuple[float, ...] = (0.02, 0.04, 0.06, 0.09, 0.12)
     reinit_dy_m: tuple[float, ...] = (0.02, 0.04, 0.06)
+    reinit_step_over_pitch_rad: tuple[float, ...] = (
+        math.radians(10.0),
+        -math.radians(10.0),
+        math.radians(20.0),
+        -math.radians(20.0),
+    )
+    reinit_toe_off_rad: float = math.radians(15.0)
     armijo: ArmijoConfig = field(default_factory=ArmijoConfig)
 
 
@@ -77,10 +89,20 @@ class StepOptimization:
         return float(np.median(self.integration_times_s)) if self.integration_times_s else 0.0
 
 
-def reinit_candidates(p: np.ndarray, labels: tuple[str, ...], config: OptimizerConfig):
-    """Adapted sets of eq. (2): the swing raised (dz), then moved (dy) on top of it."""
+def reinit_candidates(
+    p: np.ndarray, labels: tuple[str, ...], config: OptimizerConfig, reason: str = ""
+):
+    """Adapted sets of eq. (2): the swing raised (dz), then moved (dy) on top of it (the
+    paper's order). A set with a swing pitch and a toe-off (a step over an obstacle,
+    `FootPitchExtension`) is adapted on a small grid instead, nearest sets first: dz raised
+    or not, dy kept, zero or moved forward, pitch and toe-off changed, because there the
+    trailing leg's joint limits, not only the clearance, decide (`reason` picks the order:
+    a collision tries the raised swings first)."""
     vertical = [i for i, name in enumerate(labels) if name in ("dz", "v1", "v2", "v3")]
     sagittal = [i for i, name in enumerate(labels) if name in ("dy", "s1", "s2", "s3")]
+    if "pitch" in labels:
+        yield from _step_over_candidates(p, labels, vertical, sagittal, config, reason)
+        return
     for dz in config.reinit_dz_m:
         cand = p.copy()
         cand[vertical] += dz
@@ -91,6 +113,31 @@ def reinit_candidates(p: np.ndarray, labels: tuple[str, ...], config: OptimizerC
             cand[vertical] += config.reinit_dz_m[-1]
             cand[sagittal] += sign * dy
             yield cand
+
+
+def _step_over_candidates(p, labels, vertical, sagittal, config, reason):
+    """The grid of :func:`reinit_candidates` for sets with pitch and toe-off, nearest
+    first in units of each axis' step (a raised swing first on a collision)."""
+    pitch, toe = labels.index("pitch"), labels.index("toe_off")
+    dy_mid = float(np.mean(p[sagittal])) if sagittal else 0.0
+    cands = []
+    for i, dz in enumerate((0.0, *config.reinit_dz_m[1:3])):
+        for j, dy in enumerate((0.0, -dy_mid, config.reinit_dy_m[-1] - dy_mid)):
+            for k, d_pitch in enumerate((0.0, *config.reinit_step_over_pitch_rad)):
+                for m, d_toe in enumerate((0.0, config.reinit_toe_off_rad)):
+                    if i == j == k == m == 0:
+                        continue
+                    cand = p.copy()
+                    cand[vertical] += dz
+                    if sagittal:
+                        cand[sagittal] += dy
+                    cand[pitch] += d_pitch
+                    cand[toe] += d_toe
+                    # distance in grid steps; a collision tries the raised swings first
+                    dist = (0.5 if reason == "collision" else 1.0) * i + j + (k + 1) // 2 + m
+                    cands.append((dist, len(cands), cand))
+    for _, _, cand in sorted(cands, key=lambda c: (c[0], c[1])):
+        yield cand
 
 
 class _Evaluations:
@@ -121,7 +168,7 @@ def reinitialise_set(ev: _Evaluations, p_ref, pred_ref, lo, hi, labels, config):
     """Eq. (2): the first feasible adapted set, (p, prediction, sets tried); the reference
     itself when none is (or the budget ends first)."""
     reinit = 0
-    for cand in reinit_candidates(p_ref, labels, config):
+    for cand in reinit_candidates(p_ref, labels, config, pred_ref.reason):
         cand = np.clip(cand, lo, hi)
         if not ev.budget.allows(1):
             break
@@ -155,11 +202,16 @@ def descend_from(ev: _Evaluations, p, pred, lo, hi, config, gradient=None, gradi
             break
         grad = _gradient(ev, p, pred, lo, hi, config, gradient, gradient_cost)
         iterations += 1
+        direction = scaled_direction(grad, p, lo, hi)
         if h_next is None:
-            g_norm = float(np.linalg.norm(grad))
-            span = float(np.linalg.norm(hi - lo))
-            h_next = config.first_step_fraction * span / g_norm if g_norm > 0 else 0.0
-        ls = armijo(ev.trial, p, pred.cost, grad, lo, hi, config.armijo, h0=h_next)
+            # first step: first_step_fraction of the unit box's diagonal, in unit coordinates
+            u_norm = float(np.linalg.norm(direction / np.maximum(hi - lo, 1e-12)))
+            h_next = (
+                config.first_step_fraction * math.sqrt(p.size) / u_norm if u_norm > 0 else 0.0
+            )
+        ls = armijo(
+            ev.trial, p, pred.cost, grad, lo, hi, config.armijo, h0=h_next, direction=direction
+        )
         if not ls.accepted:
             ev.history.append(pred.cost)
             break

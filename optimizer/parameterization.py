@@ -8,7 +8,9 @@ A parameterisation maps a vector p_opt to the walking pattern's inputs of the st
   (`swing(p)`); the outer control points move with the middle ones by the fixed factors
   of `WalkingConfig` (the paper's reduced set).
 A third one only has to implement the `Parameterization` protocol and be registered in
-`PARAMETERIZATIONS`; the optimiser never looks inside.
+`PARAMETERIZATIONS`; the optimiser never looks inside. `FootPitchExtension` adds the swing
+pitch and the toe-off angle to either (`n3+pitch`, `n7+pitch`): the loop optimises those on
+the steps over obstacles.
 
 Bounds from the kinematics (`KinematicBounds.from_robot`), for a step of length L:
 - H in [H_min(L), H_max(L)]: the CoM height at which, in double support with the feet L
@@ -35,7 +37,12 @@ import numpy as np
 import pinocchio as pin
 
 from optimizer.exceptions import OptimizerError
-from planner.swing_parameters import NOMINAL_DZ_M, VERTICAL_FACTORS, SwingParameters
+from planner.swing_parameters import (
+    MAX_FOOT_PITCH_RAD,
+    NOMINAL_DZ_M,
+    VERTICAL_FACTORS,
+    SwingParameters,
+)
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig
 
 
@@ -133,7 +140,10 @@ class Parameterization(Protocol):
         """Lower and upper bounds (n,) for a step of that stance-to-foothold length."""
         ...
 
-    def as_dict(self, p: np.ndarray) -> dict: ...
+    def as_dict(self, p: np.ndarray, step: StepParams | None = None) -> dict:
+        """summary.json's form of p (with the pitch and toe-off of `step`, which p does not
+        include)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -150,20 +160,22 @@ class ReducedParameterization:
         s = step.swing
         return np.array([s.dz_m, s.dy_m, s.com_height_m])
 
-    def swing(self, p: np.ndarray) -> SwingParameters:
-        """p_opt = (dz [m], dy [m], H [m]) as the step's swing parameters."""
-        return SwingParameters(float(p[0]), float(p[1]), float(p[2]))
+    def swing(self, p: np.ndarray, step: StepParams | None = None) -> SwingParameters:
+        """p_opt = (dz [m], dy [m], H [m]) as the step's swing parameters (with the step's
+        pitch and toe-off, which p_opt does not include)."""
+        base = step.swing if step is not None else SwingParameters()
+        return base.with_reduced(float(p[0]), float(p[1]), float(p[2]))
 
     def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
-        return replace(step, movement=MovementParams.from_swing(self.swing(p)))
+        return replace(step, movement=MovementParams.from_swing(self.swing(p, step)))
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
         r = self.limits.ranges(step_length_m, self.config.com_height_m)
         return _box(r, ("vertical", "sagittal", "H"))
 
-    def as_dict(self, p: np.ndarray) -> dict:
+    def as_dict(self, p: np.ndarray, step: StepParams | None = None) -> dict:
         """summary.json's ``params_ref`` / ``params_opt``: :meth:`SwingParameters.as_dict`."""
-        return self.swing(p).as_dict()
+        return self.swing(p, step).as_dict()
 
 
 @dataclass(frozen=True)
@@ -181,8 +193,11 @@ class ControlPointParameterization:
         return np.array([*m.vertical_m, *m.sagittal_m, m.com_height_m])
 
     def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
-        movement = MovementParams(
-            tuple(float(v) for v in p[0:3]), tuple(float(v) for v in p[3:6]), float(p[6])
+        movement = replace(
+            step.movement,
+            vertical_m=tuple(float(v) for v in p[0:3]),
+            sagittal_m=tuple(float(v) for v in p[3:6]),
+            com_height_m=float(p[6]),
         )
         return replace(step, movement=movement)
 
@@ -193,12 +208,58 @@ class ControlPointParameterization:
         lo[0:3] *= np.asarray(VERTICAL_FACTORS)
         return lo, hi
 
-    def as_dict(self, p: np.ndarray) -> dict:
+    def as_dict(self, p: np.ndarray, step: StepParams | None = None) -> dict:
+        movement = step.movement if step is not None else None
         return {
             "vertical": [float(v) for v in p[0:3]],
             "sagittal": [float(v) for v in p[3:6]],
             "H": float(p[6]),
+            "pitch": movement.pitch_rad if movement is not None else 0.0,
+            "toe_off": movement.toe_off_rad if movement is not None else 0.0,
         }
+
+
+@dataclass(frozen=True)
+class FootPitchExtension:
+    """A parameterisation extended by the swing pitch and the toe-off angle [rad] (the last
+    two components of p): the loop uses it on steps with a raised swing (steps over an
+    obstacle), where the trailing foot's pitch and toe-off decide whether the leg stays in
+    its joint ranges; ordinary steps keep the base set (their pitch and toe-off, if any,
+    stay the planner's). Both in [0, MAX_FOOT_PITCH_RAD]."""
+
+    base: Parameterization
+
+    @property
+    def name(self) -> str:
+        return f"{self.base.name}+pitch"
+
+    @property
+    def n(self) -> int:
+        return self.base.n + 2
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return (*self.base.labels, "pitch", "toe_off")
+
+    def initial(self, step: StepParams) -> np.ndarray:
+        m = step.movement
+        return np.concatenate([self.base.initial(step), [m.pitch_rad, m.toe_off_rad]])
+
+    def _with_pitch(self, p: np.ndarray, step: StepParams) -> StepParams:
+        movement = replace(step.movement, pitch_rad=float(p[-2]), toe_off_rad=float(p[-1]))
+        return replace(step, movement=movement)
+
+    def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
+        return self.base.apply(p[:-2], self._with_pitch(p, step))
+
+    def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = self.base.bounds(step, step_length_m)
+        return np.append(lo, [0.0, 0.0]), np.append(hi, [MAX_FOOT_PITCH_RAD] * 2)
+
+    def as_dict(self, p: np.ndarray, step: StepParams | None = None) -> dict:
+        out = self.base.as_dict(p[:-2], step)
+        out["pitch"], out["toe_off"] = float(p[-2]), float(p[-1])
+        return out
 
 
 PARAMETERIZATIONS = {"n3": ReducedParameterization, "n7": ControlPointParameterization}

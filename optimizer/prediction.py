@@ -80,6 +80,9 @@ class Prediction:
     soles_m: np.ndarray  # (n, 2, 3) predicted sole positions
     wall_time_s: float
     cost_terms: dict = field(default_factory=dict)
+    #: Per checked joint, the integration steps at which the law clamped it at its margined
+    #: bound (only joints clamped at least once).
+    clamped_steps: dict = field(default_factory=dict)
 
 
 class PredictionRecorder:
@@ -100,6 +103,7 @@ class PredictionRecorder:
         self.slf = np.full(n, np.inf)
         self.com = np.empty((n, 3))
         self.soles = np.empty((n, 2, 3))
+        self.clamped = np.zeros((n, law.model.nv), bool)  # joints clamped per step
         self.left, self.right = law.sole_frames
         cost.reset()
 
@@ -113,6 +117,8 @@ class PredictionRecorder:
         self.env[i] = law.min_env_distance_m
         self.slf[i] = law.min_self_distance_m
         self.com[i] = law.com_m
+        if law.n_clamped:
+            self.clamped[i] = law.limits.clamped
         oMf = law.data.oMf
         self.soles[i, 0] = oMf[self.left].translation
         self.soles[i, 1] = oMf[self.right].translation
@@ -167,7 +173,10 @@ class Predictor:
         """The first reason, in time, why the rollout is infeasible ("feasible": none).
 
         At one step the checks go joint limits (of q_{i+1}), collision, self-collision, task
-        error; a singular system overrides them all.
+        error; a singular system overrides them all. The law clamps joints at their margined
+        ranges, so a joint limit mostly shows as a task error at a step where a joint is
+        clamped: that is reported as "joint_limit" (the tasks cannot be met inside the
+        limits).
         """
         if run.singular_at is not None:
             return "singularity"
@@ -183,7 +192,10 @@ class Predictor:
         steps = np.flatnonzero(bad.any(axis=0))
         if not steps.size:
             return "feasible"
-        return REASONS[1 + int(np.argmax(bad[:, steps[0]]))]
+        first = bad[:, steps[0]]
+        if not first[:3].any() and rec.clamped[steps[0]].any():
+            return "joint_limit"
+        return REASONS[1 + int(np.argmax(first))]
 
     def result(self, run: Rollout, rec: PredictionRecorder, wall_time_s: float) -> Prediction:
         """The `Prediction` of a rollout observed by `rec`."""
@@ -200,6 +212,10 @@ class Predictor:
             soles_m=rec.soles,
             wall_time_s=wall_time_s,
             cost_terms=rec.cost.terms(),
+            clamped_steps={
+                JOINT_NAMES[j - 6]: np.flatnonzero(rec.clamped[:, j]).tolist()
+                for j in np.flatnonzero(rec.clamped.any(axis=0))
+            },
         )
 
 

@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from planner.walking_pattern import StepPattern, TaskSamples
-from robot.control_law import ControlLaw, TaskReference, rot_z
+from robot.control_law import ControlLaw, TaskReference, rot_y, rot_z
 
 
 def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskReference:
@@ -29,8 +29,17 @@ def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskRefe
     ref.foot_pos_m[:] = samples.foot_pos_m[i]
     ref.foot_vel_mps[:] = samples.foot_vel_mps[i]
     for k in range(2):
-        ref.foot_rot[k] = rot_z(samples.foot_yaw_rad[i, k])
-        ref.foot_omega_radps[k] = (0.0, 0.0, samples.foot_yaw_rate_radps[i, k])
+        yaw, pitch = samples.foot_yaw_rad[i, k], samples.foot_pitch_rad[i, k]
+        ref.foot_rot[k] = rot_z(yaw) if pitch == 0.0 else rot_z(yaw) @ rot_y(pitch)
+        rate = samples.foot_pitch_rate_radps[i, k]
+        # omega = yaw rate e_z + pitch rate along the foot's (yawed) y axis
+        ref.foot_omega_radps[k] = (
+            -np.sin(yaw) * rate,
+            np.cos(yaw) * rate,
+            samples.foot_yaw_rate_radps[i, k],
+        )
+    ref.toe_rad[:] = samples.toe_rad[i]
+    ref.toe_rate_radps[:] = samples.toe_rate_radps[i]
     ref.swing = int(samples.swing_foot[i])
     ref.swing_phase = float(samples.swing_phase[i])
     ref.swing_duration_s = float(samples.swing_duration_s[i])
@@ -123,7 +132,7 @@ def rollout(
         if observer is not None:
             observer.before(i, q[i], ref)
         try:
-            vi = law.velocity(q[i], ref)
+            vi = law.velocity(q[i], ref, dt)
         except np.linalg.LinAlgError:
             q[i + 1 :] = q[i]
             out.singular_at = i

@@ -22,14 +22,26 @@ from optimizer.gradient import (
     GRADIENTS,
     AnalyticGradient,
     GradientProvider,
+    MixedGradient,
 )
 from optimizer.optimize_step import OptimizerConfig, StepOptimization, optimize
-from optimizer.parameterization import KinematicBounds, make_parameterization
+from optimizer.parameterization import (
+    FootPitchExtension,
+    KinematicBounds,
+    make_parameterization,
+)
 from optimizer.prediction import PredictionConfig, Predictor
 from optimizer.sensitivity import ForwardSensitivity
 from planner.footstep_plan import other_foot
 from planner.planning_unit import StepPlan
-from planner.walking_pattern import MassModel, PatternState, StepPattern, WalkingConfig, traj
+from planner.walking_pattern import (
+    MassModel,
+    PatternState,
+    StepParams,
+    StepPattern,
+    WalkingConfig,
+    traj,
+)
 from robot.control_law import ControlLaw
 
 
@@ -110,6 +122,7 @@ class StepOptimizer:
         self.param = make_parameterization(
             config.parameterization, walking, KinematicBounds.from_robot(law.model)
         )
+        self.param_raised = FootPitchExtension(self.param)
 
     @property
     def law(self) -> ControlLaw:
@@ -132,10 +145,11 @@ class StepOptimizer:
         # the knees must reach), not the swing's lift-off-to-touch-down distance
         stance = state.feet[other_foot(step0.foothold.foot)]
         length = math.hypot(step0.foothold.x - stance.x, step0.foothold.y - stance.y)
-        lo, hi = self.param.bounds(step0, length)
+        param = self.parameterization_for(step0)
+        lo, hi = param.bounds(step0, length)
 
         def apply(p: np.ndarray):
-            return self.param.apply(p, step0)
+            return param.apply(p, step0)
 
         def pattern_of(p: np.ndarray) -> StepPattern:
             return traj(state, (apply(p), *rest), self.walking, self.masses, stop_at_end=True)
@@ -148,11 +162,21 @@ class StepOptimizer:
 
         gradient, cost = None, None  # forward differences through predict, n integrations
         if self.sensitivity is not None:
-            gradient = AnalyticGradient(self.sensitivity, q_ideal, pattern_of, apply)
             cost = ANALYTIC_GRADIENT_COST[self.param.name]
-        return StepProblem(
-            predict, self.param.initial(step0), lo, hi, self.param.labels, gradient, cost
-        )
+            if param is self.param:
+                gradient = AnalyticGradient(self.sensitivity, q_ideal, pattern_of, apply)
+            else:
+                # eq. (15) for the base set, forward differences for pitch and toe-off
+                gradient = MixedGradient(
+                    self.sensitivity, q_ideal, pattern_of, apply, predict, self.param.n
+                )
+                cost += param.n - self.param.n
+        return StepProblem(predict, param.initial(step0), lo, hi, param.labels, gradient, cost)
+
+    def parameterization_for(self, step: StepParams):
+        """The set optimised for `step`: the configured one, extended by the swing pitch and
+        the toe-off (`FootPitchExtension`) on a step with a raised swing."""
+        return self.param_raised if step.swing.raised else self.param
 
     def run(
         self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan, budget
@@ -162,6 +186,7 @@ class StepOptimizer:
         with the gradient the configuration asks for."""
         t0 = time.perf_counter()
         prob = self.problem(q_ideal, state, plan)
+        param = self.parameterization_for(plan.params[0])
         res = optimize(
             prob.predict,
             prob.p0,
@@ -179,7 +204,9 @@ class StepOptimizer:
         return OptimizedStep(
             pattern=pattern,
             result=res,
-            params_ref=self.param.as_dict(res.p_ref),
-            params_opt=self.param.as_dict(res.p_opt if self.config.optimize else res.p_ref),
+            params_ref=param.as_dict(res.p_ref, plan.params[0]),
+            params_opt=param.as_dict(
+                res.p_opt if self.config.optimize else res.p_ref, plan.params[0]
+            ),
             wall_time_s=time.perf_counter() - t0,
         )

@@ -5,8 +5,8 @@ the next, see `ControlLaw`):
 - q: the configuration; its sensitivity lives in the tangent space (nv rows; a perturbation
   is q (+) dq = pin.integrate(q, dq));
 - offset, the swing reference's offset w - w_d (6), zero again at each new swing;
-- offset_rate of the previous call (6): the tracked reference adds beta * offset_rate to the
-  swing rows of wd before the collision terms recompute it;
+- (offset_rate is the call's own: the tracked reference adds beta * offset_rate of the same
+  call to the swing rows of wd);
 - v_prev, the previous call's qd (nv), read by the angular-momentum criterion.
 
 df/dq along a direction dq (all of it analytic):
@@ -156,7 +156,7 @@ class VelocityTangent:
         dJ *= self.J_mask
         return Variations(dJ, dJw, dAz, dd.Ag[5].copy())
 
-    def tracked_reference(self, ref, d_offset, d_rate_prev, d_pos, d_vel):
+    def tracked_reference(self, ref, d_offset, d_rate, d_pos, d_vel):
         """d pos (9, m), d vel (18, m) and the rotation increments dth (3, 3, m) (torso,
         left, right) of the reference the call tracked, w_d with the offset applied."""
         law = self.law
@@ -164,13 +164,13 @@ class VelocityTangent:
         offset = law.offset  # the offset this call used (after a reset)
         dpos, dvel = d_pos.copy(), d_vel.copy()
         dth = np.zeros((3, 3, d_pos.shape[1]))
-        if k >= 0 and bool(offset.any()):
+        if k >= 0 and bool(offset.any() or law.offset_rate.any()):
             beta, dbeta = law.blend(ref.swing_phase, ref.swing_duration_s)
             dpos[3 + 3 * k : 6 + 3 * k] += beta * d_offset[:3]
             a = beta * offset[3:]
             Jl = pin.exp3(a) @ pin.Jexp3(a)  # left Jacobian of SO(3)
             dth[1 + k] = beta * (Jl @ d_offset[3:])
-            dvel[6 + 6 * k : 12 + 6 * k] += beta * d_rate_prev + dbeta * d_offset
+            dvel[6 + 6 * k : 12 + 6 * k] += beta * d_rate + dbeta * d_offset
         return dpos, dvel, dth
 
     def task_rate(self, dq, dpos, dvel, dth) -> np.ndarray:
@@ -210,31 +210,47 @@ class VelocityTangent:
         dg *= self.g_mask[:, None]
         return dg
 
-    def potential_gradient(self, pair: ActivePair, dq, var: Variations) -> np.ndarray:
+    def potential_gradient(
+        self, pair: ActivePair, dq, var: Variations, dJd: np.ndarray | None = None
+    ) -> np.ndarray:
         """d(w J_d) (nv, m), w = (d_a - d) / d_a^2: the derivative of one pair's gradient of
-        1/2 (d_a - d)^2 / d_a^2 (with the sign of grad H: -w J_d)."""
+        1/2 (d_a - d)^2 / d_a^2 (with the sign of grad H: -w J_d); `dJd` (nv, m): the pair's
+        d J_d if already computed (:meth:`pair_jacobian_motion`)."""
         d_a = self.law.config.activation_distance_m
         w = (d_a - pair.distance_m) / d_a**2
         dd = pair.J_d @ dq  # (m,)
-        dJd = pair_motion(pair, dq, self.law.data.J, var.dJ_world)
-        self.degenerate += int(pair.degenerate)
-        self.approximate += int(not pair.exact)
+        if dJd is None:
+            dJd = self.pair_jacobian_motion(pair, dq, var)
         return np.outer(pair.J_d, -dd / d_a**2) + w * dJd
 
+    def pair_jacobian_motion(self, pair: ActivePair, dq, var: Variations) -> np.ndarray:
+        """d J_d (nv, m) of one pair along dq (`optimizer/witness.py`)."""
+        self.degenerate += int(pair.degenerate)
+        self.approximate += int(not pair.exact)
+        return pair_motion(pair, dq, self.law.data.J, var.dJ_world)
+
     def offset_rate(self, ref, dq, state: CallState, d_offset, var: Variations) -> np.ndarray:
-        """d offset_rate (6, m): the swing leg's avoidance (eqs. 11-12) and the return."""
+        """d offset_rate (6, m): the swing leg's avoidance (eqs. 11-12) and the return, through
+        the law's implicit factor (I + dt M)^-1 (held constant: its own variation, second
+        order in the rate's small size near equilibrium, is left out)."""
         law = self.law
         cfg, k = law.config, ref.swing
-        d_rate = np.zeros((6, dq.shape[1]))
+        m = dq.shape[1]
+        d_rate = np.zeros((6, m))
         if k < 0 or law.collision is None:
             return d_rate
+        d_implicit = None  # d(I + dt M) (m, 6, 6)
         if cfg.avoidance and state.env_pairs:
             d_a = cfg.activation_distance_m
             grad = np.zeros(law.model.nv)
-            dgrad = np.zeros((law.model.nv, dq.shape[1]))
-            for pair in state.env_pairs:
+            dgrad = np.zeros((law.model.nv, m))
+            pairs = state.env_pairs
+            J_d = np.array([pair.J_d for pair in pairs])  # (p, nv)
+            dJ_d = np.empty((len(pairs), law.model.nv, m))
+            for i, pair in enumerate(pairs):
+                dJ_d[i] = self.pair_jacobian_motion(pair, dq, var)
                 grad -= 2.0 * (d_a - pair.distance_m) / d_a**2 * pair.J_d
-                dgrad -= 2.0 * self.potential_gradient(pair, dq, var)
+                dgrad -= 2.0 * self.potential_gradient(pair, dq, var, dJ_d[i])
             rows = slice(6 + 6 * k, 12 + 6 * k)
             J_sw = law.J[rows]
             Nf = cho_factor(J_sw @ J_sw.T + cfg.damping**2 * np.eye(6))
@@ -244,20 +260,55 @@ class VelocityTangent:
             dN = np.einsum("jan,bn->jab", dJ_sw, J_sw)
             dN = dN + dN.transpose(0, 2, 1)
             d_rate -= cfg.k_avoid_m2_per_s * cho_solve(Nf, dc - np.einsum("jab,b->aj", dN, x))
+            # the implicit factor's variation: B = N^-1 J_s J_d^T, M_c = c B B^T
+            B = cho_solve(Nf, J_sw @ J_d.T)  # (6, p)
+            dS = np.einsum("jan,pn->jap", dJ_sw, J_d) + np.einsum("an,pnj->jap", J_sw, dJ_d)
+            dB = np.empty((m, 6, len(pairs)))
+            for j in range(m):
+                dB[j] = cho_solve(Nf, dS[j] - dN[j] @ B)
+            c = law.implicit_coupling
+            d_implicit = c * (dB @ B.T + B @ dB.transpose(0, 2, 1))
         d_rate -= d_offset / cfg.offset_return_s
-        return d_rate
+        if d_implicit is not None:
+            # rate = S^-1 r: d rate = S^-1 (d r - dS rate)
+            d_rate -= np.einsum("jab,b->aj", d_implicit, law.offset_rate)
+        return np.linalg.solve(law.implicit, d_rate)
 
-    def pseudo_inverse(self, dxd, dg, var: Variations) -> np.ndarray:
-        """dv (nv, m) of v = J^T (J J^T + lambda^2 I)^-1 (xd + J g) - g."""
+    def pseudo_inverse(self, dq, dxd, dg, var: Variations) -> np.ndarray:
+        """dv (nv, m) of v = J^T (J J^T + lambda^2 I)^-1 (xd + J g) - g, and of the clamped
+        solve when the law clamped joints at their limits (`robot/joint_limits.py`):
+        v_f = J_f^T y - g_f, (J_f J_f^T + lambda^2 I) y = xd - J_c v_c + J_f g_f, with
+        dv_c = gain_c dq_c."""
         law = self.law
         J, g, dJ = law.J, law.grad_h, var.dJ
-        Mf = cho_factor(J @ J.T + law.config.damping**2 * np.eye(18))
-        y = cho_solve(Mf, law.xd + J @ g)
+        lim = law.limits
+        b = law.xd
+        db = dxd
+        if lim.n_clamped:
+            c = lim.clamped
+            w = lim.row_weight
+            vc = lim.v_clamped[c]
+            dvc = lim.gain[c][:, None] * dq[c]  # (n_c, m)
+            b = w * (b - J[:, c] @ vc)
+            db = w[:, None] * (db - np.einsum("jac,c->aj", dJ[:, :, c], vc) - J[:, c] @ dvc)
+            J, g = lim.J_free, lim.g_free  # W J without the clamped columns
+            dJ = dJ * w[None, :, None]
+            dJ[:, :, c] = 0.0
+            dg = dg.copy()
+            dg[c] = 0.0
+        lam2 = lim.lam2_eye if lim.n_clamped else law.config.damping**2 * np.eye(18)
+        Mf = cho_factor(J @ J.T + lam2)
+        y = cho_solve(Mf, b + J @ g)
         Jty = np.einsum("jan,a->nj", dJ, y)  # dJ^T y (nv, m)
-        db = dxd + np.einsum("jan,n->aj", dJ, g) + J @ dg
+        db = db + np.einsum("jan,n->aj", dJ, g) + J @ dg
         dMy = np.einsum("jan,n->aj", dJ, J.T @ y) + J @ Jty  # (dJ J^T + J dJ^T) y
         dy = cho_solve(Mf, db - dMy)
-        return Jty + J.T @ dy - dg
+        dv = Jty + J.T @ dy - dg
+        if lim.n_clamped:
+            dv[lim.clamped] = dvc
+        toe = law.toe_dofs  # prescribed: qd_toe = ... - K q_toe
+        dv[toe] = -law.config.k_task_per_s * dq[toe]
+        return dv
 
     # ------------------------------------------------------------------ the whole
     def __call__(self, q, ref, state: CallState, dq, d_offset, d_rate_prev, d_v_prev, d_pos,
@@ -274,9 +325,10 @@ class VelocityTangent:
             d_v_prev: Direction of v_prev (nv, m).
             d_pos, d_vel: Directions of ref.pos (9, m) and ref.vel (18, m).
         """
+        del d_rate_prev  # the law's reference uses the rate of the same call
         var = self.variations(q, dq)
-        dpos, dvel, dth = self.tracked_reference(ref, d_offset, d_rate_prev, d_pos, d_vel)
+        d_rate = self.offset_rate(ref, dq, state, d_offset, var)
+        dpos, dvel, dth = self.tracked_reference(ref, d_offset, d_rate, d_pos, d_vel)
         dxd = self.task_rate(dq, dpos, dvel, dth)
         dg = self.nullspace(dq, state, d_v_prev, var)
-        d_rate = self.offset_rate(ref, dq, state, d_offset, var)
-        return self.pseudo_inverse(dxd, dg, var), d_rate
+        return self.pseudo_inverse(dq, dxd, dg, var), d_rate

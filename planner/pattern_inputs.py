@@ -113,11 +113,15 @@ class MassModel:
 
 @dataclass(frozen=True)
 class MovementParams:
-    """p_mv of one step: swing control-point offsets [m] and CoM height H [m]."""
+    """p_mv of one step: swing control-point offsets [m], CoM height H [m], the swing foot's
+    pitch amplitude and the toe-off angle before lift-off [rad] (see
+    :class:`planner.swing_parameters.SwingParameters`)."""
 
     vertical_m: tuple[float, float, float]
     sagittal_m: tuple[float, float, float]
     com_height_m: float
+    pitch_rad: float = 0.0
+    toe_off_rad: float = 0.0
 
     @classmethod
     def from_swing(cls, swing: SwingParameters) -> MovementParams:
@@ -127,6 +131,8 @@ class MovementParams:
             tuple(float(f * swing.dz_m) for f in VERTICAL_FACTORS),
             tuple(float(f * swing.dy_m) for f in SAGITTAL_FACTORS),
             float(swing.com_height_m),
+            float(swing.pitch_rad),
+            float(swing.toe_off_rad),
         )
 
     @property
@@ -142,7 +148,13 @@ class MovementParams:
     @property
     def swing(self) -> SwingParameters:
         """The reduced set (dz, dy, H) of these movement parameters (the middle offsets)."""
-        return SwingParameters(self.vertical_m[1], self.sagittal_m[1], self.com_height_m)
+        return SwingParameters(
+            self.vertical_m[1],
+            self.sagittal_m[1],
+            self.com_height_m,
+            self.pitch_rad,
+            self.toe_off_rad,
+        )
 
 
 @dataclass(frozen=True)

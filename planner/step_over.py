@@ -51,7 +51,8 @@ division, and dz is at least the top plus :data:`STEP_OVER_CLEARANCE_M` (0.05 m)
 the clearance the obstacle needs, not the largest the leg can do. dy is
 chosen on a 2.5 cm grid up to :data:`MAX_SAGITTAL_OFFSET_M` (and at most
 :data:`MAX_SAGITTAL_RATIO` of the swing length, so the foot always moves forward) for the
-smallest dz, the smallest |dy| on a tie. The step is rejected when the swing peak would exceed
+smallest dz + :data:`BACKWARD_DY_COST` x max(0, -dy), the smallest |dy| on a tie. The step
+is rejected when the swing peak would exceed
 :data:`MAX_SWING_SOLE_HEIGHT_M`.
 """
 
@@ -96,6 +97,10 @@ SOLE_MARGIN_M = 0.02  # free floor around the sole of a foothold [m]
 MAX_STEP_OVER_DEPTH_M = MAX_STEP_OVER_LENGTH_M - (SOLE_BACK_M + SOLE_FRONT_M) - 2.0 * SOLE_MARGIN_M
 
 MAX_SAGITTAL_OFFSET_M = 0.3  # largest |dy| the design uses [m]
+# A backward dy (the foot rises before it moves forward) lowers the dz an obstacle's near
+# edge needs, but keeps a trailing foot behind the hip, high, for longer, where its ankle and
+# knee run out of range: the design weighs it as this many metres of dz per metre of dy.
+BACKWARD_DY_COST = 0.5
 # |dy| at most this fraction of the swing length keeps the foot moving forward all the
 # swing (the profile's limit is 0.409).
 MAX_SAGITTAL_RATIO = 0.4
@@ -132,7 +137,7 @@ class StepOverLimits:
     max_step_over_depth_m: float
 
 
-def _leg_ik(dx: float, h: float, thigh: float, shank: float) -> tuple[float, float, float] | None:
+def leg_ik(dx: float, h: float, thigh: float, shank: float) -> tuple[float, float, float] | None:
     """Planar leg IK: ankle ``dx`` ahead of and ``h`` below the hip, sole flat.
 
     Returns (hip flexion, knee, ankle flexion) [rad] (flexion positive forward, knee
@@ -197,8 +202,8 @@ class _SagittalLegs:
         """CoM height [m] with the root at ``root_z`` and the soles flat ``half_step``
         before / behind the hip; None when out of reach."""
         h = root_z - self.hip_below_root - self.ankle_to_sole
-        front = _leg_ik(half_step, h, self.thigh, self.shank)
-        rear = _leg_ik(-half_step, h, self.thigh, self.shank)
+        front = leg_ik(half_step, h, self.thigh, self.shank)
+        rear = leg_ik(-half_step, h, self.thigh, self.shank)
         if front is None or rear is None:
             return None
         q = self.configuration(root_z, {"left": front, "right": rear})
@@ -227,7 +232,7 @@ class _SagittalLegs:
                 z_lo = mid
         root_z = 0.5 * (z_lo + z_hi)
         h = root_z - self.hip_below_root - self.ankle_to_sole
-        front, rear = _leg_ik(half_step, h, thigh, shank), _leg_ik(-half_step, h, thigh, shank)
+        front, rear = leg_ik(half_step, h, thigh, shank), leg_ik(-half_step, h, thigh, shank)
         return root_z, self.configuration(root_z, {"left": front, "right": rear})
 
 
@@ -272,7 +277,7 @@ def _max_swing_sole(legs: _SagittalLegs, root_z: float, hip_height: float) -> fl
     q_swing = legs.configuration(
         root_z,
         {
-            "right": _leg_ik(0.0, hip_height - ankle_to_sole, thigh, shank),
+            "right": leg_ik(0.0, hip_height - ankle_to_sole, thigh, shank),
             "left": (float(a[best[0], 0, 0]), float(k[0, best[1], 0]), float(p[0, 0, best[2]])),
         },
     )
@@ -388,6 +393,7 @@ def design_step_over(
         if top > MAX_STEP_OVER_HEIGHT_M or end - start > MAX_STEP_OVER_DEPTH_M:
             return None
     best: StepOverDesign | None = None
+    best_cost = math.inf
     for dy in _DY_CANDIDATES:
         if abs(dy) > MAX_SAGITTAL_RATIO * swing_length_m + 1e-12:
             continue
@@ -404,8 +410,9 @@ def design_step_over(
                 dz = math.inf
                 break
             dz = max(dz, (top + STEP_OVER_MARGIN_M) / lowest, top + STEP_OVER_CLEARANCE_M)
-        if dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M and (best is None or dz < best.dz_m):
-            best = StepOverDesign(float(dz), float(dy))
+        cost = dz + BACKWARD_DY_COST * max(-dy, 0.0)
+        if dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M and (best is None or cost < best_cost):
+            best, best_cost = StepOverDesign(float(dz), float(dy)), cost
     return best
 
 
@@ -477,7 +484,7 @@ def design_step_over_batch(
     need = np.where(np.isfinite(vert) & (vert <= 1e-6), np.inf, need)
     dz = np.maximum(need.max(axis=2), NOMINAL_DZ_M)  # (k, c)
     dz = np.where((dz * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M) & allowed, dz, np.inf)
-    best = np.argmin(dz, axis=1)
+    best = np.argmin(dz + BACKWARD_DY_COST * np.maximum(-dys, 0.0), axis=1)
     rows = np.arange(len(dz))
     dz_best, dy_best = dz[rows, best], dys[rows, best]
     ok = np.isfinite(dz_best) & ~too_high & ~too_deep & any_hit

@@ -7,6 +7,13 @@ the stance sole). The footstep planner sets dz and dy (raised over an obstacle),
 planning unit H; the pattern, the optimiser, summary.json (`params_ref`, `params_opt` with
 the keys "dz", "dy", "H") and the recording all read this one value.
 
+Two more values shape a step over an obstacle: the swing foot's pitch amplitude
+(toe down, positive) with which the trailing foot passes the obstacle, and the toe-off angle
+to which the rear foot's heel rises about the toe joint in the double support before
+lift-off (the toe segment stays on the ground). The footstep planner sets them for the
+steps that need them; the optimiser's parameterisations carry them unchanged (summary.json:
+"pitch", "toe_off" [rad] beside "dz", "dy", "H").
+
 The nominal values and the fixed factors by which the outer control points follow the
 middle ones (the n3 set's mapping to the spline's three control points) are defined here and
 nowhere else.
@@ -15,7 +22,7 @@ nowhere else.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from planner.exceptions import PlanningError
 
@@ -29,6 +36,13 @@ NOMINAL_COM_HEIGHT_M = 0.88
 VERTICAL_FACTORS = (0.8, 1.0, 0.8)
 #: Sagittal offsets of the swing spline's three control points per unit dy.
 SAGITTAL_FACTORS = (0.5, 1.0, 0.5)
+#: Pitch of the swing foot at the three control points per unit pitch amplitude: toe down
+#: early in the swing, where the trailing foot passes the obstacle's near edge, level from
+#: the last control point to touch-down.
+PITCH_FACTORS = (1.0, 1.0, 0.6)
+#: Largest swing pitch and toe-off angle [rad]: the toe joint's range (about 49 degrees)
+#: less the 5 degree margin bounds the toe-off; the swing pitch is bounded alike.
+MAX_FOOT_PITCH_RAD = math.radians(44.0)
 #: dz above NOMINAL_DZ_M by more than this [m] (or dy != 0) is a raised swing.
 RAISED_TOL_M = 1e-9
 
@@ -47,14 +61,20 @@ class SwingParameters:
         dz_m: Vertical swing displacement dz [m], >= 0.
         dy_m: Sagittal swing displacement dy [m] along the step (positive forward).
         com_height_m: CoM height H at the end of the step above the stance sole [m], > 0.
+        pitch_rad: Swing-foot pitch amplitude [rad], toe down positive, in
+            [0, MAX_FOOT_PITCH_RAD] (:data:`PITCH_FACTORS` shape it over the swing).
+        toe_off_rad: Toe-off angle of the lifting foot before lift-off [rad], heel up
+            positive, in [0, MAX_FOOT_PITCH_RAD].
     """
 
     dz_m: float = NOMINAL_DZ_M
     dy_m: float = NOMINAL_DY_M
     com_height_m: float = NOMINAL_COM_HEIGHT_M
+    pitch_rad: float = 0.0
+    toe_off_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("dz_m", "dy_m", "com_height_m"):
+        for name in ("dz_m", "dy_m", "com_height_m", "pitch_rad", "toe_off_rad"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise TypeError(f"SwingParameters.{name} must be a number, got {value!r}")
@@ -67,6 +87,13 @@ class SwingParameters:
             raise PlanningError(
                 f"SwingParameters.com_height_m must be > 0 m, got {self.com_height_m!r}"
             )
+        for name in ("pitch_rad", "toe_off_rad"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= MAX_FOOT_PITCH_RAD + 1e-12:
+                raise PlanningError(
+                    f"SwingParameters.{name} must be in [0, {MAX_FOOT_PITCH_RAD:.4f}] rad, "
+                    f"got {value!r}"
+                )
 
     @property
     def raised(self) -> bool:
@@ -75,22 +102,42 @@ class SwingParameters:
         return is_raised(self.dz_m, self.dy_m)
 
     def with_com_height(self, com_height_m: float) -> SwingParameters:
-        """The same dz and dy with CoM height H = ``com_height_m`` [m]."""
-        return SwingParameters(self.dz_m, self.dy_m, com_height_m)
+        """The same swing with CoM height H = ``com_height_m`` [m]."""
+        return replace(self, com_height_m=com_height_m)
+
+    def with_reduced(self, dz_m: float, dy_m: float, com_height_m: float) -> SwingParameters:
+        """The same pitch and toe-off with the reduced set (dz, dy, H) replaced."""
+        return replace(self, dz_m=dz_m, dy_m=dy_m, com_height_m=com_height_m)
 
     def as_dict(self) -> dict[str, float]:
-        """The summary.json form: {"dz": [m], "dy": [m], "H": [m]} (a contract)."""
-        return {"dz": self.dz_m, "dy": self.dy_m, "H": self.com_height_m}
+        """The summary.json form (a contract): {"dz": [m], "dy": [m], "H": [m], "pitch":
+        [rad], "toe_off": [rad]}."""
+        return {
+            "dz": self.dz_m,
+            "dy": self.dy_m,
+            "H": self.com_height_m,
+            "pitch": self.pitch_rad,
+            "toe_off": self.toe_off_rad,
+        }
 
     @classmethod
     def from_dict(cls, values: dict[str, float]) -> SwingParameters:
-        """Inverse of :meth:`as_dict`."""
-        return cls(float(values["dz"]), float(values["dy"]), float(values["H"]))
+        """Inverse of :meth:`as_dict` (a dict without "pitch" / "toe_off": level, no
+        toe-off, as summaries before issue 13 wrote them)."""
+        return cls(
+            float(values["dz"]),
+            float(values["dy"]),
+            float(values["H"]),
+            float(values.get("pitch", 0.0)),
+            float(values.get("toe_off", 0.0)),
+        )
 
 
 NOMINAL_SWING = SwingParameters()
 
 __all__ = [
+    "MAX_FOOT_PITCH_RAD",
+    "PITCH_FACTORS",
     "NOMINAL_COM_HEIGHT_M",
     "NOMINAL_DY_M",
     "NOMINAL_DZ_M",

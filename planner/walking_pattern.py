@@ -37,6 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,6 +48,12 @@ from planner.com_collocation import (
 )
 from planner.com_height import CoMHeightProfile
 from planner.exceptions import PlanningError
+from planner.foot_pitch import (
+    swing_pitch_values,
+    swing_toe_angle,
+    toe_off_angle,
+    toe_off_offset_m,
+)
 from planner.footstep_plan import Foothold, other_foot
 from planner.pattern_inputs import (
     MassModel,
@@ -84,6 +91,29 @@ class TaskSamples:
     swing_foot: np.ndarray  # (n,) int: 0 left, 1 right swinging, -1 none
     swing_phase: np.ndarray  # (n,) progress of the swing in [0, 1] (0 when none)
     swing_duration_s: np.ndarray  # (n,) duration of the current swing [s] (1 when none)
+    foot_pitch_rad: np.ndarray  # (n, 2) toe down positive, about the foot's own y axis
+    foot_pitch_rate_radps: np.ndarray  # (n, 2)
+    toe_rad: np.ndarray  # (n, 2) toe joint angle (toe segment up from the foot positive)
+    toe_rate_radps: np.ndarray  # (n, 2)
+
+
+class _FeetSamples(NamedTuple):
+    """The feet's references at n times (`StepPattern._feet`): pos, vel, acc (n, 2, 3) of the
+    sole frames [m, m/s, m/s^2]; yaw, yaw_rate, yaw_acc (n, 2); contact (n, 2) bool (planned
+    on the ground); pitch, pitch_rate (n, 2) toe down positive; toe, toe_rate (n, 2): the
+    toe joints' angles [rad] and rates [rad/s]."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    yaw: np.ndarray
+    yaw_rate: np.ndarray
+    yaw_acc: np.ndarray
+    contact: np.ndarray
+    pitch: np.ndarray
+    pitch_rate: np.ndarray
+    toe: np.ndarray
+    toe_rate: np.ndarray
 
 
 @dataclass
@@ -102,6 +132,17 @@ class _Phase:
 
 def _pose4(f: Foothold) -> tuple[float, float, float, float]:
     return (f.x, f.y, f.z, f.yaw)
+
+
+def _lift_off_pose4(ph: _Phase) -> tuple[float, float, float, float]:
+    """Where the swing of phase `ph` starts: the lift-off foothold, turned about the toe
+    axis by the step's toe-off angle."""
+    f, angle = ph.lift_off, ph.movement.toe_off_rad
+    if angle <= 0.0:
+        return _pose4(f)
+    off, _ = toe_off_offset_m(np.array([angle]))
+    fwd, up = float(off[0, 0]), float(off[0, 1])
+    return (f.x + fwd * np.cos(f.yaw), f.y + fwd * np.sin(f.yaw), f.z + up, f.yaw)
 
 
 class StepPattern:
@@ -197,43 +238,39 @@ class StepPattern:
         parts.append(np.array([self._phases[-1].t1]))
         return np.concatenate(parts)
 
-    def _feet(self, t: np.ndarray):
-        """Feet pos, vel, acc (n, 2, 3), yaw, yaw rate, yaw acc (n, 2) and contact at t."""
+    def _feet(self, t: np.ndarray) -> _FeetSamples:
+        """The feet's references at t (see :class:`_FeetSamples`)."""
         n = t.size
-        pos = np.empty((n, 2, 3))
-        vel = np.zeros((n, 2, 3))
-        acc = np.zeros((n, 2, 3))
-        yaw = np.empty((n, 2))
-        yaw_rate = np.zeros((n, 2))
-        yaw_acc = np.zeros((n, 2))
-        contact = np.ones((n, 2), bool)
+        f = _FeetSamples(
+            pos=np.empty((n, 2, 3)),
+            vel=np.zeros((n, 2, 3)),
+            acc=np.zeros((n, 2, 3)),
+            yaw=np.empty((n, 2)),
+            yaw_rate=np.zeros((n, 2)),
+            yaw_acc=np.zeros((n, 2)),
+            contact=np.ones((n, 2), bool),
+            pitch=np.zeros((n, 2)),
+            pitch_rate=np.zeros((n, 2)),
+            toe=np.zeros((n, 2)),
+            toe_rate=np.zeros((n, 2)),
+        )
         feet = dict(self.state.feet)
         # Before/at each phase, feet hold their last foothold unless swinging.
         assigned = np.zeros(n, bool)
-        for ph in self._phases:
+        for j, ph in enumerate(self._phases):
             in_ph = (t >= ph.t0) & (t < ph.t1) & ~assigned
             if ph is self._phases[-1]:
                 in_ph |= (t >= ph.t1) & ~assigned
             idx = np.nonzero(in_ph)[0]
             if idx.size:
                 for k, foot in enumerate(FEET):
-                    f = feet[foot]
-                    pos[idx, k] = (f.x, f.y, f.z)
-                    yaw[idx, k] = f.yaw
+                    fh = feet[foot]
+                    f.pos[idx, k] = (fh.x, fh.y, fh.z)
+                    f.yaw[idx, k] = fh.yaw
                 if ph.kind == "single":
-                    k = FEET.index(ph.swing)
-                    tau = t[idx] - ph.t0
-                    traj = SwingFootTrajectory(
-                        _pose4(ph.lift_off), _pose4(ph.touch_down), ph.t1 - ph.t0, tau
-                    )
-                    st = traj.evaluate(ph.movement.vertical_m, ph.movement.sagittal_m)
-                    pos[idx, k] = st.pos_world_m
-                    vel[idx, k] = st.vel_world_mps
-                    acc[idx, k] = st.acc_world_mps2
-                    yaw[idx, k] = st.yaw_rad
-                    yaw_rate[idx, k] = st.yaw_rate_radps
-                    yaw_acc[idx, k] = st.yaw_acc_radps2
-                    contact[idx, k] = False
+                    self._swing_samples(ph, t, idx, f)
+                elif j + 1 < len(self._phases) and self._phases[j + 1].kind == "single":
+                    self._toe_off_samples(ph, self._phases[j + 1], t, idx, f)
                 assigned[idx] = True
             if ph.kind == "single":
                 feet[ph.swing] = ph.touch_down
@@ -241,14 +278,64 @@ class StepPattern:
         early = ~assigned
         if np.any(early):
             for k, foot in enumerate(FEET):
-                f = self.state.feet[foot]
-                pos[early, k] = (f.x, f.y, f.z)
-                yaw[early, k] = f.yaw
-        return pos, vel, acc, yaw, yaw_rate, yaw_acc, contact
+                fh = self.state.feet[foot]
+                f.pos[early, k] = (fh.x, fh.y, fh.z)
+                f.yaw[early, k] = fh.yaw
+        return f
 
-    def _legs(self, feet):
+    @staticmethod
+    def _swing_samples(ph: _Phase, t: np.ndarray, idx: np.ndarray, f: _FeetSamples) -> None:
+        """The swing foot's references in single support phase `ph` at t[idx]."""
+        k = FEET.index(ph.swing)
+        mv = ph.movement
+        tau = t[idx] - ph.t0
+        swing_s = ph.t1 - ph.t0
+        traj = SwingFootTrajectory(_lift_off_pose4(ph), _pose4(ph.touch_down), swing_s, tau)
+        st = traj.evaluate(mv.vertical_m, mv.sagittal_m)
+        f.pos[idx, k] = st.pos_world_m
+        f.vel[idx, k] = st.vel_world_mps
+        f.acc[idx, k] = st.acc_world_mps2
+        f.yaw[idx, k] = st.yaw_rad
+        f.yaw_rate[idx, k] = st.yaw_rate_radps
+        f.yaw_acc[idx, k] = st.yaw_acc_radps2
+        f.contact[idx, k] = False
+        if mv.pitch_rad > 0.0 or mv.toe_off_rad > 0.0:
+            values = swing_pitch_values(
+                mv.pitch_rad, mv.toe_off_rad, traj.spline.control_fractions
+            )
+            f.pitch[idx, k] = traj.basis.pos_basis @ values
+            f.pitch_rate[idx, k] = traj.basis.vel_basis @ values
+            f.toe[idx, k], f.toe_rate[idx, k] = swing_toe_angle(
+                tau / swing_s, swing_s, mv.toe_off_rad
+            )
+
+    @staticmethod
+    def _toe_off_samples(
+        ph: _Phase, nxt: _Phase, t: np.ndarray, idx: np.ndarray, f: _FeetSamples
+    ) -> None:
+        """The lifting foot's toe-off in double support phase `ph` before the swing `nxt`."""
+        angle = nxt.movement.toe_off_rad
+        if angle <= 0.0:
+            return
+        k = FEET.index(nxt.swing)
+        th, th_rate = toe_off_angle(t[idx], ph.t0, ph.t1, angle)
+        off, d_off = toe_off_offset_m(th)
+        yaw = nxt.lift_off.yaw
+        heading = np.array([np.cos(yaw), np.sin(yaw)])
+        f.pos[idx, k, 0:2] += off[:, 0:1] * heading
+        f.pos[idx, k, 2] += off[:, 1]
+        f.vel[idx, k, 0:2] += (d_off[:, 0] * th_rate)[:, None] * heading
+        f.vel[idx, k, 2] += d_off[:, 1] * th_rate
+        f.pitch[idx, k] = th
+        f.pitch_rate[idx, k] = th_rate
+        f.toe[idx, k] = th
+        f.toe_rate[idx, k] = th_rate
+
+    def _legs(self, feet: _FeetSamples):
         """Leg mass positions, velocities, accelerations (n, 2, 3) from `_feet(t)`'s result."""
-        pos, vel, acc, yaw, yr, ya, _ = feet
+        pos, vel, acc, yaw, yr, ya = (
+            feet.pos, feet.vel, feet.acc, feet.yaw, feet.yaw_rate, feet.yaw_acc
+        )
         o = np.asarray(self.masses.leg_point_sole_m)
         c, s = np.cos(yaw), np.sin(yaw)
         off = np.stack([c * o[0] - s * o[1], s * o[0] + c * o[1], np.full_like(c, o[2])], -1)
@@ -302,8 +389,7 @@ class StepPattern:
     @staticmethod
     def _support_height(feet) -> np.ndarray:
         """Height of the reference CoP's plane: the lower of the supporting soles [m]."""
-        pos, *_, contact = feet
-        z = np.where(contact, pos[..., 2], np.inf)
+        z = np.where(feet.contact, feet.pos[..., 2], np.inf)
         return np.min(z, axis=1)
 
     # ----------------------------------------------------------------------------------
@@ -312,7 +398,7 @@ class StepPattern:
         t = np.atleast_1d(np.asarray(t_s, float))
         t = np.clip(t, self.state.time_s, self.t_horizon_end_s)
         feet = self._feet(t)
-        pos, vel, acc, yaw, yr, _ya, contact = feet
+        pos, vel, yaw, yr, contact = feet.pos, feet.vel, feet.yaw, feet.yaw_rate, feet.contact
         leg_pos, leg_vel, leg_acc = self._legs(feet)
         com = self._solution.com(
             t, leg_pos=leg_pos[..., :2], leg_vel=leg_vel[..., :2], leg_acc=leg_acc[..., :2]
@@ -335,6 +421,10 @@ class StepPattern:
             foot_vel_mps=vel,
             foot_yaw_rad=yaw,
             foot_yaw_rate_radps=yr,
+            foot_pitch_rad=feet.pitch,
+            foot_pitch_rate_radps=feet.pitch_rate,
+            toe_rad=feet.toe,
+            toe_rate_radps=feet.toe_rate,
             cop_m=self._cop(t),
             in_contact=contact,
             **self._swing_info(t),

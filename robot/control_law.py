@@ -8,9 +8,24 @@ prediction of a whole step at 9 ms (`optimizer/`). Both call :meth:`ControlLaw.v
 
 Task space w (m = 18 rows, world frame): CoM position (3), upper-body (`torso`)
 orientation (3), left sole 6D pose (3 + 3), right sole 6D pose (3 + 3).
-Joint space: the floating base (6) and the joints except the toes and the head (20), n = 26:
-the toes are held at zero (the feet stay flat; the toe segment is a passive part of the
-sole), the head is held where it is (it only carries the camera).
+Joint space: the floating base (6) and the joints except the toes and the head (20), n = 26,
+solve the tasks. The toe joints follow the pattern's toe angle (a joint-space task outside
+the solve: qd_toe = qd_toe,d + K (q_toe,d - q_toe); the toe segment carries no task, so it
+is decoupled but for its small share of the CoM, which the CoM row's feedback absorbs): zero
+while walking, the toe-off angle while the heel of a rear foot rises. The head is held where
+it is (it only carries the camera).
+
+After the solve, joints that would leave their margined ranges are clamped there and the
+rest re-solve the tasks (`robot/joint_limits.py`).
+
+The swing reference's offset (eqs. 11-13) is a stiff ODE: near an obstacle its rate grows
+with the potential's slope, (2 k / d_a^2) per metre of penetration of the activation
+distance, a time constant of a few milliseconds. Forward Euler at the prediction's 9 ms
+oscillates there. The offset is therefore advanced linearly implicitly: the rate is
+multiplied by (I + dt M)^-1, M = d(-rate)/d(offset) = (2 k / d_a^2) B B^T + I / T_return
+with B = (J_s J_s^T + lambda^2 I)^-1 J_s J_d^T (the swing foot follows its offset one to one,
+so the pairs' distances move by B^T d(offset)); at the 1.5 ms tick this changes little, and
+the swing reference's velocity uses the rate of the same call (no one-step delay).
 
 J_w^# is the damped pseudo-inverse J^T (J J^T + lambda^2 I)^-1; the closed-loop term
 K (w_d - w(q)) corrects task drift of the integration. H_y, minimised in the nullspace, sums
@@ -35,11 +50,12 @@ import pinocchio as pin
 from scipy.linalg.lapack import dposv
 
 from robot.exceptions import RobotError
+from robot.joint_limits import SWING_ROTATION_WEIGHT, JointLimitClamp
 from robot.kinematics import load_pin_model, mj_to_pin_q
-from robot.model import JOINT_NAMES, home_qpos
+from robot.model import JOINT_NAMES, TOE_JOINTS, home_qpos
 from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot arrays
 
-HELD_JOINTS = ("left_toe", "right_toe", "head_pan", "head_tilt")
+HELD_JOINTS = ("head_pan", "head_tilt")
 N_TASK = 18
 
 
@@ -108,6 +124,8 @@ class TaskReference:
         self.torso_omega_radps = self.vel[3:6]
         self.foot_vel_mps = self.vel[6:18].reshape(2, 6)[:, 0:3]  # (2, 3)
         self.foot_omega_radps = self.vel[6:18].reshape(2, 6)[:, 3:6]  # (2, 3)
+        self.toe_rad = np.zeros(2)  # toe joint angles (left, right) [rad]
+        self.toe_rate_radps = np.zeros(2)
         self.swing = -1  # index of the swinging foot (0 left, 1 right), -1: none
         self.swing_phase = 0.0  # progress of the swing in [0, 1]
         self.swing_duration_s = 1.0  # duration of the swing [s]
@@ -121,6 +139,8 @@ class TaskReference:
         other.pos[:] = self.pos
         other.rot[:] = self.rot
         other.vel[:] = self.vel
+        other.toe_rad[:] = self.toe_rad
+        other.toe_rate_radps[:] = self.toe_rate_radps
         other.swing, other.swing_phase = self.swing, self.swing_phase
         other.swing_duration_s = self.swing_duration_s
         return other
@@ -129,6 +149,11 @@ class TaskReference:
 def rot_z(yaw: float) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rot_y(pitch: float) -> np.ndarray:
+    c, s = np.cos(pitch), np.sin(pitch)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 class ControlLaw:
@@ -146,8 +171,10 @@ class ControlLaw:
       :meth:`pair_mask_for` gave a mask), `h_coll`, `min_env_distance_m`,
       `min_self_distance_m`, `com_m`;
     - before :meth:`velocity`: `v_prev` (the previous call's qd, read by the angular-momentum
-      criterion) and `offset_rate` (the previous call's, which the offset blend uses), and
-      :meth:`resets_offset`;
+      criterion) and :meth:`resets_offset`;
+    - after :meth:`velocity`, for the clamp at the joint limits and the offset's implicit
+      step: `limits` (its `n_clamped`, `clamped`, `gain`, `J_free`, `g_free`,
+      `v_clamped`), `implicit` (6, 6); `toe_dofs` (the prescribed toes' v indices);
     - constants: `nominal_posture` (q_c of the active joints' criteria, nv - 6),
       `joint_limit_gain` (the diagonal d grad H_y / dq of the joint-limit and posture
       criteria, nv - 6), `held_dofs` (the held joints' v indices), `active_dofs`,
@@ -184,8 +211,11 @@ class ControlLaw:
         self.torso_frame = m.getFrameId("torso", pin.BODY)
         self.sole_frames = [m.getFrameId(f"{foot}_sole") for foot in FEET]
         held = {6 + JOINT_NAMES.index(j) for j in HELD_JOINTS}
-        self.active_dofs = np.array([i for i in range(m.nv) if i not in held])  # (26,)
+        self.toe_dofs = np.array([6 + JOINT_NAMES.index(j) for j in TOE_JOINTS])
+        self.active_dofs = np.array([i for i in range(m.nv) if i not in held])  # (28,)
         self.n_active = self.active_dofs.size
+        # the joints outside the task solve: held ones and the prescribed toes
+        held |= set(self.toe_dofs.tolist())
         # joint-limit criterion on the active joints (base rows: zero)
         lo = m.lowerPositionLimit[7:]
         hi = m.upperPositionLimit[7:]
@@ -201,6 +231,7 @@ class ControlLaw:
         self.grad_h = np.zeros(m.nv)  # zero on the base and the held joints
         self.held_dofs = np.array(sorted(held))
         self._lam2_eye = self.config.damping**2 * np.eye(N_TASK)
+        self._eye6 = np.eye(6)
         self.v = np.zeros(m.nv)
         self.v_prev = np.zeros(m.nv)
         self.com_m = np.zeros(3)
@@ -216,6 +247,12 @@ class ControlLaw:
         self.min_env_distance_m = np.inf
         self.min_self_distance_m = np.inf
         self.h_coll = 0.0  # collision potential (environment + self) at the last call
+        limited = np.ones(m.nv - 6, bool)
+        limited[self.held_dofs - 6] = False
+        self.limits = JointLimitClamp(lo, hi, limited)
+        self.n_clamped = 0  # joints clamped at their bounds in the last call
+        self.implicit = np.eye(6)  # (I + dt M), the offset's implicit factor of the last call
+        self.implicit_coupling = 0.0  # dt 2 k / d_a^2 of the last call's pairs in it
 
     # ------------------------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> None:
@@ -281,7 +318,7 @@ class ControlLaw:
         out.vel[:] = ref.vel
         out.swing, out.swing_phase = ref.swing, ref.swing_phase
         k = ref.swing
-        if k < 0 or not self.offset.any():
+        if k < 0 or not (self.offset.any() or self.offset_rate.any()):
             return out
         beta, dbeta = self.blend(ref.swing_phase, ref.swing_duration_s)
         off = self.offset
@@ -299,8 +336,9 @@ class ControlLaw:
         u = min(1.0, (phase - p0) / (1.0 - p0))
         return 1.0 - u * u * (3.0 - 2.0 * u), -6.0 * u * (1.0 - u) / ((1.0 - p0) * swing_s)
 
-    def _collision_terms(self, q: np.ndarray, ref: TaskReference) -> None:
-        """Distances, the self-collision gradient (into grad_h) and xd_coll (offset_rate).
+    def _collision_terms(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> None:
+        """Distances, the self-collision gradient (into grad_h) and xd_coll (offset_rate,
+        advanced linearly implicitly over dt_s, module docstring).
 
         One distance call per tick for the self pairs and the swing leg's environment pairs.
         """
@@ -313,6 +351,9 @@ class ControlLaw:
         self.min_self_distance_m = np.inf
         rate = self.offset_rate
         rate[:] = 0.0
+        implicit = self.implicit
+        implicit[:] = self._eye6
+        coupled = False  # a pair couples the offset's rows in the implicit factor
         if mask is not None:
             res = col.compute(q, self.data, active_distance_m=d_a, pairs=mask)
             self.distances = res
@@ -332,13 +373,26 @@ class ControlLaw:
                 env = ~is_self & ~is_body
                 if env.any() and k >= 0:
                     self.min_env_distance_m = min(self.min_env_distance_m, float(d[env].min()))
-                    grad = -2.0 * (w[env] @ res.J_d[env])  # grad H_RCA over v (nv,)
+                    J_d = res.J_d[env]  # (p, nv)
+                    grad = -2.0 * (w[env] @ J_d)  # grad H_RCA over v (nv,)
                     J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
-                    _, x_coll, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], J_sw @ grad)
+                    rhs = J_sw @ np.concatenate([grad[:, None], J_d.T], axis=1)  # (6, 1 + p)
+                    _, x, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], rhs)
                     if info == 0:
-                        rate -= cfg.k_avoid_m2_per_s * x_coll
+                        rate -= cfg.k_avoid_m2_per_s * x[:, 0]
+                        B = x[:, 1:]  # (6, p): the pairs' distances move by B^T d(offset)
+                        self.implicit_coupling = dt_s * 2.0 * cfg.k_avoid_m2_per_s / d_a**2
+                        implicit += self.implicit_coupling * (B @ B.T)
+                        coupled = True
         if k >= 0:
             rate -= self.offset / cfg.offset_return_s
+            implicit += (dt_s / cfg.offset_return_s) * self._eye6
+            if not coupled:
+                rate /= implicit[0, 0]  # no pair: a scalar factor
+            else:
+                _, sol, info = dposv(implicit, rate)
+                if info == 0:
+                    rate[:] = sol
 
     def pair_mask_for(self, ref: TaskReference) -> np.ndarray | None:
         """The collision pairs a :meth:`velocity` call for `ref` asks (n_pairs,) or None.
@@ -357,8 +411,10 @@ class ControlLaw:
         sets the offset back to zero."""
         return ref.swing != self._offset_swing or ref.swing_phase < self._offset_phase
 
-    def velocity(self, q: np.ndarray, ref: TaskReference) -> np.ndarray:
-        """Eq. (10)-(12): qd (nv,) at q; also sets `offset_rate`, the swing reference's rate.
+    def velocity(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:
+        """Eq. (10)-(12): qd (nv,) at q for a forward-Euler step of dt_s [s] (the clamp at
+        the joint limits and the offset's implicit factor depend on it); also sets
+        `offset_rate`, the swing reference's rate.
 
         The reference actually tracked is w = w_d + offset on the swing foot's rows.
         """
@@ -366,22 +422,31 @@ class ControlLaw:
             self.offset[:] = 0.0  # a new swing starts on its planned path
         self._offset_swing, self._offset_phase = ref.swing, ref.swing_phase
         self.kinematics(q)
+        J = self.J  # (18, nv), the held joints' and the toes' columns are zero
+        J[:, self.held_dofs] = 0.0
+        g = self.nullspace_gradient(q)
+        if self.collision is not None:
+            self._collision_terms(q, ref, dt_s)
+            g[:6] = 0.0
+            g[self.held_dofs] = 0.0
         wref = self._apply_offset(ref)
         e = self.task_error(wref)
         xd = self.xd
         np.multiply(e, self.config.k_task_per_s, out=xd)
         xd += wref.vel
-        g = self.nullspace_gradient(q)
-        J = self.J  # (18, nv), the held joints' columns are zero
-        J[:, self.held_dofs] = 0.0
-        if self.collision is not None:
-            self._collision_terms(q, ref)
-            g[:6] = 0.0
-            g[self.held_dofs] = 0.0
         _, y, info = dposv(J @ J.T + self._lam2_eye, xd + J @ g)
         if info != 0:
             raise np.linalg.LinAlgError(f"task-space system not positive definite (info {info})")
         np.subtract(J.T @ y, g, out=self.v)
+        lim = self.limits
+        lim.row_weight[:] = 1.0
+        if ref.swing >= 0:
+            rot = 9 + 6 * ref.swing
+            lim.row_weight[rot : rot + 3] = SWING_ROTATION_WEIGHT
+        lim.apply(q, self.v, J, xd, g, dt_s)
+        self.n_clamped = lim.n_clamped
+        toe = self.toe_dofs
+        self.v[toe] = ref.toe_rate_radps + self.config.k_task_per_s * (ref.toe_rad - q[toe + 1])
         self.v_prev[:] = self.v
         return self.v
 
@@ -400,7 +465,7 @@ class ControlLaw:
 
     def step(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:
         """One forward-Euler step of eq. (13) for (q, w): returns q_next, advances w."""
-        return self.advance(q, self.velocity(q, ref), ref, dt_s)
+        return self.advance(q, self.velocity(q, ref, dt_s), ref, dt_s)
 
     def reset(self) -> None:
         self.v_prev[:] = 0.0

@@ -143,3 +143,54 @@ def _sole_outline_m(model: mujoco.MjModel) -> tuple[float, float, float]:
 #: The sole's outline in its sole frame [m]: heel behind the sole frame's origin, toe tip
 #: ahead of it, half the width (from the MJCF's foot and toe boxes; 0.08, 0.18, 0.06).
 SOLE_BACK_M, SOLE_FRONT_M, SOLE_HALF_WIDTH_M = _sole_outline_m(load_model())
+
+
+def _toe_axis_in_sole_m(model: mujoco.MjModel) -> tuple[float, float]:
+    """(forward, up) [m] of the toe joint's axis from the sole frame's origin, in the sole
+    frame, read from the left foot in `home` (the toe segment turns about it)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model)
+    mujoco.mj_kinematics(model, data)
+    site = data.site(SOLE_SITES["left"])
+    joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, TOE_BODIES["left"])
+    offset = site.xmat.reshape(3, 3).T @ (data.xanchor[joint] - site.xpos)
+    return round(float(offset[0]), 9), round(float(offset[2]), 9)
+
+
+#: The toe joint's axis in the sole frame [m]: this far ahead of the sole frame's origin and
+#: this far above the sole (0.11, 0.015). A toe-off turns the foot about this axis while the
+#: toe segment stays on the ground.
+TOE_AXIS_FORWARD_M, TOE_AXIS_UP_M = _toe_axis_in_sole_m(load_model())
+#: The toe joints in the robot's joint order (left, right: the order of SIDES).
+TOE_JOINTS = tuple(f"{side}_toe" for side in SIDES)
+
+
+def _leg_lengths_m(model: mujoco.MjModel) -> tuple[float, float, float, float]:
+    """(thigh, shank, ankle above the sole [m], smaller upper limit of the two ankle flexions
+    [rad]) of the sagittal leg chain, from the MJCF's body offsets in `home`."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model)
+    mujoco.mj_kinematics(model, data)
+
+    def anchor(name: str) -> np.ndarray:
+        return data.xanchor[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)]
+
+    hip, knee, ankle = (anchor(f"left_{j}") for j in ("hip_flexion", "knee", "ankle_flexion"))
+    sole = data.site(SOLE_SITES["left"]).xpos
+    joint = mujoco.mjtObj.mjOBJ_JOINT
+    top = min(
+        model.jnt_range[mujoco.mj_name2id(model, joint, f"{s}_ankle_flexion")][1]
+        for s in ("left", "right")
+    )
+    # the chain's lengths do not depend on the joint angles
+    return (
+        round(float(np.linalg.norm(knee - hip)), 9),
+        round(float(np.linalg.norm(ankle - knee)), 9),
+        round(float(np.linalg.norm(sole - ankle)), 9),
+        float(top),
+    )
+
+
+#: The sagittal leg: thigh and shank [m], the ankle above the sole [m] (0.42, 0.42, 0.085),
+#: and the ankle flexion's upper limit (toes up) [rad], the smaller of the two legs'.
+THIGH_M, SHANK_M, ANKLE_TO_SOLE_M, ANKLE_FLEXION_MAX_RAD = _leg_lengths_m(load_model())

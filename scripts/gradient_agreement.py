@@ -94,17 +94,25 @@ def agreement(
 ) -> Agreement:
     """Analytic against central differences on the episode's step `detail`.
 
-    A parameter whose perturbed rollouts (p +- h e_j) change the active pair set is
-    differenced again with h / 10, down to h_min: a pair that enters the activation distance
-    between them makes the difference a secant over the kink of the potential's second
-    derivative; while the set stays the same, the cost is smooth there.
+    A parameter whose perturbed rollouts (p +- h e_j) change the active pair set (or the set
+    of joints the law clamps at their limits) is differenced again with h / 10, down to
+    h_min: a pair that enters the activation distance between them makes the difference a
+    secant over the kink of the potential's second derivative, a joint that reaches its
+    bound one over the clamp's kink; while the sets stay the same, the cost is smooth
+    there. On a step-over the gradient is the loop's mixed one: eq. (15) for the base set,
+    forward differences for the swing pitch and the toe-off.
     """
-    from optimizer.sensitivity import cost_gradient
     from scripts.bench import step_problem
 
     prob, law = step_problem(scene, detail, parameterization, "analytic")
-    grad = prob.gradient
-    res = cost_gradient(grad.sensitivity, grad.q0, grad.pattern_of, grad.apply, prob.p0)
+    grad = prob.gradient  # as the loop builds it (mixed on a step-over: pitch, toe-off by FD)
+    est = grad(prob.p0, prob.predict(prob.p0).cost, prob.lo, prob.hi)
+    res = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0))
+
+    def sets(r):
+        """What the cost is smooth within: the active pairs and the clamped joints."""
+        return r.active_pairs, r.prediction.clamped_steps
+
     g_cd = np.empty(prob.p0.size)
     switches, steps = [], []
     for j in range(prob.p0.size):
@@ -112,19 +120,22 @@ def agreement(
         while True:
             e = np.zeros(prob.p0.size)
             e[j] = h_j
-            plus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 + e))
-            minus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(prob.p0 - e))
-            g_cd[j] = (plus.cost - minus.cost) / (2.0 * h_j)
-            same = plus.active_pairs == res.active_pairs == minus.active_pairs
+            # one-sided at a bound (a pitch or toe-off of zero): the set must stay valid
+            lo_j = prob.p0 - e if prob.p0[j] - h_j >= prob.lo[j] else prob.p0
+            hi_j = prob.p0 + e if prob.p0[j] + h_j <= prob.hi[j] else prob.p0
+            plus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(hi_j))
+            minus = value_pass(grad.sensitivity, grad.q0, grad.pattern_of(lo_j))
+            g_cd[j] = (plus.cost - minus.cost) / (hi_j[j] - lo_j[j])
+            same = sets(plus) == sets(res) == sets(minus)
             if same or h_j / 10.0 < h_min * (1.0 - 1e-9):
                 break
             h_j /= 10.0
         steps.append(h_j)
         if not same:
             switches.append(j)
-    ratio = float(np.linalg.norm(res.grad - g_cd) / np.linalg.norm(g_cd))
+    ratio = float(np.linalg.norm(est.grad - g_cd) / np.linalg.norm(g_cd))
     groups = pair_groups(law, res.active_pairs)
-    return Agreement(scene.name, detail.index, ratio, groups, switches, res.grad, g_cd, steps)
+    return Agreement(scene.name, detail.index, ratio, groups, switches, est.grad, g_cd, steps)
 
 
 def convergence(scene, detail, parameterization: str, hs, log=print) -> None:

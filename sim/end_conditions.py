@@ -9,7 +9,8 @@
   touches the floor;
 - `time_limit`: at the sim-time limit, :func:`default_time_limit_s` unless `--time-limit`
   says otherwise;
-- `unreachable` (no path to the goal) also waits for pending commands, as `goal` does; in a
+- `unreachable` (no path to the goal, or steps without progress toward it:
+  `sim/progress.py`, reason "no_progress") also waits for pending commands, as `goal` does; in a
   scene with moving obstacles a blocked way may open again, so the robot stands and plans
   again until the time limit instead.
 """

@@ -36,6 +36,7 @@ from scenes import Scene
 from sim.commands import CommandQueue, commands_in_time_order
 from sim.end_conditions import EndConditions, default_time_limit_s
 from sim.episode_setup import EpisodeOptions, first_swing_foot, set_up_episode
+from sim.progress import ProgressMonitor
 from sim.step_execution import run_ticks, touch_down
 from sim.step_planning import StepDetail, plan_step
 from sim.summary import EpisodeTrace, episode_summary, write_outputs
@@ -83,9 +84,15 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s",
     )
     step_index = 0
+    progress = ProgressMonitor()
     while ends.stop_reason is None:
         goal = commands.apply_due(data.time, step_index, goal, setup.unit)
-        plan, pattern = plan_step(setup, trace, state, swing_foot, goal, step_index)
+        if progress.stalled(state.feet, goal, motion.active) and not commands.pending:
+            # stepping without getting closer: stop safely, the goal is unreachable
+            plan = setup.unit.stop(state, "no_progress")
+            pattern = plan.pattern
+        else:
+            plan, pattern = plan_step(setup, trace, state, swing_foot, goal, step_index)
         if not plan.is_stop:
             ends.walking()
         run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))

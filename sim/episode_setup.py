@@ -35,6 +35,7 @@ from scenes import Pose2D, Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.controller import WholeBodyController
 from sim.end_conditions import default_time_limit_s
+from sim.joint_monitor import JointRangeMonitor
 from sim.scene_builder import ObstacleMotion, SceneModel, compile_scene, reset
 from sim.sensors import Sensors
 from sim.stabilizer import Stabilizer, StabilizerConfig
@@ -87,6 +88,7 @@ class EpisodeSetup:
     renderer: object | None  # sim.render.SceneRenderer
     torso: int  # MuJoCo body id of the upper body
     sole_sites: list[int]  # MuJoCo site ids of the left and right sole
+    joints: JointRangeMonitor  # MuJoCo's joints against their margined ranges
     torso_z0: float  # the upper body's height at the start [m]
     pushes: list[tuple[float, float, np.ndarray]]  # (start [s], end [s], force (3,) [N])
     time_limit_s: float
@@ -155,6 +157,7 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         renderer=renderer,
         torso=torso,
         sole_sites=[sm.robot_id(mujoco.mjtObj.mjOBJ_SITE, f"{f}_sole") for f in ("left", "right")],
+        joints=JointRangeMonitor(model),
         torso_z0=float(data.xpos[torso][2]),
         pushes=[
             (p.time_s, p.time_s + p.duration_s, np.asarray(p.force_n, float)) for p in scene.pushes

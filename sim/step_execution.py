@@ -69,6 +69,7 @@ def run_ticks(
         for _ in range(n_sub):
             mujoco.mj_step(model, data)
         monitor.update(data.time, data)
+        setup.joints.update(data)
         com = data.subtree_com[torso]
         com_err2.append(float(np.sum((com - samples.com_pos_m[i]) ** 2)))
         if recorder is not None:

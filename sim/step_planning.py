@@ -191,6 +191,9 @@ def _optimisation_fields(opt, t_planning: float) -> dict:
         "params_opt": opt.params_opt,
         "cost_ref": r.cost_ref,
         "cost_opt": r.cost_opt,
+        # eq. (3)'s unweighted sums: qd, joint_limit (H_jl), collision (H_coll)
+        "cost_terms_ref": _terms(r.prediction_ref),
+        "cost_terms_opt": _terms(r.prediction_opt),
         "iterations": r.iterations,
         "accepted_steps": r.accepted_steps,
         "feasible_ref": r.feasible_ref,
@@ -201,6 +204,11 @@ def _optimisation_fields(opt, t_planning: float) -> dict:
         "integrations": r.integrations,
         "cost_history": r.cost_history,
     }
+
+
+def _terms(prediction) -> dict:
+    """A prediction's cost terms as plain floats (summary.json)."""
+    return {k: float(v) for k, v in prediction.cost_terms.items()}
 
 
 def _step_detail(step_index: int, plan, state: PatternState, r, q_start: np.ndarray) -> StepDetail:

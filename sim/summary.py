@@ -109,6 +109,8 @@ def _metrics(setup: EpisodeSetup, trace: EpisodeTrace, wall_s: float) -> dict:
         else None,
         "foothold_error_m_max": round(float(np.max(foothold_err)), 5) if foothold_err else None,
         "min_clearance_m": {k: round(v, 4) for k, v in setup.monitor.min_clearance_m.items()},
+        # the largest excursion of a MuJoCo joint past its margined range (<= 0: inside)
+        "joint_limit_excess_deg": setup.joints.worst(),
     }
 
 

@@ -13,7 +13,7 @@ from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, s
 from robot.collision_model import CollisionModel
 from robot.control_law import ControlConfig, ControlLaw, TaskReference
 from robot.kinematics import load_pin_model, mj_to_pin_q
-from robot.model import home_qpos
+from robot.model import CONTROL_PERIOD_S, home_qpos
 from scenes import load_scene, parse_scene, resolve_scene
 from sim.episode import EpisodeOptions, run_episode
 
@@ -28,7 +28,9 @@ def bar_scene(tmp_path: Path):
             "start": {"pose": [0, 0, 0]},
             "goal": {"pose": [1, 0, 0], "velocity": 0.3},
             "obstacles": [
-                {"name": "bar", "shape": "box", "size": [0.05, 0.6, 0.1], "pos": [0.25, 0.0, 0.05]}
+                # 0.08 m: over a 0.1 m bar the level swing foot of this step would need more
+                # ankle flexion than its range, where the law now stops the joint
+                {"name": "bar", "shape": "box", "size": [0.05, 0.6, 0.08], "pos": [0.25, 0.0, 0.04]}
             ],
         },
         source="bar",
@@ -37,7 +39,7 @@ def bar_scene(tmp_path: Path):
 
 
 def swing_through_bar(avoidance: bool, tmp_path: Path):
-    """A left step of 0.4 m whose swing reference (dz = 0.1 m) passes through a 0.1 m bar."""
+    """A left step of 0.4 m whose swing reference (dz = 0.1 m) passes through a 0.08 m bar."""
     scene = bar_scene(tmp_path)
     model = load_pin_model()
     law = ControlLaw(
@@ -92,8 +94,10 @@ def test_avoidance_keeps_the_leg_clear_and_still_lands_on_the_foothold(tmp_path)
 def test_self_collision_criterion_moves_links_apart():
     model = load_pin_model()
     q = mj_to_pin_q(home_qpos())
-    q[7 + 17] = 0.0  # right arm against the body (shoulder adduction)
-    q[7 + 20] = 0.0
+    # right arm against the body (shoulder adduction), inside its margined range (the law
+    # clamps joints there)
+    q[7 + 17] = -0.01
+    q[7 + 20] = -0.01
     q[7 + 16] = -0.3  # arms back, forearms toward the thighs / pelvis
     q[7 + 19] = -0.3
     rates = {}
@@ -115,7 +119,7 @@ def test_self_collision_criterion_moves_links_apart():
         for k, fid in enumerate(law.sole_frames):
             ref.foot_pos_m[k] = law.data.oMf[fid].translation
             ref.foot_rot[k] = law.data.oMf[fid].rotation
-        v = law.velocity(q, ref).copy()
+        v = law.velocity(q, ref, CONTROL_PERIOD_S).copy()
         res = law.distances
         assert res is not None and res.n_active > 0
         rates[k_self] = res.J_d @ v  # rate of change of each active self distance

@@ -146,3 +146,28 @@ def test_bad_armijo_constants_are_rejected():
         ArmijoConfig(rho=1.5)
     with pytest.raises(ValueError):
         OptimizerConfig(armijo=ArmijoConfig(c=0.0))
+
+
+def test_first_armijo_step_moves_every_free_parameter():
+    """dz's derivative dominates and points into its upper bound; H's range is 10x smaller.
+    The first trial of the line search still moves dy and H (the box-scaled projected
+    gradient), while a plain gradient step would move them by about 1e-3 of their range."""
+    lo, hi = np.array([0.03, -0.1, 0.84]), np.array([0.2, 0.1, 0.88])
+    p0 = np.array([0.2, 0.0, 0.86])  # dz at its upper bound
+    weights = np.array([-500.0, 1.0, 1.0])  # dz wants to grow (blocked), dy and H to shrink
+    trials = []
+
+    def predict(p):
+        trials.append(p.copy())
+        return fake_prediction(10.0 + float(weights @ p) + 50.0 * float(np.sum((p - p0) ** 2)))
+
+    def gradient(p, cost, lo_, hi_):
+        from optimizer.gradient import GradientEstimate
+
+        return GradientEstimate(weights + 100.0 * (p - p0), 1, 0.0, [])
+
+    optimize(predict, p0, lo, hi, LABELS, CountBudget(3), gradient=gradient, gradient_cost=1)
+    first = trials[1]  # trials[0] is the initial set's prediction
+    moved = np.abs(first - p0) / (hi - lo)
+    assert moved[0] == 0.0  # blocked by its bound
+    assert moved[1] > 0.01 and moved[2] > 0.01, moved

@@ -1,5 +1,6 @@
 """Parameter sets: n3 and n7 round-trip, bounds from the kinematics, a third one plugs in."""
 
+import dataclasses
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -60,7 +61,19 @@ def test_round_trip_and_bounds(limits):
     n3 = make_parameterization("n3", CONFIG, limits)
     moved = n3.apply(np.array([0.1, 0.02, 0.9]), step()).movement
     assert moved.vertical_m == pytest.approx(tuple(0.1 * f for f in VERTICAL_FACTORS))
-    assert n3.as_dict(np.array([0.1, 0.02, 0.9])) == {"dz": 0.1, "dy": 0.02, "H": 0.9}
+    assert n3.as_dict(np.array([0.1, 0.02, 0.9])) == {
+        "dz": 0.1, "dy": 0.02, "H": 0.9, "pitch": 0.0, "toe_off": 0.0
+    }  # fmt: skip
+    # the planner's pitch and toe-off ride along unchanged in both parameterisations
+    pitched = dataclasses.replace(
+        step(), movement=dataclasses.replace(step().movement, pitch_rad=0.3, toe_off_rad=0.2)
+    )
+    for name in ("n3", "n7"):
+        param = make_parameterization(name, CONFIG, limits)
+        out = param.apply(param.initial(pitched), pitched)
+        assert (out.movement.pitch_rad, out.movement.toe_off_rad) == (0.3, 0.2)
+        d = param.as_dict(param.initial(pitched), pitched)
+        assert (d["pitch"], d["toe_off"]) == (0.3, 0.2)
     with pytest.raises(ValueError, match="available"):
         make_parameterization("n5", CONFIG, limits)
 

@@ -11,7 +11,7 @@ import pytest
 
 from optimizer.gradient import AnalyticGradient, FiniteDifferenceGradient, fd_gradient
 from optimizer.parameterization import KinematicBounds, make_parameterization
-from optimizer.prediction import Predictor
+from optimizer.prediction import PREDICTION_DT_S, Predictor
 from optimizer.rollout import fill_reference
 from optimizer.sensitivity import (
     ForwardSensitivity,
@@ -41,6 +41,9 @@ BAR = {"name": "bar", "shape": "box", "size": [0.04, 0.2, 0.03], "pos": [0.29, 0
 # a post beside the left arm (forearm at y = 0.275 m at home): upper-body pairs active
 POST = {"name": "post", "shape": "box", "size": [0.1, 0.1, 1.6], "pos": [0.25, 0.41, 0.8]}
 FD_H = 1e-5  # central differences of the whole prediction (parameter units, m)
+# With active pairs the witness features can switch within 1e-5 m of p (the distance stays
+# C1, its second derivative jumps), which biases a 1e-5 difference by up to 1 %: 1e-6 there.
+FD_H_PAIRS = 1e-6
 GRAD_RTOL = 1e-3  # the brief's tolerance; measured ~1e-6 (the CoM rows' forward FD)
 BLOCK_RTOL = 1e-5  # df/dx against central differences; measured 1e-11 .. 4e-7
 
@@ -175,12 +178,12 @@ def test_velocity_derivatives_match_finite_differences(model, post_scene, seed):
         r.pos[:] += x[4]
         r.vel[:] += x[5]
         set_state(offset + x[1], rate + x[2], v_prev + x[3])
-        v = law.velocity(pin.integrate(model, q, x[0]), r).copy()
+        v = law.velocity(pin.integrate(model, q, x[0]), r, PREDICTION_DT_S).copy()
         return v, law.offset_rate.copy()
 
     set_state(offset, rate, v_prev)
     state = sens.tangent.capture(ref)
-    law.velocity(q, ref)
+    law.velocity(q, ref, PREDICTION_DT_S)
     sens.tangent.distances(ref, state)
     assert len(state.self_pairs) > 0 and len(state.env_pairs) > 0 and len(state.body_pairs) > 0
     dv, d_rate = sens.tangent(q, ref, state, *dirs)
@@ -189,6 +192,10 @@ def test_velocity_derivatives_match_finite_differences(model, post_scene, seed):
         vp, rp = f([h * d[:, b] for d in dirs])
         vm, rm = f([-h * d[:, b] for d in dirs])
         fd_v, fd_r = (vp - vm) / (2 * h), (rp - rm) / (2 * h)
+        if name == "rate_prev":
+            # the reference uses the rate of the same call: the previous one has no effect
+            assert np.linalg.norm(fd_v) < 1e-9 and np.linalg.norm(dv[:, b]) < 1e-9
+            continue
         err_v = np.linalg.norm(dv[:, b] - fd_v) / np.linalg.norm(fd_v)
         assert err_v < BLOCK_RTOL, (name, err_v)
         err_r = np.linalg.norm(d_rate[:, b] - fd_r)
@@ -260,10 +267,10 @@ def test_gradient_with_collision_terms(model, bar_scene, pname):
         fd = np.empty(p.size)
         for j in range(p.size):
             e = np.zeros(p.size)
-            e[j] = FD_H
+            e[j] = FD_H_PAIRS
             plus, minus = case.value_pass(p + e), case.value_pass(p - e)
             assert plus.active_pairs == res.active_pairs == minus.active_pairs
-            fd[j] = (plus.cost - minus.cost) / (2 * FD_H)
+            fd[j] = (plus.cost - minus.cost) / (2 * FD_H_PAIRS)
         err = np.abs(res.grad - fd) / np.linalg.norm(fd)
         assert err.max() < GRAD_RTOL, (res.grad, fd)
 
@@ -292,3 +299,52 @@ def test_providers_agree(model):
     an = AnalyticGradient(case.sensitivity, case.q0, case.pattern_of, case.apply)(p, cost, lo, hi)
     assert fd.integrations == 3 and an.integrations == 1
     np.testing.assert_allclose(an.grad, fd.grad, rtol=1e-3, atol=1e-3 * np.abs(fd.grad).max())
+
+
+def test_velocity_derivatives_with_clamped_joints(model):
+    """The clamp at the joint limits in the tangent: two joints stopped at a bound half way
+    through their step (dv_c = -dq_c / dt, the rest re-solved with the swing foot's
+    orientation rows weighted), against central differences of the law."""
+    rng = np.random.default_rng(3)
+    case = Case(model, None, "n3")
+    law, sens = case.law, case.sensitivity
+    pattern = case.pattern_of(case.p0())
+    pred = case.predictor.predict(case.q0, pattern)
+    i = int(np.flatnonzero(pattern.sample(pred.t_s[:-1]).swing_foot >= 0)[10])
+    ref = TaskReference()
+    fill_reference(pattern.sample(pred.t_s[:-1]), i, ref)
+    q = pred.q[i]
+    dt = PREDICTION_DT_S
+    law.reset()
+    v = law.velocity(q, ref, dt).copy()
+    lim = law.limits
+    moving = np.argsort(-np.abs(v[6:]) * lim.limited)[:2]
+    for j in moving:  # the bound half way through the step
+        if v[6 + j] > 0:
+            lim.hi[j] = q[7 + j] + 0.5 * dt * v[6 + j]
+        else:
+            lim.lo[j] = q[7 + j] + 0.5 * dt * v[6 + j]
+    nv = model.nv
+    dq = rng.normal(size=(nv, 3))
+    dq[law.held_dofs] = 0.0
+    zeros6, zeros_v = np.zeros((6, 3)), np.zeros((nv, 3))
+
+    def f(x):
+        law.reset()
+        law.offset_rate[:] = 0.0
+        out = law.velocity(pin.integrate(model, q, x), ref, dt).copy()
+        return out
+
+    law.reset()
+    state = sens.tangent.capture(ref)
+    law.velocity(q, ref, dt)
+    assert law.n_clamped == 2 and set(np.flatnonzero(lim.clamped) - 6) == set(moving)
+    sens.tangent.distances(ref, state)
+    dv, _ = sens.tangent(
+        q, ref, state, dq, zeros6, zeros6, zeros_v, np.zeros((9, 3)), np.zeros((18, 3))
+    )
+    h = 1e-6
+    for b in range(3):
+        fd = (f(h * dq[:, b]) - f(-h * dq[:, b])) / (2 * h)
+        err = np.linalg.norm(dv[:, b] - fd) / np.linalg.norm(fd)
+        assert err < BLOCK_RTOL, err

@@ -39,7 +39,8 @@ def setting():
     state = dataclasses.replace(
         standing_state(0.0, law.com_m.copy(), feet, walking), standing=False
     )
-    move = MovementParams.from_swing(SwingParameters(0.05, 0.0, 0.87))
+    # a level swing (dz nominal): the base set n3 (a raised one would add pitch, toe-off)
+    move = MovementParams.from_swing(SwingParameters(0.03, 0.0, 0.87))
     lf, rf = feet["left"], feet["right"]
     params = (
         StepParams(Foothold("left", lf.x + STEP_M, lf.y, 0.0, 0.0), 0.8, move),
@@ -98,3 +99,40 @@ def test_every_parameterisation_has_a_measured_analytic_charge():
 
     assert set(ANALYTIC_GRADIENT_COST) == set(PARAMETERIZATIONS)
     assert all(isinstance(c, int) and c >= 1 for c in ANALYTIC_GRADIENT_COST.values())
+
+
+def test_a_raised_step_optimises_the_pitch_and_the_toe_off_too(setting):
+    """A raised swing (dz 6 cm): the loop's set is n3 + pitch + toe-off; with the analytic
+    gradient the first three components are eq. (15)'s for n3 at the same pitch, the last
+    two forward differences."""
+    model, walking, masses, q0, state, plan = setting
+    raised = MovementParams.from_swing(SwingParameters(0.06, 0.0, 0.87, 0.1, 0.05))
+    plan = StepPlan(None, None, (dataclasses.replace(plan.params[0], movement=raised),
+                                 plan.params[1]), 0.0, False)  # fmt: skip
+    law = ControlLaw(ControlConfig(), model)
+    config = StepOptimizerConfig(gradient="analytic", deterministic=True, max_integrations=40)
+    opt = StepOptimizer(law, walking, masses, config)
+    prob = opt.problem(q0, state, plan)
+    assert prob.labels == ("dz", "dy", "H", "pitch", "toe_off")
+    np.testing.assert_allclose(prob.p0[3:], [0.1, 0.05])
+    assert prob.gradient_cost == ANALYTIC_GRADIENT_COST["n3"] + 2
+    p = prob.p0
+    est = prob.gradient(p, prob.predict(p).cost, prob.lo, prob.hi)
+    base = opt.param
+
+    def apply3(x):
+        return base.apply(x, plan.params[0])
+
+    def pattern3(x):
+        from planner.walking_pattern import traj
+
+        return traj(state, (apply3(x), plan.params[1]), walking, masses, stop_at_end=True)
+
+    ref = cost_gradient(opt.sensitivity, q0, pattern3, apply3, p[:3])
+    np.testing.assert_allclose(est.grad[:3], ref.grad, rtol=1e-12)
+    fd = []
+    for j in (3, 4):
+        e = np.zeros(5)
+        e[j] = 1e-4
+        fd.append((prob.predict(p + e).cost - prob.predict(p).cost) / 1e-4)
+    np.testing.assert_allclose(est.grad[3:], fd, rtol=1e-9)

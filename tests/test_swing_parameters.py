@@ -43,7 +43,9 @@ def unit(footsteps=None) -> PlanningUnit:
 
 def test_summary_keys_and_raised() -> None:
     s = SwingParameters(0.12, -0.05, 0.87)
-    assert s.as_dict() == {"dz": 0.12, "dy": -0.05, "H": 0.87}
+    assert s.as_dict() == {"dz": 0.12, "dy": -0.05, "H": 0.87, "pitch": 0.0, "toe_off": 0.0}
+    # summaries written before the pitch and the toe-off read back level
+    assert SwingParameters.from_dict({"dz": 0.12, "dy": -0.05, "H": 0.87}) == s
     assert SwingParameters.from_dict(s.as_dict()) == s
     assert s.raised and SwingParameters(NOMINAL_DZ_M, 0.02).raised
     assert not SwingParameters().raised

@@ -1,0 +1,45 @@
+"""How far the simulated joints go past their margined ranges (summary.json's
+`metrics.joint_limit_excess_deg`).
+
+The control law keeps its ideal model's joints inside the ranges less the controller's
+margins (5 degrees, 2 for shoulder adduction; `robot/joint_limits.py`); the position servos
+then follow with lag and compliance. After every tick this reads MuJoCo's joint angles and
+keeps, per joint, the largest excursion past the margined range (negative: how far inside
+it stayed at its closest).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from robot.joint_limits import joint_margins_rad
+from robot.model import JOINT_NAMES
+
+
+class JointRangeMonitor:
+    """Largest excursion of each actuated joint past its margined range over the episode."""
+
+    def __init__(self, model: mujoco.MjModel, prefix: str = "lola/") -> None:
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, prefix + n) for n in JOINT_NAMES]
+        self.qpos_adr = np.array([model.jnt_qposadr[j] for j in ids])
+        ranges = np.array([model.jnt_range[j] for j in ids])
+        margin = joint_margins_rad()
+        self.lo, self.hi = ranges[:, 0] + margin, ranges[:, 1] - margin
+        self.excess_rad = np.full(len(JOINT_NAMES), -np.inf)
+        self._q = np.empty(len(JOINT_NAMES))
+        self._e = np.empty(len(JOINT_NAMES))
+
+    def update(self, data: mujoco.MjData) -> None:
+        """After a tick (no allocation)."""
+        q, e = self._q, self._e
+        np.take(data.qpos, self.qpos_adr, out=q)
+        np.maximum(q - self.hi, self.lo - q, out=e)
+        np.maximum(self.excess_rad, e, out=self.excess_rad)
+
+    def worst(self) -> dict:
+        """{"joint": name, "deg": its largest excursion past the margined range}."""
+        j = int(np.argmax(self.excess_rad))
+        return {"joint": JOINT_NAMES[j], "deg": round(math.degrees(float(self.excess_rad[j])), 3)}

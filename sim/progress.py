@@ -1,0 +1,60 @@
+"""Progress toward the goal: a robot that steps without getting closer stops.
+
+A footstep planner that finds no way past an obstacle within its search budget (a bar too
+high to step over, across the whole way) returns its best partial plan, and the robot
+would shuffle in front of the obstacle until the time limit. The episode watches the
+distance left to the goal after every step,
+
+    remaining = |p_mid - p_goal| + YAW_WEIGHT_M_PER_RAD |yaw_mid - yaw_goal|
+
+(p_mid, yaw_mid: the middle of the two feet; the yaw term counts turning on the spot as
+progress). When NO_PROGRESS_STEPS steps in a row have not brought it PROGRESS_M below the
+best so far, the robot stops in a stable stance and the episode ends `unreachable`
+(reason "no_progress"). A new goal (a command) starts the count again; while an obstacle
+moves the way may open, so the robot keeps trying.
+"""
+
+from __future__ import annotations
+
+import math
+
+from scenes import Pose2D
+
+#: Steps without progress after which the goal counts as unreachable.
+NO_PROGRESS_STEPS = 5
+#: Least improvement of the remaining distance that counts as progress [m].
+PROGRESS_M = 0.05
+#: Weight of the heading error in the remaining distance [m/rad].
+YAW_WEIGHT_M_PER_RAD = 0.3
+
+
+def remaining_m(feet: dict, goal: Pose2D) -> float:
+    """The distance left from the feet (foot name -> Foothold) to `goal` [m] (module
+    docstring)."""
+    left, right = feet["left"], feet["right"]
+    x, y = 0.5 * (left.x + right.x), 0.5 * (left.y + right.y)
+    d_yaw = (right.yaw - left.yaw + math.pi) % (2.0 * math.pi) - math.pi
+    yaw = left.yaw + 0.5 * d_yaw
+    yaw_err = abs((goal.yaw - yaw + math.pi) % (2.0 * math.pi) - math.pi)
+    return math.hypot(goal.x - x, goal.y - y) + YAW_WEIGHT_M_PER_RAD * yaw_err
+
+
+class ProgressMonitor:
+    """Counts the steps since the remaining distance last improved (module docstring)."""
+
+    def __init__(self) -> None:
+        self.goal: Pose2D | None = None
+        self.best_m = math.inf
+        self.steps_without = 0
+
+    def stalled(self, feet: dict, goal: Pose2D, obstacles_moving: bool) -> bool:
+        """After a step (feet: the planned feet at its end), whether the robot has made no
+        progress for NO_PROGRESS_STEPS steps toward `goal`."""
+        if goal != self.goal:
+            self.goal, self.best_m, self.steps_without = goal, math.inf, 0
+        left = remaining_m(feet, goal)
+        if left < self.best_m - PROGRESS_M:
+            self.best_m, self.steps_without = left, 0
+        else:
+            self.steps_without += 1
+        return self.steps_without >= NO_PROGRESS_STEPS and not obstacles_moving
