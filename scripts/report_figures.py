@@ -142,7 +142,8 @@ def _no_data(ax, text: str) -> None:
 
 
 def plot_fig4(path: Path, n7=None, n3=None, scene_name: str = "", obstacles: Sequence = ()) -> dict:
-    """Vertical swing-foot path before and after optimisation of the stepping-over step.
+    """Vertical swing-foot path and swing-foot pitch before and after optimisation of the
+    stepping-over step (two panels sharing the time axis).
 
     Args:
         path: The PNG to write.
@@ -151,10 +152,12 @@ def plot_fig4(path: Path, n7=None, n3=None, scene_name: str = "", obstacles: Seq
 
     Returns:
         The plotted numbers: per variant step index, t [s] (from the step's start), z_ref
-        and z_opt [m].
+        and z_opt [m], pitch_ref and pitch_opt [deg].
     """
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=FIG_SIZE_IN)
+    fig, (ax, ax_p) = plt.subplots(
+        2, 1, figsize=(FIG_SIZE_IN[0], FIG_SIZE_IN[1] * 1.5), sharex=True
+    )
     data: dict[str, Any] = {"rule": STEP_RULE}
     drawn = False
     for name, result, style in (("n7", n7, "-"), ("n3", n3, "--")):
@@ -165,49 +168,55 @@ def plot_fig4(path: Path, n7=None, n3=None, scene_name: str = "", obstacles: Seq
         if detail is None:
             data[name] = {"step": index, "t_s": [], "z_ref_m": [], "z_opt_m": []}
             continue
-        t = np.asarray(detail.t_s, float)
-        t = t - t[0] if t.size else t
-        z_ref = np.asarray(detail.swing_ref_m, float).reshape(-1, 3)[:, 2]
-        z_opt = np.asarray(detail.swing_opt_m, float).reshape(-1, 3)[:, 2]
-        n = min(t.size, z_ref.size, z_opt.size)
-        if name == "n7" or not drawn:
-            ax.plot(
-                t[:n],
-                z_ref[:n],
-                color="0.6",
-                lw=5,
-                alpha=0.7,
-                ls=style,
-                label=f"before (heuristic set), step {index}",
-            )
-        ax.plot(
-            t[:n],
-            z_opt[:n],
-            color="tab:red" if name == "n7" else "tab:purple",
-            lw=2,
-            ls=style,
-            label=f"after optimisation ({name}), step {index}",
-        )
+        data[name] = _fig4_variant((ax, ax_p), name, style, index, detail, with_ref=not drawn)
         drawn = True
-        data[name] = {
-            "step": index,
-            "t_s": t[:n].tolist(),
-            "z_ref_m": z_ref[:n].tolist(),
-            "z_opt_m": z_opt[:n].tolist(),
-            "max_z_ref_m": float(z_ref[:n].max()) if n else None,
-            "max_z_opt_m": float(z_opt[:n].max()) if n else None,
-        }
     if drawn:
         ax.legend(loc="upper right", fontsize=8)
     else:
         _no_data(ax, "no optimised step to show")
-    ax.set_xlabel("time within the step [s]")
     ax.set_ylabel("swing sole height z [m]")
-    ax.set_title(f"Fig. 4: vertical swing-foot trajectory {scene_name}".strip())
-    ax.grid(True, alpha=0.3)
+    ax_p.set_ylabel("swing foot pitch [deg]\n(toe down +)")
+    ax_p.set_xlabel("time within the step [s]")
+    ax.set_title(f"Fig. 4: swing-foot height and pitch {scene_name}".strip())
+    for a in (ax, ax_p):
+        a.grid(True, alpha=0.3)
     fig.tight_layout()
     _save(fig, path)
     return data
+
+
+def _fig4_variant(axes, name: str, style: str, index: int, detail, with_ref: bool) -> dict:
+    """One variant's curves in Fig. 4's two panels; the heuristic set's too (`with_ref`)."""
+    ax, ax_p = axes
+    t = np.asarray(detail.t_s, float)
+    t = t - t[0] if t.size else t
+    z_ref = np.asarray(detail.swing_ref_m, float).reshape(-1, 3)[:, 2]
+    z_opt = np.asarray(detail.swing_opt_m, float).reshape(-1, 3)[:, 2]
+    p_ref, p_opt = (
+        np.degrees(np.zeros_like(z_ref) if a is None else np.asarray(a, float))
+        for a in (detail.swing_pitch_ref_rad, detail.swing_pitch_opt_rad)
+    )
+    n = min(t.size, z_ref.size, z_opt.size, p_ref.size, p_opt.size)
+    color = "tab:red" if name == "n7" else "tab:purple"
+    if with_ref:
+        label = f"before (heuristic set), step {index}"
+        ax.plot(t[:n], z_ref[:n], color="0.6", lw=5, alpha=0.7, ls=style, label=label)
+        ax_p.plot(t[:n], p_ref[:n], color="0.6", lw=5, alpha=0.7, ls=style)
+    label = f"after optimisation ({name}), step {index}"
+    ax.plot(t[:n], z_opt[:n], color=color, lw=2, ls=style, label=label)
+    ax_p.plot(t[:n], p_opt[:n], color=color, lw=2, ls=style)
+    return {
+        "step": index,
+        "t_s": t[:n].tolist(),
+        "z_ref_m": z_ref[:n].tolist(),
+        "z_opt_m": z_opt[:n].tolist(),
+        "pitch_ref_deg": p_ref[:n].tolist(),
+        "pitch_opt_deg": p_opt[:n].tolist(),
+        "max_z_ref_m": float(z_ref[:n].max()) if n else None,
+        "max_z_opt_m": float(z_opt[:n].max()) if n else None,
+        "max_pitch_ref_deg": float(p_ref[:n].max()) if n else None,
+        "max_pitch_opt_deg": float(p_opt[:n].max()) if n else None,
+    }
 
 
 # --- Fig. 6 ----------------------------------------------------------------------------------

@@ -164,6 +164,11 @@ def aggregate_row(scene: str, mode: str, records: Sequence[dict]) -> dict:
         for s in steps
         if _finite(s.get("cost_ref")) and _finite(s.get("cost_opt")) and s["cost_ref"] > 0
     ]
+    excess = [
+        summary["metrics"]["joint_limit_excess_deg"]["deg"]
+        for summary in ok
+        if "joint_limit_excess_deg" in summary.get("metrics", {})
+    ]
     rtf = [summary["metrics"]["real_time_factor"] for summary in ok if "metrics" in summary]
     rtf = [v for v in rtf if _finite(v)]
     expects = sorted({summary.get("expect", "reached") for summary in ok})
@@ -182,6 +187,11 @@ def aggregate_row(scene: str, mode: str, records: Sequence[dict]) -> dict:
         "min_clearance_m": min(clearances) if clearances else None,
         "steps": len(steps),
         "infeasible_ref_steps": sum(s.get("feasible_ref") is False for s in steps),
+        "repaired_steps": sum(
+            s.get("feasible_ref") is False and s.get("feasible_opt") is True for s in steps
+        ),
+        "executed_infeasible_steps": sum(s.get("feasible_opt") is False for s in steps),
+        "joint_limit_excess_deg_max": max(excess) if excess else None,
         "mean_cost_ratio": statistics.fmean(ratios) if mode == "optimized" and ratios else None,
         "plan_time_ms_median": statistics.median(plan_ms) if plan_ms else None,
         "plan_time_ms_max": max(plan_ms) if plan_ms else None,
@@ -206,8 +216,23 @@ def aggregate(records: Iterable[dict]) -> dict:
         mine = [r for r in rows if r["mode"] == mode]
         totals[mode] = {
             key: sum(r[key] for r in mine)
-            for key in ("episodes", "goal", "fell", "collisions", "collision_episodes")
+            for key in (
+                "episodes",
+                "goal",
+                "fell",
+                "collisions",
+                "collision_episodes",
+                "infeasible_ref_steps",
+                "repaired_steps",
+                "executed_infeasible_steps",
+            )
         }
+        excess = [
+            r["joint_limit_excess_deg_max"]
+            for r in mine
+            if _finite(r.get("joint_limit_excess_deg_max"))
+        ]
+        totals[mode]["joint_limit_excess_deg_max"] = max(excess) if excess else None
         totals[mode]["errors"] = sum(len(r["errors"]) for r in mine)
     return {"rows": rows, "totals": totals}
 
@@ -254,13 +279,17 @@ def suite_markdown(result: dict, title: str = "lola suite") -> str:
         "",
         "## Totals per mode",
         "",
-        "| mode | episodes | goals | falls | collisions | episodes with collision | errors |",
-        "|---|---|---|---|---|---|---|",
+        "| mode | episodes | goals | falls | collisions | episodes with collision | errors | "
+        "infeasible heuristic steps | repaired | executed infeasible | "
+        "largest joint excess past its margined range [deg] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for mode, t in result["totals"].items():
         lines.append(
             f"| {mode} | {t['episodes']} | {t['goal']} | {t['fell']} | {t['collisions']} | "
-            f"{t['collision_episodes']} | {t['errors']} |"
+            f"{t['collision_episodes']} | {t['errors']} | {t.get('infeasible_ref_steps', '-')} | "
+            f"{t.get('repaired_steps', '-')} | {t.get('executed_infeasible_steps', '-')} | "
+            f"{_num(t.get('joint_limit_excess_deg_max'), '.2f')} |"
         )
     errors = [(r, e) for r in result["rows"] for e in r["errors"]]
     if errors:

@@ -51,6 +51,9 @@ class StepDetail:
     q_start: np.ndarray | None = None  # ideal model at the step's start (pinocchio q)
     state: object = None  # the PatternState the step was planned from
     plan: object = None  # the planning unit's StepPlan
+    pattern_opt: object = None  # the chosen set's StepPattern (the executed one)
+    swing_pitch_ref_rad: np.ndarray | None = None  # (n,) swing foot pitch, heuristic set
+    swing_pitch_opt_rad: np.ndarray | None = None  # (n,) swing foot pitch, chosen set
 
 
 def _progress_m(feet: dict, foothold: Foothold, goal: Pose2D) -> float:
@@ -216,18 +219,22 @@ def _step_detail(step_index: int, plan, state: PatternState, r, q_start: np.ndar
     f = plan.params[0].foothold
     k = ("left", "right").index(f.foot)
     t_pred = r.prediction_opt.t_s
+    ref, opt = r.prediction_ref.pattern.sample(t_pred), r.prediction_opt.pattern.sample(t_pred)
     return StepDetail(
         index=step_index,
         swing_foot=f.foot,
         t_s=t_pred,
-        swing_ref_m=r.prediction_ref.pattern.sample(t_pred).foot_pos_m[:, k],
-        swing_opt_m=r.prediction_opt.pattern.sample(t_pred).foot_pos_m[:, k],
+        swing_ref_m=ref.foot_pos_m[:, k],
+        swing_opt_m=opt.foot_pos_m[:, k],
         predicted_soles_m=r.prediction_opt.soles_m,
         predicted_min_distance_m=r.prediction_opt.min_env_distance_m,
         cost_history=list(r.cost_history),
         q_start=q_start,
         state=state,
         plan=plan,
+        pattern_opt=r.prediction_opt.pattern,
+        swing_pitch_ref_rad=ref.foot_pitch_rad[:, k],
+        swing_pitch_opt_rad=opt.foot_pitch_rad[:, k],
     )
 
 

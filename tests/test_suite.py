@@ -20,6 +20,7 @@ def summary(scene="a", reached=True, fell=False, collisions=0, expect="reached",
             "cost_ref": ref,
             "cost_opt": opt,
             "feasible_ref": feasible,
+            "feasible_opt": True,  # the infeasible heuristic set was repaired
         }
         for i, (t, ref, opt, feasible) in enumerate(
             [(0.1, 2.0, 1.0, True), (0.4, 4.0, 3.0, False), (1.2, 1.0, 1.0, True)]
@@ -34,7 +35,11 @@ def summary(scene="a", reached=True, fell=False, collisions=0, expect="reached",
         "expect": expect,
         "collisions": [{"robot_geom": "x", "other_geom": "bar"}] * collisions,
         "steps": steps,
-        "metrics": {"real_time_factor": 0.5, "min_clearance_m": {"bar": 0.05, "post": 0.02}},
+        "metrics": {
+            "real_time_factor": 0.5,
+            "min_clearance_m": {"bar": 0.05, "post": 0.02},
+            "joint_limit_excess_deg": {"joint": "left_knee", "deg": 0.3 * collisions - 1.0},
+        },
     }
 
 
@@ -69,6 +74,8 @@ def test_rows_totals_and_ratios():
     )
     assert a["min_clearance_m"] == 0.02
     assert a["infeasible_ref_steps"] == 2 and a["steps"] == 6
+    assert a["repaired_steps"] == 2 and a["executed_infeasible_steps"] == 0
+    assert a["joint_limit_excess_deg_max"] == pytest.approx(-0.4)
     assert a["mean_cost_ratio"] == pytest.approx((0.5 + 0.75 + 1.0) / 3)
     assert rows["a", "heuristic"]["mean_cost_ratio"] is None
     assert a["plan_time_ms_median"] == pytest.approx(400.0)
@@ -86,6 +93,10 @@ def test_rows_totals_and_ratios():
             "collisions": 2,
             "collision_episodes": 1,
             "errors": 1,
+            "infeasible_ref_steps": 4,
+            "repaired_steps": 4,
+            "executed_infeasible_steps": 0,
+            "joint_limit_excess_deg_max": pytest.approx(-0.4),
         }
 
 
