@@ -31,3 +31,18 @@ def positive_float(text: str) -> float:
     if not (value > 0 and value < float("inf")):
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
     return value
+
+
+def scene_or_report(arg: str):
+    """The scene of a command-line argument (a file or a shipped name), or None after one
+    line on stderr naming the problem (the caller exits with code 2)."""
+    import sys
+
+    from scenes import load_scene, resolve_scene
+    from scenes.exceptions import LolaError
+
+    try:
+        return load_scene(resolve_scene(arg))
+    except (LolaError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return None

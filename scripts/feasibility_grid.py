@@ -110,7 +110,7 @@ def _print_grid(scene, index: int, d, args: argparse.Namespace) -> None:
     f = step0.foothold
     print(
         f"{scene.name} step {index}: {f.foot} foot to ({f.x:.3f}, {f.y:.3f}), step length "
-        f"{length:.3f} m, heuristic {param.as_dict(np.clip(param.initial(step0), lo, hi))}"
+        f"{length:.3f} m, heuristic {param.as_dict(np.clip(param.initial(step0), lo, hi), step0)}"
     )
     print(f"n3 bounds: lo {np.round(lo, 3).tolist()}, hi {np.round(hi, 3).tolist()}")
     pred, joint, excess = evaluate(np.clip(param.initial(step0), lo, hi))
@@ -136,13 +136,10 @@ def _print_grid(scene, index: int, d, args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _arguments(argv)
-    from scenes import load_scene, resolve_scene
-    from scenes.exceptions import LolaError
+    from scripts.arguments import scene_or_report
 
-    try:
-        scene = load_scene(resolve_scene(args.scene))
-    except (LolaError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    scene = scene_or_report(args.scene)
+    if scene is None:
         return 2
     chosen = _chosen_step(scene, args.step, args.out)
     if isinstance(chosen, str):

@@ -69,15 +69,12 @@ def main(argv: list[str] | None = None) -> int:
     import imageio.v3 as iio
 
     from optimizer.step_optimizer import StepOptimizerConfig
-    from scenes import load_scene, resolve_scene
-    from scenes.exceptions import LolaError
+    from scripts.arguments import scene_or_report
     from sim.episode import EpisodeOptions, run_episode
     from sim.episode_setup import VIDEO_FPS
 
-    try:
-        scene = load_scene(resolve_scene(args.scene))
-    except (LolaError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    scene = scene_or_report(args.scene)
+    if scene is None:
         return 2
     out = args.out or Path("outputs") / "filmstrip" / scene.name
     print(f"running {scene.name} (optimised, deterministic, video) ...", flush=True)
