@@ -21,9 +21,8 @@ the robot. Three loops, all on sensors only (IMU, ankle force/torque sensors):
    forces follow from where the desired CoP lies between the feet; the difference between
    desired and measured force difference raises one foot and lowers the other in the
    reference, with a leak; it decays to zero in single support.
-Feet that the plan has in the air, or in toe-off (the heel rising about the toe joint, the
-foot standing on its toe segment only), return to their planned pose (the modifications
-leak with a short time constant), so every touch-down starts flat.
+Feet that the plan has in the air return to their planned pose (the modifications leak
+with a short time constant), so every touch-down starts flat.
 """
 
 from __future__ import annotations
@@ -140,9 +139,7 @@ class Stabilizer:
         t_roll = min(lim, max(-lim, cfg.ankle_kp * roll + cfg.ankle_kd_s * wx))
         t_pitch = min(lim, max(-lim, cfg.ankle_kp * pitch + cfg.ankle_kd_s * wy))
         for k, contact in ((0, contact_l), (1, contact_r)):
-            # a foot in toe-off stands on its toe segment only: no ankle torque loop
-            toe_off = float(samples.toe_rad[i, k]) > 0.0
-            loaded = contact and bool(readings.loaded[k]) and not toe_off
+            loaded = contact and bool(readings.loaded[k])
             if loaded:
                 g_roll, g_pitch, tc = t_roll, t_pitch, cfg.ankle_filter_s
             else:
