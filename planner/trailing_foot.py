@@ -73,6 +73,11 @@ _PITCH = _pitch_profile()
 HIP_BELOW_COM_M = NOMINAL_COM_HEIGHT_M - WALKING_HIP_HEIGHT_M
 #: Samples whose pitch profile is at least this share of the amplitude set the amplitude.
 PLATEAU = 0.9
+#: A step that is not raised gets a toe-off only from this angle on [rad]: on ordinary
+#: steps the rule asks 4-7 degrees, and those small heel lifts on every step made the
+#: generated courses of `lola generate` fall (the stabiliser's ankle loop on a rear foot
+#: that stands on its toe segment); a long step that needs more still gets it.
+MIN_TOE_OFF_RAD = math.radians(10.0)
 #: Angles below this are not worth a toe-off or a pitch [rad].
 MIN_ANGLE_RAD = math.radians(3.0)
 _THETA = np.linspace(0.0, MAX_FOOT_PITCH_RAD, 45)
@@ -131,6 +136,8 @@ def design_foot_pitch(pattern: StepPattern, step: StepParams) -> SwingParameters
     ratio = np.where(use, needs, 0.0) / _PITCH
     pitch = float(min(ratio.max(), MAX_FOOT_PITCH_RAD)) if use.any() else 0.0
     pitch = pitch if swing.raised else 0.0
+    if not swing.raised and toe_off < MIN_TOE_OFF_RAD:
+        toe_off = 0.0  # an ordinary step's few degrees are not worth a heel lift
     if toe_off < MIN_ANGLE_RAD and pitch < MIN_ANGLE_RAD:
         return swing
     # the pitched toe tip hangs lower than the level sole: dz grows by that drop, up to the
