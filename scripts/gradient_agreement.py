@@ -50,7 +50,8 @@ class Agreement:
 
     Attributes:
         scene, step: Where the step comes from.
-        ratio: |g_analytic - g_cd| / |g_cd|.
+        ratio: |g_analytic - g_cd| / |g_cd| over the analytic components (on a step-over
+            the base set's; the pitch and toe-off are forward differences).
         groups: Pair evaluations per group over the nominal rollout {"env", "body", "self"}.
         switches: Parameters j whose perturbed rollouts (p +- h e_j) change the pair set
             even at the smallest step.
@@ -133,7 +134,11 @@ def agreement(
         steps.append(h_j)
         if not same:
             switches.append(j)
-    ratio = float(np.linalg.norm(est.grad - g_cd) / np.linalg.norm(g_cd))
+    # the analytic components only: on a step-over the pitch and the toe-off are forward
+    # differences (MixedGradient), which a kink within their step can bias; those are not
+    # what this checks
+    k = getattr(grad, "n_analytic", prob.p0.size)
+    ratio = float(np.linalg.norm(est.grad[:k] - g_cd[:k]) / np.linalg.norm(g_cd[:k]))
     groups = pair_groups(law, res.active_pairs)
     return Agreement(scene.name, detail.index, ratio, groups, switches, est.grad, g_cd, steps)
 

@@ -93,6 +93,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             pattern = plan.pattern
         else:
             plan, pattern = plan_step(setup, trace, state, swing_foot, goal, step_index)
+            progress.planned(plan.footsteps.reason)
         if not plan.is_stop:
             ends.walking()
         run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))

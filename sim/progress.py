@@ -8,9 +8,12 @@ distance left to the goal after every step,
     remaining = |p_mid - p_goal| + YAW_WEIGHT_M_PER_RAD |yaw_mid - yaw_goal|
 
 (p_mid, yaw_mid: the middle of the two feet; the yaw term counts turning on the spot as
-progress). When NO_PROGRESS_STEPS steps in a row have not brought it PROGRESS_M below the
-best so far, the robot stops in a stable stance and the episode ends `unreachable`
-(reason "no_progress"). A new goal (a command) starts the count again; while an obstacle
+progress). When NO_PROGRESS_STEPS steps in a row, each planned from a partial footstep plan
+(the planner's best plan toward the goal after its search ran out, reason "limit"), have not
+brought it PROGRESS_M below the best so far, the robot stops in a stable stance and the
+episode ends `unreachable` (reason "no_progress"). A step of a plan that reaches the goal
+(a detour around an obstacle, which takes the feet away from the goal for a while) is
+progress by definition. A new goal (a command) starts the count again; while an obstacle
 moves the way may open, so the robot keeps trying.
 """
 
@@ -21,9 +24,12 @@ import math
 from scenes import Pose2D
 
 #: Steps without progress after which the goal counts as unreachable.
-NO_PROGRESS_STEPS = 5
+NO_PROGRESS_STEPS = 4
 #: Least improvement of the remaining distance that counts as progress [m].
 PROGRESS_M = 0.05
+#: Footstep plan reasons of a plan that does not reach the goal (the A* planner's best
+#: partial plan when its search budget ran out).
+PARTIAL_REASONS = frozenset({"limit"})
 #: Weight of the heading error in the remaining distance [m/rad].
 YAW_WEIGHT_M_PER_RAD = 0.3
 
@@ -46,6 +52,11 @@ class ProgressMonitor:
         self.goal: Pose2D | None = None
         self.best_m = math.inf
         self.steps_without = 0
+        self.partial = False  # the last step came from a partial footstep plan
+
+    def planned(self, reason: str) -> None:
+        """The footstep plan's reason of the step about to be walked."""
+        self.partial = reason in PARTIAL_REASONS
 
     def stalled(self, feet: dict, goal: Pose2D, obstacles_moving: bool) -> bool:
         """After a step (feet: the planned feet at its end), whether the robot has made no
@@ -53,8 +64,8 @@ class ProgressMonitor:
         if goal != self.goal:
             self.goal, self.best_m, self.steps_without = goal, math.inf, 0
         left = remaining_m(feet, goal)
-        if left < self.best_m - PROGRESS_M:
-            self.best_m, self.steps_without = left, 0
+        if left < self.best_m - PROGRESS_M or not self.partial:
+            self.best_m, self.steps_without = min(left, self.best_m), 0
         else:
             self.steps_without += 1
         return self.steps_without >= NO_PROGRESS_STEPS and not obstacles_moving
