@@ -11,9 +11,11 @@ distance left to the goal after every step,
 progress). When NO_PROGRESS_STEPS steps in a row, each planned from a partial footstep plan
 (the planner's best plan toward the goal after its search ran out, reason "limit"), have not
 brought it PROGRESS_M below the best so far, the robot stops in a stable stance and the
-episode ends `unreachable` (reason "no_progress"). A step of a plan that reaches the goal
-(a detour around an obstacle, which takes the feet away from the goal for a while) is
-progress by definition. A new goal (a command) starts the count again; while an obstacle
+episode ends `unreachable` (reason "no_progress"). Steps of plans that reach the goal may
+take the feet away from it for a while (a detour around an obstacle), so for them the
+window is NO_PROGRESS_STEPS_FULL steps: a planner that keeps a plan to the goal but steps in
+place (seen once: the A* planner's committed plan in front of a 0.10 m deep block) is
+stopped too. A new goal (a command) starts the count again; while an obstacle
 moves the way may open, so the robot keeps trying.
 """
 
@@ -25,6 +27,8 @@ from scenes import Pose2D
 
 #: Steps without progress after which the goal counts as unreachable.
 NO_PROGRESS_STEPS = 4
+#: Steps of any plan without progress after which the goal counts as unreachable.
+NO_PROGRESS_STEPS_FULL = 12
 #: Least improvement of the remaining distance that counts as progress [m].
 PROGRESS_M = 0.05
 #: Footstep plan reasons of a plan that does not reach the goal (the A* planner's best
@@ -53,6 +57,7 @@ class ProgressMonitor:
         self.best_m = math.inf
         self.steps_without = 0
         self.partial = False  # the last step came from a partial footstep plan
+        self.full_without = 0  # steps without progress, of any plan
 
     def planned(self, reason: str) -> None:
         """The footstep plan's reason of the step about to be walked."""
@@ -62,10 +67,16 @@ class ProgressMonitor:
         """After a step (feet: the planned feet at its end), whether the robot has made no
         progress for NO_PROGRESS_STEPS steps toward `goal`."""
         if goal != self.goal:
-            self.goal, self.best_m, self.steps_without = goal, math.inf, 0
+            self.goal, self.best_m = goal, math.inf
+            self.steps_without = self.full_without = 0
         left = remaining_m(feet, goal)
-        if left < self.best_m - PROGRESS_M or not self.partial:
-            self.best_m, self.steps_without = min(left, self.best_m), 0
+        if left < self.best_m - PROGRESS_M:
+            self.best_m, self.steps_without, self.full_without = left, 0, 0
         else:
-            self.steps_without += 1
-        return self.steps_without >= NO_PROGRESS_STEPS and not obstacles_moving
+            self.full_without += 1
+            self.steps_without = self.steps_without + 1 if self.partial else 0
+        stalled = (
+            self.steps_without >= NO_PROGRESS_STEPS
+            or self.full_without >= NO_PROGRESS_STEPS_FULL
+        )
+        return stalled and not obstacles_moving

@@ -3,7 +3,7 @@ to the goal end the episode as unreachable; detours of a plan to the goal do not
 
 from planner.footstep_plan import Foothold
 from scenes import Pose2D
-from sim.progress import NO_PROGRESS_STEPS, ProgressMonitor
+from sim.progress import NO_PROGRESS_STEPS, NO_PROGRESS_STEPS_FULL, ProgressMonitor
 
 GOAL = Pose2D(3.0, 0.0, 0.0)
 
@@ -26,11 +26,14 @@ def test_shuffling_on_partial_plans_stalls():
     assert results == [False] * (NO_PROGRESS_STEPS - 1) + [True]
 
 
-def test_a_detour_of_a_full_plan_is_progress():
+def test_a_detour_of_a_full_plan_is_progress_for_a_while():
     m = ProgressMonitor()
-    for x in (1.0, 0.9, 0.8, 0.8, 0.8, 0.8, 0.8):  # walking away around an obstacle
+    out = []
+    for k in range(NO_PROGRESS_STEPS_FULL + 1):  # walking away around an obstacle
         m.planned("horizon")  # a plan that reaches the goal, cut to the horizon
-        assert not m.stalled(feet(x), GOAL, False)
+        out.append(m.stalled(feet(1.0 - 0.05 * k), GOAL, False))
+    # longer than NO_PROGRESS_STEPS, but stepping in place for good is stopped too
+    assert out == [False] * NO_PROGRESS_STEPS_FULL + [True]
 
 
 def test_progress_a_new_goal_and_moving_obstacles_reset_or_hold():
