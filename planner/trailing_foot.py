@@ -78,6 +78,7 @@ PLATEAU = 0.9
 #: generated courses of `lola generate` fall (the stabiliser's ankle loop on a rear foot
 #: that stands on its toe segment); a long step that needs more still gets it.
 MIN_TOE_OFF_RAD = math.radians(10.0)
+_ON_PLATEAU = _PITCH >= PLATEAU
 #: Angles below this are not worth a toe-off or a pitch [rad].
 MIN_ANGLE_RAD = math.radians(3.0)
 _THETA = np.linspace(0.0, MAX_FOOT_PITCH_RAD, 45)
@@ -115,7 +116,9 @@ def design_foot_pitch(pattern: StepPattern, step: StepParams) -> SwingParameters
     yaw = step.foothold.yaw
     heading = np.array([math.cos(yaw), math.sin(yaw)])
     t_lift = pattern.t_swing_start_s
-    t = np.concatenate([[t_lift], t_lift + _TAU * (pattern.t_end_s - t_lift)])
+    # lift-off, and (raised swings only: the others keep a level foot) the swing's plateau
+    tau = _TAU[_ON_PLATEAU] if swing.raised else _TAU[:0]
+    t = np.concatenate([[t_lift], t_lift + tau * (pattern.t_end_s - t_lift)])
     smp = pattern.sample(t)
     dx = (smp.foot_pos_m[:, k, :2] - smp.com_pos_m[:, :2]) @ heading  # ahead of the hip
     hip_z = smp.com_pos_m[:, 2] - HIP_BELOW_COM_M
@@ -132,10 +135,9 @@ def design_foot_pitch(pattern: StepPattern, step: StepParams) -> SwingParameters
     # the amplitude from the samples on the profile's plateau (where the pitch is near its
     # amplitude; before it the toe-off's pitch, after it the landing); samples out of the
     # planar leg's reach (the hip lower or nearer in reality) say nothing
-    use = np.isfinite(needs) & (_PITCH >= PLATEAU)
-    ratio = np.where(use, needs, 0.0) / _PITCH
+    use = np.isfinite(needs)
+    ratio = np.where(use, needs, 0.0) / _PITCH[_ON_PLATEAU][: needs.size]
     pitch = float(min(ratio.max(), MAX_FOOT_PITCH_RAD)) if use.any() else 0.0
-    pitch = pitch if swing.raised else 0.0
     if not swing.raised and toe_off < MIN_TOE_OFF_RAD:
         toe_off = 0.0  # an ordinary step's few degrees are not worth a heel lift
     if toe_off < MIN_ANGLE_RAD and pitch < MIN_ANGLE_RAD:
