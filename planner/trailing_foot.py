@@ -88,7 +88,7 @@ _TOE_OFF_FWD, _TOE_OFF_UP = toe_off_offset_m(_THETA)[0].T
 def _needed_pitch(dx_m: float, height_m: float, hip_m: float, about_toe: bool = False) -> float:
     """Toe-down pitch [rad] that keeps a sole at `dx_m` ahead of the hip and `height_m` above
     the floor within the ankle's usable range (0 when a level foot fits; inf when no pitch
-    up to the cap reaches); `about_toe`: the foot turns about its toe axis (a toe-off: the
+    up to the cap reaches or fits); `about_toe`: the foot turns about its toe axis (a toe-off: the
     sole frame's origin rises with the heel)."""
     usable = ANKLE_FLEXION_MAX_RAD - JOINT_MARGIN_RAD - ANKLE_SLACK_RAD
     for i, theta in enumerate(_THETA):
@@ -99,8 +99,8 @@ def _needed_pitch(dx_m: float, height_m: float, hip_m: float, about_toe: bool = 
         ax = sx + ANKLE_TO_SOLE_M * math.sin(theta)
         az = sz + ANKLE_TO_SOLE_M * math.cos(theta)
         ik = leg_ik(ax, hip_m - az, THIGH_M, SHANK_M)
-        if ik is None:
-            return math.inf
+        if ik is None:  # out of reach level; a pitched foot brings the ankle nearer the hip
+            continue
         if ik[2] - theta <= usable:  # (hip, knee, ankle of a level foot)
             return float(theta)
     return math.inf
