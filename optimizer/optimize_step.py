@@ -43,6 +43,10 @@ class OptimizerConfig:
         reinit_dy_m: Increments of dy tried after that [m].
         reinit_step_over_pitch_rad: Swing pitch changes of the step-over grid [rad].
         reinit_toe_off_rad: Toe-off change of the step-over grid [rad].
+        reinit_reserve: Predictions of the step that the re-initialisation leaves in the
+            budget: eq. (2)'s last resort, the planner's alternative
+            (`optimizer.replan`), needs two (a 39-set step-over grid used a whole count
+            budget of 40, and the alternative was never asked for).
         armijo: Line-search constants c and rho.
     """
 
@@ -60,6 +64,7 @@ class OptimizerConfig:
         -math.radians(20.0),
     )
     reinit_toe_off_rad: float = math.radians(15.0)
+    reinit_reserve: int = 2
     armijo: ArmijoConfig = field(default_factory=ArmijoConfig)
 
 
@@ -166,11 +171,12 @@ class _Evaluations:
 
 def reinitialise_set(ev: _Evaluations, p_ref, pred_ref, lo, hi, labels, config):
     """Eq. (2): the first feasible adapted set, (p, prediction, sets tried); the reference
-    itself when none is (or the budget ends first)."""
+    itself when none is (or the budget, less ``config.reinit_reserve`` predictions, ends
+    first)."""
     reinit = 0
     for cand in reinit_candidates(p_ref, labels, config, pred_ref.reason):
         cand = np.clip(cand, lo, hi)
-        if not ev.budget.allows(1):
+        if not ev.budget.allows(1 + config.reinit_reserve):
             break
         reinit += 1
         trial = ev.run(cand)

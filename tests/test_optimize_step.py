@@ -116,6 +116,19 @@ def test_no_feasible_set_is_reported():
     np.testing.assert_array_equal(res.p_opt, res.p_ref)
 
 
+def test_reinitialisation_leaves_the_replan_its_predictions():
+    # nothing is feasible: the re-initialisation stops with `reinit_reserve` predictions of
+    # the budget left, which the planner's alternative (optimizer.replan) needs
+    rng = np.random.default_rng(4)
+    for reserve in (0, 2, 5):
+        predict, calls, _ = make_problem(rng, infeasible_below_dz=10.0)
+        budget = CountBudget(12)
+        cfg = OptimizerConfig(reinit_reserve=reserve)
+        res = optimize(predict, P0, LO, HI, LABELS, budget, cfg)
+        assert res.reinit == 12 - 1 - reserve and len(calls) == 12 - reserve
+        assert budget.allows(reserve) and not budget.allows(reserve + 1)
+
+
 def test_heuristic_mode_only_predicts():
     rng = np.random.default_rng(5)
     predict, calls, _ = make_problem(rng, infeasible_below_dz=0.065)
