@@ -17,7 +17,15 @@ Bounds from the kinematics (`KinematicBounds.from_robot`), for a step of length 
   apart, both knees stay between `knee_min_deg` = 50 (away from the stretched-knee
   singularity where the damped inverse loses accuracy and the stabiliser its room; it
   gives H_max = 0.89 m for 0.3 m steps, near the paper's 0.885 m) and `knee_max_deg`;
-- vertical offsets in [dz_min, dz_max]: dz_min = the nominal dz (`NOMINAL_DZ_M`), is not
+  and H at least what keeps the rear foot's ankle within its margined range
+  (`ankle_flexion_max_rad`) with that foot flat and the hip midway: at the step's end the
+  stance foot is the rear foot of the next double support and stays flat until its toe-off,
+  and a lower hip bends that ankle further (H 0.79 m after a 0.65 m step over a 0.15 m bar
+  needed 57 degrees of it, 43 allowed, and no set of the trailing step was feasible).
+  Where that exceeds the knee bound (steps over about 0.45 m) the ankle wins: H_max is
+  raised to it;
+- vertical offsets in [dz_min, dz_max]: on a step over an obstacle dz_min is the planner's
+  design (`raised_dz_floor_m`); elsewhere dz_min = the nominal dz (`NOMINAL_DZ_M`), is not
   kinematic but a margin: the floor is not in the collision model, and with 2 cm the
   optimiser (whose cost falls with the swing height) made the simulated feet scuff and
   stumble; dz_max is the sole height the swing foot reaches at
@@ -37,6 +45,7 @@ import numpy as np
 import pinocchio as pin
 
 from optimizer.exceptions import OptimizerError
+from planner.step_over import JOINT_MARGIN_RAD, MAX_CLEARANCE_M, SOLE_FRONT_M, leg_ik
 from planner.swing_parameters import (
     MAX_FOOT_PITCH_RAD,
     NOMINAL_DZ_M,
@@ -56,6 +65,8 @@ class KinematicBounds:
     com_above_hip_m: float  # CoM height above the hip joints in `home`
     knee_min_deg: float = 50.0
     knee_max_deg: float = 100.0
+    #: Largest ankle flexion (toes up) less the 5 degree joint margin [rad].
+    ankle_flexion_max_rad: float = math.radians(43.0)
     dy_fraction: float = 0.4
     min_dz_m: float = NOMINAL_DZ_M
 
@@ -78,11 +89,13 @@ class KinematicBounds:
             joint_pos(f"left_{j}") for j in ("hip_flexion", "knee", "ankle_flexion")
         )
         sole = data.oMf[model.getFrameId("left_sole")].translation
+        ankle_q = model.idx_qs[model.getJointId("left_ankle_flexion")]
         return cls(
             thigh_m=float(np.linalg.norm(knee - hip)),
             shank_m=float(np.linalg.norm(ankle - knee)),
             ankle_height_m=float(ankle[2] - sole[2]),
             com_above_hip_m=float(com[2] - hip[2]),
+            ankle_flexion_max_rad=float(model.upperPositionLimit[ankle_q]) - JOINT_MARGIN_RAD,
         )
 
     def _leg_length(self, knee_deg: float) -> float:
@@ -99,7 +112,23 @@ class KinematicBounds:
             leg = self._leg_length(knee_deg)
             return top + math.sqrt(max(leg * leg - half * half, 0.0))
 
-        return height(self.knee_max_deg), height(self.knee_min_deg)
+        low = max(height(self.knee_max_deg), self._ankle_height(half))
+        return low, max(height(self.knee_min_deg), low)
+
+    def _ankle_height(self, half_step_m: float) -> float:
+        """Lowest CoM height [m] at which a flat foot ``half_step_m`` behind the hip keeps
+        its ankle flexion within ``ankle_flexion_max_rad`` (bisection on the hip height; the
+        flexion grows as the hip lowers)."""
+        a, b = self.thigh_m, self.shank_m
+        lo, hi = 0.0, math.sqrt(max((a + b) ** 2 - half_step_m**2, 0.0))
+        for _ in range(40):
+            h = 0.5 * (lo + hi)
+            ik = leg_ik(-half_step_m, h, a, b)
+            if ik is None or ik[2] <= self.ankle_flexion_max_rad:
+                hi = h
+            else:
+                lo = h
+        return self.com_above_hip_m + self.ankle_height_m + hi
 
     def ranges(self, step_length_m: float, com_height_m: float) -> dict[str, tuple[float, float]]:
         """Bounds of the movement parameters of a step of this length [m]."""
@@ -119,6 +148,19 @@ class KinematicBounds:
         k = math.radians(self.knee_max_deg)
         shank_drop = self.shank_m * math.cos(k - math.pi / 2)
         return hip_z - shank_drop - self.ankle_height_m
+
+
+def raised_dz_floor_m(step: StepParams) -> float:
+    """The lowest dz [m] the optimiser may give the step: for a step over an obstacle the
+    planner's design (its foothold's swing, which keeps the level sole
+    `planner.step_over.STEP_OVER_MARGIN_M` above the obstacle's top wherever it is over it),
+    else 0. The prediction sees the planned feet, MuJoCo's feet follow them 1-3 cm off: a
+    swing the prediction passes a few centimetres from an obstacle hits it when executed
+    (paper_experiment: the descent lowered a step-over's dz from 0.19 to 0.03 m, its toe hit
+    the bar and the robot fell). The optimiser may raise a step-over, not lower it below
+    the design."""
+    swing = step.foothold.swing
+    return float(swing.dz_m) if swing is not None and swing.raised else 0.0
 
 
 def _box(ranges: dict, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -171,7 +213,10 @@ class ReducedParameterization:
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
         r = self.limits.ranges(step_length_m, self.config.com_height_m)
-        return _box(r, ("vertical", "sagittal", "H"))
+        lo, hi = _box(r, ("vertical", "sagittal", "H"))
+        lo[0] = max(lo[0], raised_dz_floor_m(step))
+        hi[0] = max(hi[0], lo[0])
+        return lo, hi
 
     def as_dict(self, p: np.ndarray, step: StepParams | None = None) -> dict:
         """summary.json's ``params_ref`` / ``params_opt``: :meth:`SwingParameters.as_dict`."""
@@ -205,7 +250,8 @@ class ControlPointParameterization:
         r = self.limits.ranges(step_length_m, self.config.com_height_m)
         lo, hi = _box(r, ("vertical",) * 3 + ("sagittal",) * 3 + ("H",))
         # the floor margin applies to the middle point; the outer ones keep their factors
-        lo[0:3] *= np.asarray(VERTICAL_FACTORS)
+        lo[0:3] = np.maximum(lo[0:3], raised_dz_floor_m(step)) * np.asarray(VERTICAL_FACTORS)
+        hi[0:3] = np.maximum(hi[0:3], lo[0:3])
         return lo, hi
 
     def as_dict(self, p: np.ndarray, step: StepParams | None = None) -> dict:
@@ -249,14 +295,55 @@ class FootPitchExtension:
         movement = replace(step.movement, pitch_rad=float(p[-2]), toe_off_rad=float(p[-1]))
         return replace(step, movement=movement)
 
+    def _vertical(self) -> np.ndarray:
+        """Indices of the base set's vertical offsets in p and their factors of dz."""
+        labels = self.base.labels
+        if "dz" in labels:
+            return np.array([labels.index("dz")]), np.ones(1)
+        idx = [labels.index(v) for v in ("v1", "v2", "v3") if v in labels]
+        return np.array(idx, dtype=int), np.asarray(VERTICAL_FACTORS)[: len(idx)]
+
+    def toe_floor(self, p: np.ndarray, step: StepParams) -> np.ndarray:
+        """p with a step-over's vertical offsets raised to at least the planner's design
+        plus the pitched toe's drop SOLE_FRONT sin(max(pitch, toe-off)) (up to the highest
+        swing the leg can follow, `planner.step_over.MAX_CLEARANCE_M`), as
+        `planner.trailing_foot` designs them: pitching the foot further lowers its toe tip,
+        and the descent, free to trade a larger pitch for a lower dz, clipped the trailing
+        toe on the obstacle's near edge by 0.1-1.3 mm on three courses. Other steps: p
+        unchanged."""
+        floor = raised_dz_floor_m(step)
+        if floor <= 0.0:
+            return p
+        idx, factors = self._vertical()
+        tilt = max(float(p[-2]), float(p[-1]))  # the swing starts at the toe-off's pitch
+        need = min(floor + SOLE_FRONT_M * math.sin(tilt), MAX_CLEARANCE_M)
+        out = np.array(p, dtype=float)
+        out[idx] = np.maximum(out[idx], max(need, floor) * factors)
+        return out
+
     def apply(self, p: np.ndarray, step: StepParams) -> StepParams:
+        p = self.toe_floor(p, step)
         return self.base.apply(p[:-2], self._with_pitch(p, step))
 
     def bounds(self, step: StepParams, step_length_m: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+        """The base set's bounds; on a step over an obstacle the pitch and the toe-off (the
+        swing's first pitch) in [0, the largest whose toe drop the swing can still lift
+        above the planner's design] (`toe_floor`; at least the planner's own angles), else
+        in [0, MAX_FOOT_PITCH_RAD]: a larger angle hangs the toe below the design's
+        clearance."""
         lo, hi = self.base.bounds(step, step_length_m)
-        return np.append(lo, [0.0, 0.0]), np.append(hi, [MAX_FOOT_PITCH_RAD] * 2)
+        pitch_hi = toe_off_hi = MAX_FOOT_PITCH_RAD
+        floor = raised_dz_floor_m(step)
+        if floor > 0.0:
+            room = max(MAX_CLEARANCE_M - floor, 0.0) / SOLE_FRONT_M
+            liftable = min(math.asin(min(room, 1.0)), MAX_FOOT_PITCH_RAD)
+            pitch_hi = max(liftable, step.movement.pitch_rad)
+            toe_off_hi = max(liftable, step.movement.toe_off_rad)
+        return np.append(lo, [0.0, 0.0]), np.append(hi, [pitch_hi, toe_off_hi])
 
     def as_dict(self, p: np.ndarray, step: StepParams | None = None) -> dict:
+        if step is not None:
+            p = self.toe_floor(p, step)
         out = self.base.as_dict(p[:-2], step)
         out["pitch"], out["toe_off"] = float(p[-2]), float(p[-1])
         return out
