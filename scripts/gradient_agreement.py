@@ -138,7 +138,27 @@ def agreement(
     # differences (MixedGradient), which a kink within their step can bias; those are not
     # what this checks
     k = getattr(grad, "n_analytic", prob.p0.size)
-    ratio = float(np.linalg.norm(est.grad[:k] - g_cd[:k]) / np.linalg.norm(g_cd[:k]))
+    # nor the vertical offsets that a step-over's toe floor holds up at p0 or just below it
+    # (`FootPitchExtension.toe_floor`): the cost is flat below the floor, which eq. (15), a
+    # derivative of the unprojected pattern, does not see
+    judged = np.ones(k, dtype=bool)
+    step0 = detail.plan.params[0]
+    if step0.swing.raised:  # the loop's set there is the FootPitchExtension
+        from optimizer.parameterization import (
+            FootPitchExtension,
+            KinematicBounds,
+            make_parameterization,
+        )
+        from planner.walking_pattern import WalkingConfig
+
+        base = make_parameterization(parameterization, WalkingConfig(), KinematicBounds(0, 0, 0, 0))
+        ext = FootPitchExtension(base)
+        for j in range(k):  # held when p0 - h e_j is lifted back (the floor at or above it)
+            p = prob.p0.copy()
+            p[j] -= h
+            judged[j] = np.isclose(ext.toe_floor(p, step0)[j], p[j], rtol=0.0, atol=1e-12)
+    diff, ref = (est.grad[:k] - g_cd[:k])[judged], g_cd[:k][judged]
+    ratio = float(np.linalg.norm(diff) / np.linalg.norm(ref))
     groups = pair_groups(law, res.active_pairs)
     return Agreement(scene.name, detail.index, ratio, groups, switches, est.grad, g_cd, steps)
 

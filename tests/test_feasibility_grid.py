@@ -9,19 +9,23 @@ from scripts.feasibility_grid import main
 
 
 def test_grid_reports_the_prediction_of_each_set(capsys, tmp_path):
-    # bar_step_over's step 2 swings over the bar: the nominal 3 cm swing passes through it,
-    # a swing raised to 14 cm clears it
-    args = ["bar_step_over", "--step", "2", "--dz", "0.03,0.14", "--dy=0", "--H", "0.85"]
+    # bar_step_over's step 2 swings over the bar (its scene clearance, 0.1 m, is the step's
+    # dz floor: the grid clips 0.03 up to it, as the optimiser would); with the CoM at
+    # 0.61 m the ankle cannot follow (joint_limit), at 0.85 m the step is feasible
+    args = ["bar_step_over", "--step", "2", "--dz", "0.03,0.14", "--dy=0", "--H", "0.61,0.85"]
     assert main([*args, "--out", str(tmp_path / "episode")]) == 0
     assert (tmp_path / "episode" / "summary.json").is_file()  # the episode's, not the repo's
     out = capsys.readouterr().out.splitlines()
-    rows = {float(r.split()[0]): r for r in out if r[:7].strip().replace(".", "").isdigit()}
-    assert sorted(rows) == [0.03, 0.14]
-    closest = {dz: float(row.split("closest obstacle ")[1].split()[0]) for dz, row in rows.items()}
-    assert closest[0.03] < 0.0 < closest[0.14]
-    assert rows[0.03].split()[3] != "feasible"
-    n_feasible = sum(row.split()[3] == "feasible" for row in rows.values())
-    assert out[-1] == f"feasible: {n_feasible} of 2 sets"
+    rows = {
+        (float(r.split()[0]), float(r.split()[2])): r
+        for r in out
+        if r[:7].strip().replace(".", "").isdigit()
+    }
+    assert sorted(rows) == [(0.1, 0.61), (0.1, 0.85), (0.14, 0.61), (0.14, 0.85)]
+    verdicts = {key: row.split()[3] for key, row in rows.items()}
+    assert verdicts[(0.14, 0.61)] == "joint_limit" and verdicts[(0.14, 0.85)] == "feasible"
+    n_feasible = sum(v == "feasible" for v in verdicts.values())
+    assert out[-1] == f"feasible: {n_feasible} of 4 sets"
 
 
 @pytest.mark.parametrize(

@@ -34,7 +34,7 @@ def test_steps_with_active_pairs_agree(episode):
     scene, steps = episode
     rows = [agreement(scene, d, "n3", H) for d in steps]
     active = [r for r in rows if sum(r.groups.values())]
-    assert len(active) >= 3
+    assert len(active) >= 2  # (3 before the step-over floors kept the swings off the bar)
     assert {k for r in active for k, v in r.groups.items() if v} >= {"env", "self"}
     ratios = np.array([r.ratio for r in active])
     assert ratios.max() < AGREEMENT_RTOL, [(r.step, r.ratio, r.switches) for r in active]
