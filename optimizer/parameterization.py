@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from optimizer.exceptions import OptimizerError
-from planner.step_over import MAX_CLEARANCE_M, SOLE_FRONT_M
+from planner.step_over import MAX_CLEARANCE_M, SOLE_FRONT_M, pitched_dz_m
 from planner.swing_parameters import (
     MAX_FOOT_PITCH_RAD,
     NOMINAL_DZ_M,
@@ -268,7 +268,7 @@ class FootPitchExtension:
         movement = replace(step.movement, pitch_rad=float(p[-2]), toe_off_rad=float(p[-1]))
         return replace(step, movement=movement)
 
-    def _vertical(self) -> np.ndarray:
+    def _vertical(self) -> tuple[np.ndarray, np.ndarray]:
         """Indices of the base set's vertical offsets in p and their factors of dz."""
         labels = self.base.labels
         if "dz" in labels:
@@ -289,9 +289,8 @@ class FootPitchExtension:
             return p
         idx, factors = self._vertical()
         tilt = max(float(p[-2]), float(p[-1]))  # the swing starts at the toe-off's pitch
-        need = min(floor + SOLE_FRONT_M * math.sin(tilt), MAX_CLEARANCE_M)
         out = np.array(p, dtype=float)
-        out[idx] = np.maximum(out[idx], max(need, floor) * factors)
+        out[idx] = np.maximum(out[idx], pitched_dz_m(floor, tilt) * factors)
         return out
 
     def apply(self, p: np.ndarray, step: StepParams) -> StepParams:

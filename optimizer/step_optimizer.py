@@ -80,6 +80,7 @@ class StepProblem:
         gradient: The `GradientProvider` asked for (`--gradient analytic`), or None: forward
             differences through `predict` (`--gradient fd`).
         gradient_cost: What one gradient is charged in integrations (None: its count).
+        parameterization: The set p belongs to (`parameterization_for` the step).
     """
 
     predict: Callable
@@ -89,6 +90,7 @@ class StepProblem:
     labels: tuple[str, ...]
     gradient: GradientProvider | None
     gradient_cost: int | None
+    parameterization: object = None
 
 
 @dataclass
@@ -171,7 +173,9 @@ class StepOptimizer:
                     self.sensitivity, q_ideal, pattern_of, apply, predict, self.param.n
                 )
                 cost += param.n - self.param.n
-        return StepProblem(predict, param.initial(step0), lo, hi, param.labels, gradient, cost)
+        return StepProblem(
+            predict, param.initial(step0), lo, hi, param.labels, gradient, cost, param
+        )
 
     def parameterization_for(self, step: StepParams):
         """The set optimised for `step`: the configured one, extended by the swing pitch and

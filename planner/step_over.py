@@ -346,6 +346,14 @@ VERTICAL_PEAK = float(VERTICAL_PROFILE.max())  # swing peak above the line per u
 MAX_CLEARANCE_M = MAX_SWING_SOLE_HEIGHT_M / VERTICAL_PEAK  # largest dz the leg can follow
 
 
+def pitched_dz_m(dz_m: float, pitch_rad: float) -> float:
+    """The dz [m] that keeps the toe tip of a sole pitched `pitch_rad` toe down as high as
+    the level sole of a swing with `dz_m`: the tip hangs SOLE_FRONT sin(pitch) lower, so dz
+    grows by that, but not above the highest swing the leg can follow (MAX_CLEARANCE_M) nor
+    below `dz_m`."""
+    return max(dz_m, min(dz_m + SOLE_FRONT_M * math.sin(pitch_rad), MAX_CLEARANCE_M))
+
+
 def swing_samples(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(line, vertical, sagittal) profiles at ``n`` interior unit-swing times, each (n,)."""
     tau = (np.arange(n) + 1.0) / (n + 1.0)
@@ -432,6 +440,7 @@ __all__ = [
     "StepOverDesign",
     "StepOverLimits",
     "derive_step_over_limits",
+    "pitched_dz_m",
     "design_step_over",
     "design_step_over_batch",
     "swing_samples",

@@ -37,7 +37,12 @@ import numpy as np
 
 from planner.foot_pitch import swing_pitch_values, toe_off_offset_m
 from planner.pattern_inputs import StepParams
-from planner.step_over import JOINT_MARGIN_RAD, MAX_CLEARANCE_M, WALKING_HIP_HEIGHT_M, leg_ik
+from planner.step_over import (
+    JOINT_MARGIN_RAD,
+    WALKING_HIP_HEIGHT_M,
+    leg_ik,
+    pitched_dz_m,
+)
 from planner.swing_parameters import (
     MAX_FOOT_PITCH_RAD,
     NOMINAL_COM_HEIGHT_M,
@@ -49,7 +54,6 @@ from robot.model import (
     ANKLE_FLEXION_MAX_RAD,
     ANKLE_TO_SOLE_M,
     SHANK_M,
-    SOLE_FRONT_M,
     THIGH_M,
 )
 from robot.model import SIDES as FEET
@@ -144,6 +148,5 @@ def design_foot_pitch(pattern: StepPattern, step: StepParams) -> SwingParameters
         return swing
     # the pitched toe tip hangs lower than the level sole: dz grows by that drop, up to the
     # highest swing the leg can follow
-    drop = SOLE_FRONT_M * math.sin(pitch)
-    dz = max(swing.dz_m, min(swing.dz_m + drop, MAX_CLEARANCE_M)) if pitch > 0.0 else swing.dz_m
+    dz = pitched_dz_m(swing.dz_m, pitch) if pitch > 0.0 else swing.dz_m
     return SwingParameters(dz, swing.dy_m, swing.com_height_m, pitch, toe_off)

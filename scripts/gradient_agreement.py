@@ -142,21 +142,13 @@ def agreement(
     # (`FootPitchExtension.toe_floor`): the cost is flat below the floor, which eq. (15), a
     # derivative of the unprojected pattern, does not see
     judged = np.ones(k, dtype=bool)
-    step0 = detail.plan.params[0]
-    if step0.swing.raised:  # the loop's set there is the FootPitchExtension
-        from optimizer.parameterization import (
-            FootPitchExtension,
-            KinematicBounds,
-            make_parameterization,
-        )
-        from planner.walking_pattern import WalkingConfig
-
-        base = make_parameterization(parameterization, WalkingConfig(), KinematicBounds(0, 0, 0, 0))
-        ext = FootPitchExtension(base)
+    toe_floor = getattr(prob.parameterization, "toe_floor", None)  # FootPitchExtension
+    if toe_floor is not None:
+        step0 = detail.plan.params[0]
         for j in range(k):  # held when p0 - h e_j is lifted back (the floor at or above it)
             p = prob.p0.copy()
             p[j] -= h
-            judged[j] = np.isclose(ext.toe_floor(p, step0)[j], p[j], rtol=0.0, atol=1e-12)
+            judged[j] = np.isclose(toe_floor(p, step0)[j], p[j], rtol=0.0, atol=1e-12)
     diff, ref = (est.grad[:k] - g_cd[:k])[judged], g_cd[:k][judged]
     ratio = float(np.linalg.norm(diff) / np.linalg.norm(ref))
     groups = pair_groups(law, res.active_pairs)
