@@ -22,8 +22,9 @@ import numpy as np
 
 from planner.foothold_validity import SWING_FOOT_GAP_M, ObstacleMap, soles_apart
 from planner.footstep_plan import Foothold
-from planner.step_over import design_step_over_batch, swing_samples
+from planner.step_over import SOLE_MARGIN_M, design_step_over_batch, swing_samples
 from planner.swing_parameters import SwingParameters, is_raised
+from robot.model import SOLE_HALF_WIDTH_M
 
 
 class SwingSamples(NamedTuple):
@@ -102,6 +103,42 @@ def swing_hits(
     return hits.reshape(len(ex), samples.line.size, -1).any(axis=1)
 
 
+#: Half-width of the strip along a straight swing that the foot sweeps [m]: the sole's
+#: half-width and its margin.
+STRIP_HALF_WIDTH_M = SOLE_HALF_WIDTH_M + SOLE_MARGIN_M
+
+
+def strip_interval(
+    vertices: np.ndarray, radius_m: float, lx: float, ly: float, ux, uy, half_width_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The extent along each swing direction (ux, uy) (k,) from (lx, ly) [m] of the part of a
+    convex footprint (its vertices (m, 2), swept by ``radius_m``) that lies within
+    ``half_width_m`` of the swing's line: (start, end) (k,) [m]. Only that part is what the
+    foot passes over: the whole footprint's projection made a 10 m bar crossed 2 degrees
+    off square 0.35 m deep. A direction whose strip misses the footprint gets the whole
+    projection (the caller's swing samples said it hits)."""
+    vx, vy = vertices[None, :, 0] - lx, vertices[None, :, 1] - ly  # (1, m)
+    ux, uy = np.asarray(ux, float)[:, None], np.asarray(uy, float)[:, None]
+    du = ux * vx + uy * vy  # (k, m) along the swing
+    dn = -uy * vx + ux * vy  # (k, m) across it
+    w = half_width_m + radius_m
+    cand = [np.where(np.abs(dn) <= w, du, np.nan)]  # vertices inside the strip
+    m = vertices.shape[0]
+    edges = [(i, (i + 1) % m) for i in range(m if m > 2 else m - 1)]
+    for i, j in edges:  # where the edges cross the strip's two borders
+        den = dn[:, j] - dn[:, i]
+        safe = np.where(np.abs(den) > 1e-12, den, 1.0)
+        for border in (-w, w):
+            t = (border - dn[:, i]) / safe
+            ok = (np.abs(den) > 1e-12) & (t >= 0.0) & (t <= 1.0)
+            cand.append(np.where(ok, du[:, i] + t * (du[:, j] - du[:, i]), np.nan)[:, None])
+    pts = np.concatenate(cand, axis=1)
+    seen = np.isfinite(pts).any(axis=1)
+    lo = np.where(seen, np.nanmin(np.where(np.isfinite(pts), pts, np.inf), axis=1), du.min(axis=1))
+    hi = np.where(seen, np.nanmax(np.where(np.isfinite(pts), pts, -np.inf), axis=1), du.max(axis=1))
+    return lo - radius_m, hi + radius_m
+
+
 def raise_swings(
     obstacle_map: ObstacleMap, lx: float, ly: float, ex, ey, hits
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -116,10 +153,9 @@ def raise_swings(
     top = np.zeros((k, len(used)))
     for col, j in enumerate(used):
         shape = obstacle_map.shapes[j]
-        proj = ux[:, None] * shape.vertices[None, :, 0] + uy[:, None] * shape.vertices[None, :, 1]
-        base = ux * lx + uy * ly
-        start[:, col] = proj.min(axis=1) - base - shape.radius
-        end[:, col] = proj.max(axis=1) - base + shape.radius
+        start[:, col], end[:, col] = strip_interval(
+            shape.vertices, shape.radius, lx, ly, ux, uy, STRIP_HALF_WIDTH_M
+        )
         top[:, col] = shape.z_high
     ok, dz, dy = design_step_over_batch(length, start, end, top, hits[:, used])
     ok &= length > 1e-6

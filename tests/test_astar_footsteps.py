@@ -575,3 +575,51 @@ def test_commitment_follows_goal_exclusions_and_short_searches(tmp_path) -> None
     moved = planner.plan(landed, lift, other, 40)
     assert moved.reached_goal and not planner.last_stats.committed
     assert goal_reached(moved.footholds[-1], moved.footholds[-2], other)
+
+
+def test_strip_interval_matches_sampled_footprints() -> None:
+    # the extent along a swing of the part of a footprint within the foot's strip, against
+    # dense samples of the swept footprint (boxes, a segment and a point, random swings)
+    from planner.astar_swing import strip_interval
+
+    rng = np.random.default_rng(11)
+    shapes = [
+        (np.array([[1.0, -5.0], [1.1, -5.0], [1.1, 5.0], [1.0, 5.0]]), 0.0),  # a long bar
+        (np.array([[0.8, -0.2], [1.1, -0.1], [1.0, 0.3], [0.7, 0.2]]), 0.0),  # a yawed box
+        (np.array([[0.9, -0.3], [1.0, 0.4]]), 0.05),  # a capsule's axis
+        (np.array([[1.0, 0.05]]), 0.08),  # a post
+    ]
+    w = 0.08
+    for vertices, radius in shapes:
+        # dense samples of the footprint swept by its radius
+        m = len(vertices)
+        if m >= 3:
+            lo_xy, hi_xy = vertices.min(axis=0) - radius, vertices.max(axis=0) + radius
+            pts = rng.uniform(lo_xy, hi_xy, (400_000, 2))
+            inside = np.ones(len(pts), bool)
+            for i in range(m):
+                a, b = vertices[i], vertices[(i + 1) % m]
+                cross = (b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0])
+                inside &= cross >= 0
+            pts = pts[inside]
+        else:
+            t = rng.uniform(0, 1, (200_000, 1))
+            core = vertices[0] + t * (vertices[-1] - vertices[0])
+            ang = rng.uniform(0, 2 * np.pi, len(t))
+            rad = radius * np.sqrt(rng.uniform(0, 1, len(t)))
+            pts = core + np.c_[rad * np.cos(ang), rad * np.sin(ang)]
+        for _ in range(20):
+            lx, ly = rng.uniform(-0.1, 0.3), rng.uniform(-0.15, 0.15)
+            ang = rng.uniform(-0.4, 0.4)
+            ux, uy = np.array([np.cos(ang)]), np.array([np.sin(ang)])
+            start, end = strip_interval(vertices, radius, lx, ly, ux, uy, w)
+            du = (pts[:, 0] - lx) * ux[0] + (pts[:, 1] - ly) * uy[0]
+            dn = -(pts[:, 0] - lx) * uy[0] + (pts[:, 1] - ly) * ux[0]
+            near = np.abs(dn) <= w
+            if not near.any():
+                continue
+            # never under the sampled extent; over it by at most the radius (the strip is
+            # widened by it) plus the sampling's resolution
+            assert start[0] <= du[near].min() + 1e-9 and end[0] >= du[near].max() - 1e-9
+            assert du[near].min() - start[0] < radius + 0.1 * radius + 0.01
+            assert end[0] - du[near].max() < radius + 0.1 * radius + 0.01
