@@ -371,6 +371,14 @@ class Search:
             dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
             return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
         valid, dz, dy, over_cost, raised = self._swings(lift, only_over, clear, swept)
+        # A step-over step is as long as its obstacle needs: of the longer step-over actions
+        # (one direction, lengths apart) only the shortest valid one is a child. Longer ones
+        # only lengthen the double support the hip must travel (the stance ankle then bends
+        # past its range), and they let the search trade a long step over an obstacle's end
+        # for the steps around it.
+        over_valid = np.flatnonzero(valid & only_over)
+        if over_valid.size > 1:
+            valid[over_valid[fwd[over_valid] > fwd[over_valid].min() + 1e-9]] = False
         if raised is not None:
             short = fwd[raised] <= lim.max_step_length_m + 1e-9
             over_cost[raised[short]] += cfg.step_over_cost  # longer ones carry it in the base

@@ -144,6 +144,11 @@ def test_step_over_limits_follow_from_the_robot_model() -> None:
         step_over.MAX_STEP_OVER_HEIGHT_M, abs=1e-3
     )
     assert limits.max_step_over_depth_m == pytest.approx(step_over.MAX_STEP_OVER_DEPTH_M, abs=1e-3)
+    assert limits.max_walked_step_length_m == pytest.approx(
+        step_over.MAX_DYNAMIC_STEP_OVER_LENGTH_M, abs=1e-3
+    )
+    # the walked step is shorter than the static straight-knee one, longer than a walking step
+    assert 0.4 < limits.max_walked_step_length_m < limits.max_step_length_kinematic_m
     # A 0.11 m bar (the paper's) can be stepped over; a 1 m wall cannot.
     assert 0.11 < step_over.MAX_STEP_OVER_HEIGHT_M < 1.0
 
