@@ -146,6 +146,7 @@ class Search:
         self.region = region or search_region([stance, swing], goal, planner.scene_obstacles, pad)
         self.map = planner.obstacle_map(self.region)
         self.cache = planner.expansion_cache(self.map, goal)
+        self.escaping = False  # the root's expansion with the escape rule (upper_body_clear)
         self.expansions = 0
         self.generated = 0
 
@@ -191,7 +192,7 @@ class Search:
     def children_arrays(self, x, y, yaw, foot: str, lift) -> tuple:
         """:meth:`expand` and the children's heuristics (the 8th array, see
         :meth:`AStarFootsteps.heuristics`); cached per state and lift-off."""
-        key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw)
+        key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw, self.escaping)
         out = self.cache.get(key)
         if out is None:
             out = self._expand(x, y, yaw, foot, lift)
@@ -279,7 +280,8 @@ class Search:
         scy = cy + SOLE_CENTRE_FORWARD_M * sin_c
         # the upper body (over the point between the stance foot and the new foothold) clear
         # of tall obstacles, the sole apart from the stance foot ...
-        keep = upper_body_clear(self.map, x, y, cx, cy)
+        escape = (lift.x, lift.y) if self.escaping else None
+        keep = upper_body_clear(self.map, x, y, cx, cy, escape)
         keep &= soles_apart_centred(scx, scy, cyaw, (x, y, yaw), FOOT_GAP_M)
         idx = np.flatnonzero(keep)
         # ... and on free floor
@@ -566,6 +568,17 @@ class Search:
         # the lift-off: only its x, y, yaw are used (the parent node has them)
         lift = nodes[n.parent] if n.parent >= 0 else self.swing
         cx, cy, cyaw, cost, dz, dy, closes, hh = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
+        if len(cx) == 0 and n.parent < 0:
+            # the robot stands where no step keeps the upper body 0.38 m from tall obstacles
+            # (its feet were localised a centimetre off the plan, or the plan ran close):
+            # from here only, any step that brings it no closer (else the search ended
+            # "unreachable" beside a post with the way open)
+            self.escaping = True
+            try:
+                out = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
+            finally:
+                self.escaping = False
+            cx, cy, cyaw, cost, dz, dy, closes, hh = out
         if len(cx) == 0:
             return
         hh = np.where(closes, 0.0, hh)

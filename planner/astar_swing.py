@@ -20,7 +20,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from planner.foothold_validity import SWING_FOOT_GAP_M, ObstacleMap, soles_apart
+from planner.foothold_validity import (
+    SWING_FOOT_GAP_M,
+    UPPER_BODY_RADIUS_M,
+    ObstacleMap,
+    soles_apart,
+)
 from planner.footstep_plan import Foothold
 from planner.step_over import SOLE_MARGIN_M, design_step_over_batch, swing_samples
 from planner.swing_parameters import SwingParameters, is_raised
@@ -50,18 +55,34 @@ def step_foothold(foot: str, x: float, y: float, z: float, yaw: float, dz_m, dy_
 
 
 def upper_body_clear(
-    obstacle_map: ObstacleMap, x: float, y: float, cx: np.ndarray, cy: np.ndarray
+    obstacle_map: ObstacleMap,
+    x: float,
+    y: float,
+    cx: np.ndarray,
+    cy: np.ndarray,
+    lift: tuple[float, float] | None = None,
 ) -> np.ndarray:
     """(k,) bool: the upper body clear of tall obstacles during the step from the stance
     foot at (x, y) to footholds (cx, cy) (k,): over the point between the feet and where
     it sways to in single support, halfway from there to the stance foot (the CoM's
-    lateral swing is about a quarter of the step width)."""
+    lateral swing is about a quarter of the step width).
+
+    With the swing foot's lift-off ``lift`` (x, y) (the search's escape from where the
+    robot stands, `planner.astar_search.Search`): a robot that already stands closer than
+    `UPPER_BODY_RADIUS_M` may take any step that brings it no closer than it is now."""
     mx, my = 0.5 * (x + cx), 0.5 * (y + cy)
     k = len(mx)
-    ok = obstacle_map.upper_body_free(
-        np.concatenate([mx, 0.5 * (mx + x)]), np.concatenate([my, 0.5 * (my + y)])
+    px, py = np.concatenate([mx, 0.5 * (mx + x)]), np.concatenate([my, 0.5 * (my + y)])
+    if lift is None:
+        ok = obstacle_map.upper_body_free(px, py)
+        return ok[:k] & ok[k:]
+    m0x, m0y = 0.5 * (x + lift[0]), 0.5 * (y + lift[1])
+    now = obstacle_map.upper_body_distance(
+        np.array([m0x, 0.5 * (m0x + x)]), np.array([m0y, 0.5 * (m0y + y)])
     )
-    return ok[:k] & ok[k:]
+    need = min(UPPER_BODY_RADIUS_M, float(now.min()))
+    dist = obstacle_map.upper_body_distance(px, py)
+    return (dist[:k] >= need) & (dist[k:] >= need)
 
 
 def swing_clears_stance(

@@ -250,6 +250,13 @@ class ObstacleMap:
             return float(self._distance[ix, iy])
         return 10.0
 
+    def upper_body_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Distance [m] of the points (x, y) from what reaches above `UPPER_BODY_LOW_M`
+        (inf outside the raster): `upper_body_free` is this >= `UPPER_BODY_RADIUS_M`."""
+        index, inside = self._cell_index(x, y)
+        dist = self._flat("body_distance", self._body_distance)
+        return np.where(inside, dist.take(index), np.inf)
+
     def upper_body_free(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Whether the upper body standing over the points (x, y) [m] keeps clear of tall
         obstacles (`UPPER_BODY_RADIUS_M` from anything reaching above `UPPER_BODY_LOW_M`)."""

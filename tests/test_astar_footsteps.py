@@ -628,3 +628,35 @@ def test_strip_interval_matches_sampled_footprints() -> None:
             assert start[0] <= du[near].min() + 1e-9 and end[0] >= du[near].max() - 1e-9
             assert du[near].min() - start[0] < radius + 0.1 * radius + 0.01
             assert end[0] - du[near].max() < radius + 0.1 * radius + 0.01
+
+
+def test_a_robot_standing_too_close_to_a_wall_steps_away(tmp_path) -> None:
+    # the feet stand with the upper body 0.28-0.33 m from a tall wall beside the path (less
+    # than the 0.38 m every step must keep): without the escape no step is allowed and the
+    # plan ends "unreachable" with the way open; with it the first step keeps at least the
+    # clearance the robot has now, and the plan goes on to the goal
+    from planner.astar_swing import upper_body_clear
+    from planner.foothold_validity import UPPER_BODY_RADIUS_M
+
+    wall = box((1.5, 0.43), (4.0, 0.2, 1.5), name="wall")  # face at y = 0.33
+    scene = make_scene(tmp_path, [wall], goal=(2.5, 0.0, 0.0))
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance = Foothold("left", 0.0, 0.095, 0.0, 0.0)
+    swing = Foothold("right", 0.0, -0.095, 0.0, 0.0)
+    plan = planner.plan(stance, swing, scene.goal, 10)
+    assert plan.reason != "unreachable" and plan.footholds
+    first = plan.footholds[0]
+    region = (-1.0, -1.5, 4.0, 1.5)
+    omap = planner.obstacle_map(region)
+    mid0 = np.array([0.0, 0.0])
+    now = omap.upper_body_distance(
+        np.array([mid0[0], 0.5 * (mid0[0] + stance.x)]), np.array([mid0[1], 0.5 * stance.y])
+    ).min()
+    assert now < UPPER_BODY_RADIUS_M  # the robot does stand too close
+    cx, cy = np.array([first.x]), np.array([first.y])
+    assert not upper_body_clear(omap, stance.x, stance.y, cx, cy)[0]  # the normal rule: no
+    mx, my = 0.5 * (stance.x + first.x), 0.5 * (stance.y + first.y)
+    after = omap.upper_body_distance(
+        np.array([mx, 0.5 * (mx + stance.x)]), np.array([my, 0.5 * (my + stance.y)])
+    )
+    assert after.min() >= now - 1e-9  # no closer than now
