@@ -160,6 +160,21 @@ def strip_interval(
     return lo - radius_m, hi + radius_m
 
 
+#: Largest angle [rad] between a step over an elongated obstacle (a bar, a pipe) and its
+#: shortest way across (`planner.sole_geometry.ObstacleShape.crossing_normal`). The
+#: step-over design reasons in the step's sagittal plane (`planner.step_over`); crossed
+#: obliquely, the obstacle is deeper by 1/cos of the angle and its near edge runs at a slant
+#: under the trailing toe, and with the depth read along the foot's strip (`strip_interval`)
+#: the search took crossings of 28-61 degrees on generated courses, 4 of which fell in
+#: MuJoCo (the whole-footprint depth had kept crossings within 16 degrees). jrl-walkgen's
+#: HRP-2 step-over likewise crosses square to the obstacle. 20 degrees deepens a bar by 6 %.
+MAX_CROSSING_ANGLE_RAD = math.radians(20.0)
+#: A footprint at least this many times as long as it is wide is elongated (a bar, a pipe):
+#: only those have one way across; a post or a square block is crossed from any side.
+ELONGATED_RATIO = 2.0
+COS_MAX_CROSSING = math.cos(MAX_CROSSING_ANGLE_RAD)
+
+
 def raise_swings(
     obstacle_map: ObstacleMap, lx: float, ly: float, ex, ey, hits
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -172,14 +187,19 @@ def raise_swings(
     start = np.zeros((k, len(used)))
     end = np.zeros((k, len(used)))
     top = np.zeros((k, len(used)))
+    square_on = np.ones(k, dtype=bool)  # False: crosses an elongated obstacle obliquely
     for col, j in enumerate(used):
         shape = obstacle_map.shapes[j]
         start[:, col], end[:, col] = strip_interval(
             shape.vertices, shape.radius, lx, ly, ux, uy, STRIP_HALF_WIDTH_M
         )
         top[:, col] = shape.z_high
+        if shape.elongation >= ELONGATED_RATIO:
+            nx, ny = shape.crossing_normal
+            square = np.abs(ux * nx + uy * ny) >= COS_MAX_CROSSING
+            square_on &= square | ~hits[:, j]
     ok, dz, dy = design_step_over_batch(length, start, end, top, hits[:, used])
-    ok &= length > 1e-6
+    ok &= (length > 1e-6) & square_on
     return ok, dz, dy
 
 

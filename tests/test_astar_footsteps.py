@@ -660,3 +660,50 @@ def test_a_robot_standing_too_close_to_a_wall_steps_away(tmp_path) -> None:
         np.array([mx, 0.5 * (mx + stance.x)]), np.array([my, 0.5 * (my + stance.y)])
     )
     assert after.min() >= now - 1e-9  # no closer than now
+
+
+def test_crossing_axis_of_footprints() -> None:
+    # the shortest way across: a bar's normal to its long side whatever its yaw, a pipe's
+    # normal to its axis; a post or a square block is not elongated
+    from planner.sole_geometry import obstacle_shape
+
+    for yaw in (0.0, 0.3, -1.2):
+        bar = obstacle_shape(
+            Obstacle("bar", "box", (1.0, 0.0, 0.05), size=(0.1, 2.0, 0.1), yaw=yaw)
+        )
+        assert abs(abs(float(bar.crossing_normal @ [math.cos(yaw), math.sin(yaw)])) - 1.0) < 1e-9
+        assert bar.elongation == pytest.approx(20.0)
+    pipe = obstacle_shape(
+        Obstacle(
+            "pipe", "cylinder", (1.0, 0.0, 0.05), radius=0.05, length=0.9, axis=(0.0, 1.0, 0.0)
+        )
+    )
+    assert abs(pipe.crossing_normal[0]) == pytest.approx(1.0, abs=1e-6)
+    assert pipe.elongation == pytest.approx(9.0, rel=0.01)  # 0.9 m by 0.1 m
+    post = obstacle_shape(Obstacle("post", "cylinder", (1.0, 0.0, 0.5), radius=0.1, length=1.0))
+    block = obstacle_shape(Obstacle("block", "box", (1.0, 0.0, 0.05), size=(0.3, 0.3, 0.1)))
+    assert post.elongation == 1.0 and block.elongation == pytest.approx(1.0)
+
+
+def test_an_elongated_obstacle_is_stepped_over_only_near_square() -> None:
+    # straight swings 0.8 m long over the middle of a 0.08 m bar (10 m long), at angles to its
+    # normal: up to MAX_CROSSING_ANGLE_RAD they are raised, beyond it not (the design is
+    # planar); a 0.12 m square block of the same height is crossed at any angle
+    from planner.astar_swing import MAX_CROSSING_ANGLE_RAD, raise_swings
+
+    limit = math.degrees(MAX_CROSSING_ANGLE_RAD)
+    angles = np.radians(np.array([0.0, limit - 2.0, limit + 2.0, 40.0]))
+    ex, ey = 0.8 * np.cos(angles), 0.8 * np.sin(angles)
+    lx, ly = -0.4 * np.cos(angles), -0.4 * np.sin(angles)
+    for obstacle, expected in (
+        (Obstacle("bar", "box", (0.0, 0.0, 0.04), size=(0.1, 10.0, 0.08)), [1, 1, 0, 0]),
+        (Obstacle("block", "box", (0.0, 0.0, 0.04), size=(0.12, 0.12, 0.08)), [1, 1, 1, 1]),
+    ):
+        obstacle_map = ObstacleMap([obstacle])
+        ok = [
+            raise_swings(
+                obstacle_map, lx[i], ly[i], ex[i : i + 1], ey[i : i + 1], np.ones((1, 1), bool)
+            )[0][0]
+            for i in range(len(angles))
+        ]
+        assert [int(v) for v in ok] == expected, obstacle.name
