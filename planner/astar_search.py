@@ -21,6 +21,7 @@ from planner.astar_config import GEODESIC_CELL_M, GOAL_TOL_M, PLAN_GOAL_TOL_M, P
 from planner.astar_swing import (
     is_raised,
     raise_swings,
+    shortest_step_overs,
     step_foothold,
     swing_clears_stance,
     swing_hits,
@@ -373,14 +374,7 @@ class Search:
             dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
             return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
         valid, dz, dy, over_cost, raised = self._swings(lift, only_over, clear, swept)
-        # A step-over step is as long as its obstacle needs: of the longer step-over actions
-        # (one direction, lengths apart) only the shortest valid one is a child. Longer ones
-        # only lengthen the double support the hip must travel (the stance ankle then bends
-        # past its range), and they let the search trade a long step over an obstacle's end
-        # for the steps around it.
-        over_valid = np.flatnonzero(valid & only_over)
-        if over_valid.size > 1:
-            valid[over_valid[fwd[over_valid] > fwd[over_valid].min() + 1e-9]] = False
+        valid = shortest_step_overs(valid, only_over, fwd)
         if raised is not None:
             short = fwd[raised] <= lim.max_step_length_m + 1e-9
             over_cost[raised[short]] += cfg.step_over_cost  # longer ones carry it in the base
@@ -511,16 +505,10 @@ class Search:
             budget = self.expansion_budget
         if self.expansion_cap is not None:
             budget = min(budget, self.expansion_cap)
-        reachable = self.map.connected(
-            np.array(
-                [
-                    sole_centres(np.array([f.x]), np.array([f.y]), np.array([f.yaw]))
-                    for f in (self.stance, self.swing)
-                ]
-            ).reshape(2, 2),
-            (self.goal.x, self.goal.y),
-            GOAL_TOL_M + 0.15,
-        )
+        feet = (self.stance, self.swing)
+        xs, ys, yaws = (np.array([getattr(f, a) for f in feet]) for a in ("x", "y", "yaw"))
+        starts = np.stack(sole_centres(xs, ys, yaws), axis=1)  # (2, 2): per foot (x, y)
+        reachable = self.map.connected(starts, (self.goal.x, self.goal.y), GOAL_TOL_M + 0.15)
         if not reachable:
             budget = min(budget, cfg.unreachable_expansions)
         return budget, reachable
@@ -570,15 +558,12 @@ class Search:
         cx, cy, cyaw, cost, dz, dy, closes, hh = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
         if len(cx) == 0 and n.parent < 0:
             # the robot stands where no step keeps the upper body 0.38 m from tall obstacles
-            # (its feet were localised a centimetre off the plan, or the plan ran close):
-            # from here only, any step that brings it no closer (else the search ended
-            # "unreachable" beside a post with the way open)
+            # (its feet land 1-4 cm off the plan): from here only, any step that brings it
+            # no closer (else the search ended "unreachable" beside a post, the way open)
             self.escaping = True
-            try:
-                out = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
-            finally:
-                self.escaping = False
+            out = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
             cx, cy, cyaw, cost, dz, dy, closes, hh = out
+            self.escaping = False
         if len(cx) == 0:
             return
         hh = np.where(closes, 0.0, hh)

@@ -203,10 +203,25 @@ def raise_swings(
     return ok, dz, dy
 
 
+def shortest_step_overs(valid: np.ndarray, only_over: np.ndarray, fwd: np.ndarray) -> np.ndarray:
+    """``valid`` (k,) with only the shortest (``fwd`` [m]) of the valid step-over actions
+    (``only_over``) kept. A step-over step is as long as its obstacle needs: longer ones
+    only lengthen the double support the hip must travel (the stance ankle then bends past
+    its range), and they let the search trade a long step over an obstacle's end for the
+    steps around it."""
+    over = np.flatnonzero(valid & only_over)
+    if over.size <= 1:
+        return valid
+    out = valid.copy()
+    out[over[fwd[over] > fwd[over].min() + 1e-9]] = False
+    return out
+
+
 __all__ = [
     "SwingSamples",
     "is_raised",
     "raise_swings",
+    "shortest_step_overs",
     "step_foothold",
     "swing_clears_stance",
     "swing_hits",
