@@ -28,6 +28,7 @@ from optimizer.optimize_step import OptimizerConfig, StepOptimization, optimize
 from optimizer.parameterization import (
     FootPitchExtension,
     KinematicBounds,
+    Parameterization,
     make_parameterization,
 )
 from optimizer.prediction import PredictionConfig, Predictor
@@ -90,7 +91,7 @@ class StepProblem:
     labels: tuple[str, ...]
     gradient: GradientProvider | None
     gradient_cost: int | None
-    parameterization: object = None
+    parameterization: Parameterization | None = None
 
 
 @dataclass

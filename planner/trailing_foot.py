@@ -148,5 +148,5 @@ def design_foot_pitch(pattern: StepPattern, step: StepParams) -> SwingParameters
         return swing
     # the pitched toe tip hangs lower than the level sole: dz grows by that drop, up to the
     # highest swing the leg can follow
-    dz = pitched_dz_m(swing.dz_m, pitch) if pitch > 0.0 else swing.dz_m
+    dz = pitched_dz_m(swing.dz_m, pitch)  # dz itself for a level foot
     return SwingParameters(dz, swing.dy_m, swing.com_height_m, pitch, toe_off)
