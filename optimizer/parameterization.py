@@ -17,6 +17,13 @@ Bounds from the kinematics (`KinematicBounds.from_robot`), for a step of length 
   apart, both knees stay between `knee_min_deg` = 50 (away from the stretched-knee
   singularity where the damped inverse loses accuracy and the stabiliser its room; it
   gives H_max = 0.89 m for 0.3 m steps, near the paper's 0.885 m) and `knee_max_deg`;
+  and H at least what keeps the rear foot's ankle within its margined range
+  (`ankle_flexion_max_rad`) with that foot flat and the hip midway: at the step's end the
+  stance foot is the rear foot of the next double support and stays flat until its toe-off,
+  and a lower hip bends that ankle further (H 0.79 m after a 0.65 m step over a 0.15 m bar
+  needed 57 degrees of it, 43 allowed, and no set of the trailing step was feasible).
+  Where that exceeds the knee bound (steps over about 0.45 m) the ankle wins: H_max is
+  raised to it;
 - vertical offsets in [dz_min, dz_max]: on a step over an obstacle dz_min is the planner's
   design (`raised_dz_floor_m`); elsewhere dz_min = the nominal dz (`NOMINAL_DZ_M`), is not
   kinematic but a margin: the floor is not in the collision model, and with 2 cm the
@@ -38,7 +45,13 @@ import numpy as np
 import pinocchio as pin
 
 from optimizer.exceptions import OptimizerError
-from planner.step_over import MAX_CLEARANCE_M, SOLE_FRONT_M, pitched_dz_m
+from planner.step_over import (
+    JOINT_MARGIN_RAD,
+    MAX_CLEARANCE_M,
+    SOLE_FRONT_M,
+    leg_ik,
+    pitched_dz_m,
+)
 from planner.swing_parameters import (
     MAX_FOOT_PITCH_RAD,
     NOMINAL_DZ_M,
@@ -58,6 +71,8 @@ class KinematicBounds:
     com_above_hip_m: float  # CoM height above the hip joints in `home`
     knee_min_deg: float = 50.0
     knee_max_deg: float = 100.0
+    #: Largest ankle flexion (toes up) less the 5 degree joint margin [rad].
+    ankle_flexion_max_rad: float = math.radians(43.0)
     dy_fraction: float = 0.4
     min_dz_m: float = NOMINAL_DZ_M
 
@@ -80,11 +95,13 @@ class KinematicBounds:
             joint_pos(f"left_{j}") for j in ("hip_flexion", "knee", "ankle_flexion")
         )
         sole = data.oMf[model.getFrameId("left_sole")].translation
+        ankle_q = model.idx_qs[model.getJointId("left_ankle_flexion")]
         return cls(
             thigh_m=float(np.linalg.norm(knee - hip)),
             shank_m=float(np.linalg.norm(ankle - knee)),
             ankle_height_m=float(ankle[2] - sole[2]),
             com_above_hip_m=float(com[2] - hip[2]),
+            ankle_flexion_max_rad=float(model.upperPositionLimit[ankle_q]) - JOINT_MARGIN_RAD,
         )
 
     def _leg_length(self, knee_deg: float) -> float:
@@ -101,7 +118,23 @@ class KinematicBounds:
             leg = self._leg_length(knee_deg)
             return top + math.sqrt(max(leg * leg - half * half, 0.0))
 
-        return height(self.knee_max_deg), height(self.knee_min_deg)
+        low = max(height(self.knee_max_deg), self._ankle_height(half))
+        return low, max(height(self.knee_min_deg), low)
+
+    def _ankle_height(self, half_step_m: float) -> float:
+        """Lowest CoM height [m] at which a flat foot ``half_step_m`` behind the hip keeps
+        its ankle flexion within ``ankle_flexion_max_rad`` (bisection on the hip height; the
+        flexion grows as the hip lowers)."""
+        a, b = self.thigh_m, self.shank_m
+        lo, hi = 0.0, math.sqrt(max((a + b) ** 2 - half_step_m**2, 0.0))
+        for _ in range(40):
+            h = 0.5 * (lo + hi)
+            ik = leg_ik(-half_step_m, h, a, b)
+            if ik is None or ik[2] <= self.ankle_flexion_max_rad:
+                hi = h
+            else:
+                lo = h
+        return self.com_above_hip_m + self.ankle_height_m + hi
 
     def ranges(self, step_length_m: float, com_height_m: float) -> dict[str, tuple[float, float]]:
         """Bounds of the movement parameters of a step of this length [m]."""

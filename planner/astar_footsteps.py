@@ -224,7 +224,7 @@ class AStarFootsteps:
 
     def _heuristic_rate(self) -> float:
         """Smallest base cost per m of closed-stance midpoint advance over all steps."""
-        lim = self.step_over_limits
+        lim = self.limits
         f = np.linspace(-lim.max_backward_m, lim.max_step_length_m, 121)[:, None, None]
         w = np.linspace(lim.min_width_m, lim.max_width_m, 41)[None, :, None]
         t = np.linspace(-lim.max_inward_turn_rad, lim.max_turn_rad, 41)[None, None, :]
@@ -232,8 +232,12 @@ class AStarFootsteps:
         advance = np.hypot(f + half * np.sin(t), w - half * np.cos(t) - half)
         cost = self.base_cost(f, w, t)
         ratio = np.where(advance > 1e-9, cost / np.maximum(advance, 1e-9), np.inf)
+        # The step-over actions (nominal width, no turn), each exactly.
+        over = self.actions[self.actions[:, 3] > 0.0]
+        over_advance = np.hypot(over[:, 0], over[:, 1] - 2.0 * half)
+        over_ratio = self.base_cost(over[:, 0], over[:, 1], over[:, 2]) / over_advance
         # A grid minimum, lowered by 2 % so that it also bounds the steps between samples.
-        return 0.98 * float(ratio.min())
+        return 0.98 * float(min(ratio.min(), over_ratio.min(initial=np.inf)))
 
     def obstacle_map(self, region: tuple[float, float, float, float]) -> ObstacleMap:
         """The ObstacleMap for the current obstacles covering ``region``, cached."""

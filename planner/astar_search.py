@@ -21,6 +21,7 @@ from planner.astar_config import GEODESIC_CELL_M, GOAL_TOL_M, PLAN_GOAL_TOL_M, P
 from planner.astar_swing import (
     is_raised,
     raise_swings,
+    shortest_step_overs,
     step_foothold,
     swing_clears_stance,
     swing_hits,
@@ -146,6 +147,7 @@ class Search:
         self.region = region or search_region([stance, swing], goal, planner.scene_obstacles, pad)
         self.map = planner.obstacle_map(self.region)
         self.cache = planner.expansion_cache(self.map, goal)
+        self.escaping = False  # the root's expansion with the escape rule (upper_body_clear)
         self.expansions = 0
         self.generated = 0
 
@@ -191,7 +193,7 @@ class Search:
     def children_arrays(self, x, y, yaw, foot: str, lift) -> tuple:
         """:meth:`expand` and the children's heuristics (the 8th array, see
         :meth:`AStarFootsteps.heuristics`); cached per state and lift-off."""
-        key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw)
+        key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw, self.escaping)
         out = self.cache.get(key)
         if out is None:
             out = self._expand(x, y, yaw, foot, lift)
@@ -279,7 +281,8 @@ class Search:
         scy = cy + SOLE_CENTRE_FORWARD_M * sin_c
         # the upper body (over the point between the stance foot and the new foothold) clear
         # of tall obstacles, the sole apart from the stance foot ...
-        keep = upper_body_clear(self.map, x, y, cx, cy)
+        escape = (lift.x, lift.y) if self.escaping else None
+        keep = upper_body_clear(self.map, x, y, cx, cy, escape)
         keep &= soles_apart_centred(scx, scy, cyaw, (x, y, yaw), FOOT_GAP_M)
         idx = np.flatnonzero(keep)
         # ... and on free floor
@@ -371,6 +374,7 @@ class Search:
             dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
             return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
         valid, dz, dy, over_cost, raised = self._swings(lift, only_over, clear, swept)
+        valid = shortest_step_overs(valid, only_over, fwd)
         if raised is not None:
             short = fwd[raised] <= lim.max_step_length_m + 1e-9
             over_cost[raised[short]] += cfg.step_over_cost  # longer ones carry it in the base
@@ -501,16 +505,10 @@ class Search:
             budget = self.expansion_budget
         if self.expansion_cap is not None:
             budget = min(budget, self.expansion_cap)
-        reachable = self.map.connected(
-            np.array(
-                [
-                    sole_centres(np.array([f.x]), np.array([f.y]), np.array([f.yaw]))
-                    for f in (self.stance, self.swing)
-                ]
-            ).reshape(2, 2),
-            (self.goal.x, self.goal.y),
-            GOAL_TOL_M + 0.15,
-        )
+        feet = (self.stance, self.swing)
+        xs, ys, yaws = (np.array([getattr(f, a) for f in feet]) for a in ("x", "y", "yaw"))
+        starts = np.stack(sole_centres(xs, ys, yaws), axis=1)  # (2, 2): per foot (x, y)
+        reachable = self.map.connected(starts, (self.goal.x, self.goal.y), GOAL_TOL_M + 0.15)
         if not reachable:
             budget = min(budget, cfg.unreachable_expansions)
         return budget, reachable
@@ -558,6 +556,14 @@ class Search:
         # the lift-off: only its x, y, yaw are used (the parent node has them)
         lift = nodes[n.parent] if n.parent >= 0 else self.swing
         cx, cy, cyaw, cost, dz, dy, closes, hh = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
+        if len(cx) == 0 and n.parent < 0:
+            # the robot stands where no step keeps the upper body 0.38 m from tall obstacles
+            # (its feet land 1-4 cm off the plan): from here only, any step that brings it
+            # no closer (else the search ended "unreachable" beside a post, the way open)
+            self.escaping = True
+            out = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
+            cx, cy, cyaw, cost, dz, dy, closes, hh = out
+            self.escaping = False
         if len(cx) == 0:
             return
         hh = np.where(closes, 0.0, hh)

@@ -20,10 +20,16 @@ from typing import NamedTuple
 
 import numpy as np
 
-from planner.foothold_validity import SWING_FOOT_GAP_M, ObstacleMap, soles_apart
+from planner.foothold_validity import (
+    SWING_FOOT_GAP_M,
+    UPPER_BODY_RADIUS_M,
+    ObstacleMap,
+    soles_apart,
+)
 from planner.footstep_plan import Foothold
-from planner.step_over import design_step_over_batch, swing_samples
+from planner.step_over import SOLE_MARGIN_M, design_step_over_batch, swing_samples
 from planner.swing_parameters import SwingParameters, is_raised
+from robot.model import SOLE_HALF_WIDTH_M
 
 
 class SwingSamples(NamedTuple):
@@ -49,18 +55,34 @@ def step_foothold(foot: str, x: float, y: float, z: float, yaw: float, dz_m, dy_
 
 
 def upper_body_clear(
-    obstacle_map: ObstacleMap, x: float, y: float, cx: np.ndarray, cy: np.ndarray
+    obstacle_map: ObstacleMap,
+    x: float,
+    y: float,
+    cx: np.ndarray,
+    cy: np.ndarray,
+    lift: tuple[float, float] | None = None,
 ) -> np.ndarray:
     """(k,) bool: the upper body clear of tall obstacles during the step from the stance
     foot at (x, y) to footholds (cx, cy) (k,): over the point between the feet and where
     it sways to in single support, halfway from there to the stance foot (the CoM's
-    lateral swing is about a quarter of the step width)."""
+    lateral swing is about a quarter of the step width).
+
+    With the swing foot's lift-off ``lift`` (x, y) (the search's escape from where the
+    robot stands, `planner.astar_search.Search`): a robot that already stands closer than
+    `UPPER_BODY_RADIUS_M` may take any step that brings it no closer than it is now."""
     mx, my = 0.5 * (x + cx), 0.5 * (y + cy)
     k = len(mx)
-    ok = obstacle_map.upper_body_free(
-        np.concatenate([mx, 0.5 * (mx + x)]), np.concatenate([my, 0.5 * (my + y)])
+    px, py = np.concatenate([mx, 0.5 * (mx + x)]), np.concatenate([my, 0.5 * (my + y)])
+    if lift is None:
+        ok = obstacle_map.upper_body_free(px, py)
+        return ok[:k] & ok[k:]
+    m0x, m0y = 0.5 * (x + lift[0]), 0.5 * (y + lift[1])
+    now = obstacle_map.upper_body_distance(
+        np.array([m0x, 0.5 * (m0x + x)]), np.array([m0y, 0.5 * (m0y + y)])
     )
-    return ok[:k] & ok[k:]
+    need = min(UPPER_BODY_RADIUS_M, float(now.min()))
+    dist = obstacle_map.upper_body_distance(px, py)
+    return (dist[:k] >= need) & (dist[k:] >= need)
 
 
 def swing_clears_stance(
@@ -102,6 +124,57 @@ def swing_hits(
     return hits.reshape(len(ex), samples.line.size, -1).any(axis=1)
 
 
+#: Half-width of the strip along a straight swing that the foot sweeps [m]: the sole's
+#: half-width and its margin.
+STRIP_HALF_WIDTH_M = SOLE_HALF_WIDTH_M + SOLE_MARGIN_M
+
+
+def strip_interval(
+    vertices: np.ndarray, radius_m: float, lx: float, ly: float, ux, uy, half_width_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The extent along each swing direction (ux, uy) (k,) from (lx, ly) [m] of the part of a
+    convex footprint (its vertices (m, 2), swept by ``radius_m``) that lies within
+    ``half_width_m`` of the swing's line: (start, end) (k,) [m]. Only that part is what the
+    foot passes over: the whole footprint's projection made a 10 m bar crossed 2 degrees
+    off square 0.35 m deep. A direction whose strip misses the footprint gets the whole
+    projection (the caller's swing samples said it hits)."""
+    vx, vy = vertices[None, :, 0] - lx, vertices[None, :, 1] - ly  # (1, m)
+    ux, uy = np.asarray(ux, float)[:, None], np.asarray(uy, float)[:, None]
+    du = ux * vx + uy * vy  # (k, m) along the swing
+    dn = -uy * vx + ux * vy  # (k, m) across it
+    w = half_width_m + radius_m
+    cand = [np.where(np.abs(dn) <= w, du, np.nan)]  # vertices inside the strip
+    m = vertices.shape[0]
+    edges = [(i, (i + 1) % m) for i in range(m if m > 2 else m - 1)]
+    for i, j in edges:  # where the edges cross the strip's two borders
+        den = dn[:, j] - dn[:, i]
+        safe = np.where(np.abs(den) > 1e-12, den, 1.0)
+        for border in (-w, w):
+            t = (border - dn[:, i]) / safe
+            ok = (np.abs(den) > 1e-12) & (t >= 0.0) & (t <= 1.0)
+            cand.append(np.where(ok, du[:, i] + t * (du[:, j] - du[:, i]), np.nan)[:, None])
+    pts = np.concatenate(cand, axis=1)
+    seen = np.isfinite(pts).any(axis=1)
+    lo = np.where(seen, np.nanmin(np.where(np.isfinite(pts), pts, np.inf), axis=1), du.min(axis=1))
+    hi = np.where(seen, np.nanmax(np.where(np.isfinite(pts), pts, -np.inf), axis=1), du.max(axis=1))
+    return lo - radius_m, hi + radius_m
+
+
+#: Largest angle [rad] between a step over an elongated obstacle (a bar, a pipe) and its
+#: shortest way across (`planner.sole_geometry.ObstacleShape.crossing_normal`). The
+#: step-over design reasons in the step's sagittal plane (`planner.step_over`); crossed
+#: obliquely, the obstacle is deeper by 1/cos of the angle and its near edge runs at a slant
+#: under the trailing toe, and with the depth read along the foot's strip (`strip_interval`)
+#: the search took crossings of 28-61 degrees on generated courses, 4 of which fell in
+#: MuJoCo (the whole-footprint depth had kept crossings within 16 degrees). jrl-walkgen's
+#: HRP-2 step-over likewise crosses square to the obstacle. 20 degrees deepens a bar by 6 %.
+MAX_CROSSING_ANGLE_RAD = math.radians(20.0)
+#: A footprint at least this many times as long as it is wide is elongated (a bar, a pipe):
+#: only those have one way across; a post or a square block is crossed from any side.
+ELONGATED_RATIO = 2.0
+COS_MAX_CROSSING = math.cos(MAX_CROSSING_ANGLE_RAD)
+
+
 def raise_swings(
     obstacle_map: ObstacleMap, lx: float, ly: float, ex, ey, hits
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -114,22 +187,41 @@ def raise_swings(
     start = np.zeros((k, len(used)))
     end = np.zeros((k, len(used)))
     top = np.zeros((k, len(used)))
+    square_on = np.ones(k, dtype=bool)  # False: crosses an elongated obstacle obliquely
     for col, j in enumerate(used):
         shape = obstacle_map.shapes[j]
-        proj = ux[:, None] * shape.vertices[None, :, 0] + uy[:, None] * shape.vertices[None, :, 1]
-        base = ux * lx + uy * ly
-        start[:, col] = proj.min(axis=1) - base - shape.radius
-        end[:, col] = proj.max(axis=1) - base + shape.radius
+        start[:, col], end[:, col] = strip_interval(
+            shape.vertices, shape.radius, lx, ly, ux, uy, STRIP_HALF_WIDTH_M
+        )
         top[:, col] = shape.z_high
+        if shape.elongation >= ELONGATED_RATIO:
+            nx, ny = shape.crossing_normal
+            square = np.abs(ux * nx + uy * ny) >= COS_MAX_CROSSING
+            square_on &= square | ~hits[:, j]
     ok, dz, dy = design_step_over_batch(length, start, end, top, hits[:, used])
-    ok &= length > 1e-6
+    ok &= (length > 1e-6) & square_on
     return ok, dz, dy
+
+
+def shortest_step_overs(valid: np.ndarray, only_over: np.ndarray, fwd: np.ndarray) -> np.ndarray:
+    """``valid`` (k,) with only the shortest (``fwd`` [m]) of the valid step-over actions
+    (``only_over``) kept. A step-over step is as long as its obstacle needs: longer ones
+    only lengthen the double support the hip must travel (the stance ankle then bends past
+    its range), and they let the search trade a long step over an obstacle's end for the
+    steps around it."""
+    over = np.flatnonzero(valid & only_over)
+    if over.size <= 1:
+        return valid
+    out = valid.copy()
+    out[over[fwd[over] > fwd[over].min() + 1e-9]] = False
+    return out
 
 
 __all__ = [
     "SwingSamples",
     "is_raised",
     "raise_swings",
+    "shortest_step_overs",
     "step_foothold",
     "swing_clears_stance",
     "swing_hits",

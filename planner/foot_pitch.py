@@ -32,8 +32,11 @@ import numpy as np
 from planner.swing_parameters import PITCH_FACTORS
 from robot.model import TOE_AXIS_FORWARD_M, TOE_AXIS_UP_M
 
-#: Share of the double support after which the heel starts to rise.
-TOE_OFF_START = 0.3
+#: Share of the double support after which the heel starts to rise. Early: after a long
+#: step (the lead step of a step-over) the rear ankle is near its range already when the
+#: double support begins (0.3 left the trailing step of a 0.15 m bar, 0.65 m behind its lead
+#: step, with that ankle clamped and a task error).
+TOE_OFF_START = 0.15
 #: Swing phase by which the toe joint is back at zero and the toe-off's pitch decays.
 TOE_RETURN_PHASE = 0.5
 

@@ -92,6 +92,9 @@ UPPER_BODY_RADIUS_M = 0.38
 UPPER_BODY_LOW_M = 0.45
 # The 16-connected geodesic is at most this much longer than the straight distance.
 GEODESIC_STRETCH = 1.028
+#: Raster origins lie on multiples of this [m] (of the 2 cm cells and of the 5 cm cells of
+#: the geodesic heuristic alike).
+GRID_ALIGN_M = 0.1
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
 
 
@@ -139,7 +142,12 @@ class ObstacleMap:
             )
         if not boxes:
             boxes = [np.zeros(2), np.zeros(2)]
-        self.origin = np.asarray(boxes[0], float) - GRID_PADDING_M  # (2,) cell (0, 0) corner
+        # (2,) cell (0, 0) corner, on a fixed world grid of GRID_ALIGN_M: rasters of
+        # different regions then agree cell for cell, so a query's answer does not depend
+        # on which region the cached map was built for (it did: the slalom's feet were
+        # placeable on one raster and not on the other, 2 cm shifted)
+        self.origin = np.floor((np.asarray(boxes[0], float) - GRID_PADDING_M) / GRID_ALIGN_M)
+        self.origin *= GRID_ALIGN_M
         top = np.asarray(boxes[1], float) + GRID_PADDING_M
         self.shape_cells = tuple(int(v) for v in np.ceil((top - self.origin) / self.cell_m))
         self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
@@ -241,6 +249,13 @@ class ObstacleMap:
         if 0 <= ix < nx and 0 <= iy < ny:
             return float(self._distance[ix, iy])
         return 10.0
+
+    def upper_body_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Distance [m] of the points (x, y) from what reaches above `UPPER_BODY_LOW_M`
+        (inf outside the raster): `upper_body_free` is this >= `UPPER_BODY_RADIUS_M`."""
+        index, inside = self._cell_index(x, y)
+        dist = self._flat("body_distance", self._body_distance)
+        return np.where(inside, dist.take(index), np.inf)
 
     def upper_body_free(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Whether the upper body standing over the points (x, y) [m] keeps clear of tall

@@ -42,6 +42,10 @@ class ObstacleShape:
         bbox: (x_min, y_min, x_max, y_max) of the swept polygon in [m].
         normals: Unit edge normals (m, 2) of the polygon (empty for a point).
         extent: (min, max) of the polygon along each normal, (m, 2) in [m].
+        crossing_normal: Unit (2,) direction of the shortest way across the swept polygon
+            (the normal of its narrowest pair of supporting lines; (1, 0) for a point).
+        elongation: The swept polygon's length across ``crossing_normal`` over its width
+            along it (1 for a point or a disc).
     """
 
     name: str
@@ -52,6 +56,8 @@ class ObstacleShape:
     bbox: tuple[float, float, float, float]
     normals: np.ndarray
     extent: np.ndarray
+    crossing_normal: np.ndarray
+    elongation: float
 
 
 def obstacle_shape(obstacle: Obstacle) -> ObstacleShape:
@@ -86,6 +92,7 @@ def obstacle_shape(obstacle: Obstacle) -> ObstacleShape:
     normals = _edge_normals(vertices)
     extent = np.stack([(vertices @ normals.T).min(axis=0), (vertices @ normals.T).max(axis=0)], 1)
     lo_xy, hi_xy = vertices.min(axis=0) - radius, vertices.max(axis=0) + radius
+    crossing_normal, elongation = _crossing_axis(vertices, normals, radius)
     return ObstacleShape(
         name=obstacle.name,
         vertices=vertices,
@@ -95,7 +102,25 @@ def obstacle_shape(obstacle: Obstacle) -> ObstacleShape:
         bbox=(float(lo_xy[0]), float(lo_xy[1]), float(hi_xy[0]), float(hi_xy[1])),
         normals=normals,
         extent=extent.reshape(-1, 2),
+        crossing_normal=crossing_normal,
+        elongation=elongation,
     )
+
+
+def _crossing_axis(
+    vertices: np.ndarray, normals: np.ndarray, radius: float
+) -> tuple[np.ndarray, float]:
+    """(crossing_normal (2,), elongation) of a convex polygon swept by ``radius`` [m]: the
+    narrowest of the supporting-line pairs normal to its edges (rotating calipers; the
+    minimum width of a convex polygon lies normal to one of its edges)."""
+    if len(normals) == 0:
+        return np.array([1.0, 0.0]), 1.0
+    across = vertices @ normals.T  # (k, m) along each edge normal
+    along = vertices @ np.stack([-normals[:, 1], normals[:, 0]], 1).T  # along each edge
+    width = np.ptp(across, axis=0) + 2.0 * radius
+    length = np.ptp(along, axis=0) + 2.0 * radius
+    i = int(np.argmin(width))
+    return normals[i].copy(), float(length[i] / max(width[i], 1e-12))
 
 
 def _edge_normals(vertices: np.ndarray) -> np.ndarray:

@@ -31,9 +31,16 @@ upright, all in the sagittal plane of each leg):
   the distance between the sole frames until a joint leaves its range: **0.8061 m** (both
   knees reach their lower bound, ~0.5 deg, i.e. straight; hip flexion +-29 deg). That
   length minus the safety margin, :data:`MAX_STEP_OVER_LENGTH_M` = **0.7561 m**, is the
-  static bound. A static posture with straight knees cannot be walked through, so the
-  planner caps step-over steps at :data:`MAX_DYNAMIC_STEP_OVER_LENGTH_M` = **0.55 m**
-  (stance to foothold).
+  static bound. A static posture with straight knees cannot be walked through: in the
+  double support the hip has to move on from behind the step's midpoint to ahead of it.
+* Longest walked step (:data:`MAX_DYNAMIC_STEP_OVER_LENGTH_M`, stance to foothold, what
+  the planner's step-over actions reach): both soles flat, the hip at the walking height,
+  every sagittal leg joint within its shrunk range (both legs in reach) with the hip from
+  :data:`DOUBLE_SUPPORT_HIP_TRAVEL` (0.1) of the step behind the midpoint to as far ahead
+  of it (the double support carries the CoM on from the rear half of the step to the
+  front half); bisection: **0.6718 m**. The rear leg binds: its knee reaches its shrunk
+  bound (straight) with the hip at 60 % of the step. (It was a guessed 0.55 m, which kept
+  the trailing foot of a 0.15 m bar too close to the bar.)
 * Deepest obstacle (:data:`MAX_STEP_OVER_DEPTH_M`): the obstacle must fit between the toe
   of the stance foot and the heel of the landing foot of the longest step, each with the
   sole margin (0.02 m): 0.7561 - 0.26 (sole length) - 2 x 0.02 = **0.4561 m**.
@@ -79,10 +86,9 @@ STEP_OVER_MARGIN_M = 0.03  # least sole height above an obstacle's top (kinemati
 # The swing design's dz is at least the obstacle's top plus this [m] (the sole itself keeps
 # STEP_OVER_MARGIN_M above the top wherever it is over the obstacle).
 STEP_OVER_CLEARANCE_M = 0.05
-# Longest step-over step the planner uses, stance to foothold [m]: the kinematic limit
-# MAX_STEP_OVER_LENGTH_M (0.7561 m) is a static double-support posture with straight knees,
-# far too long to walk through dynamically; 0.55 m leaves room for the CoM shift.
-MAX_DYNAMIC_STEP_OVER_LENGTH_M = 0.55
+# The hip travels this share of the step on each side of the midpoint in the double support
+# of the longest walked step (derive_step_over_limits).
+DOUBLE_SUPPORT_HIP_TRAVEL = 0.1
 
 # Results of derive_step_over_limits() (see the module docstring), recomputed in the tests.
 WALKING_HIP_HEIGHT_M = 0.8220
@@ -90,6 +96,8 @@ MAX_SWING_SOLE_HEIGHT_M = 0.2358
 MAX_STEP_LENGTH_KINEMATIC_M = 0.8061
 MAX_STEP_OVER_HEIGHT_M = MAX_SWING_SOLE_HEIGHT_M - STEP_OVER_MARGIN_M - SAFETY_MARGIN_M
 MAX_STEP_OVER_LENGTH_M = MAX_STEP_LENGTH_KINEMATIC_M - SAFETY_MARGIN_M
+# Longest step-over step the planner uses, stance to foothold [m] (see the module docstring).
+MAX_DYNAMIC_STEP_OVER_LENGTH_M = 0.6718
 
 # Sole geometry (robot.model, read from the MJCF's foot and toe boxes) [m].
 SOLE_WIDTH_M = 2.0 * SOLE_HALF_WIDTH_M
@@ -126,6 +134,8 @@ class StepOverLimits:
         max_step_over_height_m: Highest obstacle to step over.
         max_step_over_length_m: Longest step-over step.
         max_step_over_depth_m: Deepest obstacle (extent along the step) to step over.
+        max_walked_step_length_m: Longest step whose double support the hip can travel
+            through (:data:`MAX_DYNAMIC_STEP_OVER_LENGTH_M`).
     """
 
     walking_hip_height_m: float
@@ -135,6 +145,7 @@ class StepOverLimits:
     max_step_over_height_m: float
     max_step_over_length_m: float
     max_step_over_depth_m: float
+    max_walked_step_length_m: float
 
 
 def leg_ik(dx: float, h: float, thigh: float, shank: float) -> tuple[float, float, float] | None:
@@ -250,6 +261,31 @@ def _max_step_length(legs: _SagittalLegs) -> float:
     return l_lo
 
 
+def _max_walked_step_length(legs: _SagittalLegs, hip_height: float) -> float:
+    """Longest step [m] whose double support keeps both flat-footed legs in reach and
+    within their shrunk ranges with the hip at ``hip_height`` [m] above the soles,
+    :data:`DOUBLE_SUPPORT_HIP_TRAVEL` of the step behind and ahead of the midpoint."""
+    lo, hi, jq = legs.lo, legs.hi, legs.jq
+    h = hip_height - legs.ankle_to_sole
+    names = ("left_hip_flexion", "left_knee", "left_ankle_flexion")
+    lo3 = np.array([lo[jq(n)] for n in names])
+    hi3 = np.array([hi[jq(n)] for n in names])
+
+    def fits(length: float) -> bool:
+        for ahead in (0.5 - DOUBLE_SUPPORT_HIP_TRAVEL, 0.5 + DOUBLE_SUPPORT_HIP_TRAVEL):
+            for dx in (-ahead * length, (1.0 - ahead) * length):  # rear, front ankle
+                ik = leg_ik(dx, h, legs.thigh, legs.shank)
+                if ik is None or np.any(np.array(ik) < lo3 - 1e-12) or np.any(ik > hi3 + 1e-12):
+                    return False
+        return True
+
+    l_lo, l_hi = 0.0, 2.0 * (legs.thigh + legs.shank)
+    for _ in range(50):
+        mid = 0.5 * (l_lo + l_hi)
+        l_lo, l_hi = (mid, l_hi) if fits(mid) else (l_lo, mid)
+    return l_lo
+
+
 def _max_swing_sole(legs: _SagittalLegs, root_z: float, hip_height: float) -> float:
     """Highest lowest-sole-point [m] of the swing foot at mid-step: a grid over hip
     flexion, knee and ankle of the swing leg, its optimum checked with the full model.
@@ -318,6 +354,7 @@ def derive_step_over_limits(com_height_m: float = NOMINAL_COM_HEIGHT_M) -> StepO
         max_step_over_height_m=max_sole - STEP_OVER_MARGIN_M - SAFETY_MARGIN_M,
         max_step_over_length_m=max_over_length,
         max_step_over_depth_m=max_over_length - (SOLE_BACK_M + SOLE_FRONT_M) - 2.0 * SOLE_MARGIN_M,
+        max_walked_step_length_m=_max_walked_step_length(legs, hip_height),
     )
 
 

@@ -144,6 +144,11 @@ def test_step_over_limits_follow_from_the_robot_model() -> None:
         step_over.MAX_STEP_OVER_HEIGHT_M, abs=1e-3
     )
     assert limits.max_step_over_depth_m == pytest.approx(step_over.MAX_STEP_OVER_DEPTH_M, abs=1e-3)
+    assert limits.max_walked_step_length_m == pytest.approx(
+        step_over.MAX_DYNAMIC_STEP_OVER_LENGTH_M, abs=1e-3
+    )
+    # the walked step is shorter than the static straight-knee one, longer than a walking step
+    assert 0.4 < limits.max_walked_step_length_m < limits.max_step_length_kinematic_m
     # A 0.11 m bar (the paper's) can be stepped over; a 1 m wall cannot.
     assert 0.11 < step_over.MAX_STEP_OVER_HEIGHT_M < 1.0
 
@@ -575,3 +580,130 @@ def test_commitment_follows_goal_exclusions_and_short_searches(tmp_path) -> None
     moved = planner.plan(landed, lift, other, 40)
     assert moved.reached_goal and not planner.last_stats.committed
     assert goal_reached(moved.footholds[-1], moved.footholds[-2], other)
+
+
+def test_strip_interval_matches_sampled_footprints() -> None:
+    # the extent along a swing of the part of a footprint within the foot's strip, against
+    # dense samples of the swept footprint (boxes, a segment and a point, random swings)
+    from planner.astar_swing import strip_interval
+
+    rng = np.random.default_rng(11)
+    shapes = [
+        (np.array([[1.0, -5.0], [1.1, -5.0], [1.1, 5.0], [1.0, 5.0]]), 0.0),  # a long bar
+        (np.array([[0.8, -0.2], [1.1, -0.1], [1.0, 0.3], [0.7, 0.2]]), 0.0),  # a yawed box
+        (np.array([[0.9, -0.3], [1.0, 0.4]]), 0.05),  # a capsule's axis
+        (np.array([[1.0, 0.05]]), 0.08),  # a post
+    ]
+    w = 0.08
+    for vertices, radius in shapes:
+        # dense samples of the footprint swept by its radius
+        m = len(vertices)
+        if m >= 3:
+            lo_xy, hi_xy = vertices.min(axis=0) - radius, vertices.max(axis=0) + radius
+            pts = rng.uniform(lo_xy, hi_xy, (400_000, 2))
+            inside = np.ones(len(pts), bool)
+            for i in range(m):
+                a, b = vertices[i], vertices[(i + 1) % m]
+                cross = (b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0])
+                inside &= cross >= 0
+            pts = pts[inside]
+        else:
+            t = rng.uniform(0, 1, (200_000, 1))
+            core = vertices[0] + t * (vertices[-1] - vertices[0])
+            ang = rng.uniform(0, 2 * np.pi, len(t))
+            rad = radius * np.sqrt(rng.uniform(0, 1, len(t)))
+            pts = core + np.c_[rad * np.cos(ang), rad * np.sin(ang)]
+        for _ in range(20):
+            lx, ly = rng.uniform(-0.1, 0.3), rng.uniform(-0.15, 0.15)
+            ang = rng.uniform(-0.4, 0.4)
+            ux, uy = np.array([np.cos(ang)]), np.array([np.sin(ang)])
+            start, end = strip_interval(vertices, radius, lx, ly, ux, uy, w)
+            du = (pts[:, 0] - lx) * ux[0] + (pts[:, 1] - ly) * uy[0]
+            dn = -(pts[:, 0] - lx) * uy[0] + (pts[:, 1] - ly) * ux[0]
+            near = np.abs(dn) <= w
+            if not near.any():
+                continue
+            # never under the sampled extent; over it by at most the radius (the strip is
+            # widened by it) plus the sampling's resolution
+            assert start[0] <= du[near].min() + 1e-9 and end[0] >= du[near].max() - 1e-9
+            assert du[near].min() - start[0] < radius + 0.1 * radius + 0.01
+            assert end[0] - du[near].max() < radius + 0.1 * radius + 0.01
+
+
+def test_a_robot_standing_too_close_to_a_wall_steps_away(tmp_path) -> None:
+    # the feet stand with the upper body 0.28-0.33 m from a tall wall beside the path (less
+    # than the 0.38 m every step must keep): without the escape no step is allowed and the
+    # plan ends "unreachable" with the way open; with it the first step keeps at least the
+    # clearance the robot has now, and the plan goes on to the goal
+    from planner.astar_swing import upper_body_clear
+    from planner.foothold_validity import UPPER_BODY_RADIUS_M
+
+    wall = box((1.5, 0.43), (4.0, 0.2, 1.5), name="wall")  # face at y = 0.33
+    scene = make_scene(tmp_path, [wall], goal=(2.5, 0.0, 0.0))
+    planner = AStarFootsteps(scene.obstacles, LIMITS, DETERMINISTIC)
+    stance = Foothold("left", 0.0, 0.095, 0.0, 0.0)
+    swing = Foothold("right", 0.0, -0.095, 0.0, 0.0)
+    plan = planner.plan(stance, swing, scene.goal, 10)
+    assert plan.reason != "unreachable" and plan.footholds
+    first = plan.footholds[0]
+    region = (-1.0, -1.5, 4.0, 1.5)
+    omap = planner.obstacle_map(region)
+    mid0 = np.array([0.0, 0.0])
+    now = omap.upper_body_distance(
+        np.array([mid0[0], 0.5 * (mid0[0] + stance.x)]), np.array([mid0[1], 0.5 * stance.y])
+    ).min()
+    assert now < UPPER_BODY_RADIUS_M  # the robot does stand too close
+    cx, cy = np.array([first.x]), np.array([first.y])
+    assert not upper_body_clear(omap, stance.x, stance.y, cx, cy)[0]  # the normal rule: no
+    mx, my = 0.5 * (stance.x + first.x), 0.5 * (stance.y + first.y)
+    after = omap.upper_body_distance(
+        np.array([mx, 0.5 * (mx + stance.x)]), np.array([my, 0.5 * (my + stance.y)])
+    )
+    assert after.min() >= now - 1e-9  # no closer than now
+
+
+def test_crossing_axis_of_footprints() -> None:
+    # the shortest way across: a bar's normal to its long side whatever its yaw, a pipe's
+    # normal to its axis; a post or a square block is not elongated
+    from planner.sole_geometry import obstacle_shape
+
+    for yaw in (0.0, 0.3, -1.2):
+        bar = obstacle_shape(
+            Obstacle("bar", "box", (1.0, 0.0, 0.05), size=(0.1, 2.0, 0.1), yaw=yaw)
+        )
+        assert abs(abs(float(bar.crossing_normal @ [math.cos(yaw), math.sin(yaw)])) - 1.0) < 1e-9
+        assert bar.elongation == pytest.approx(20.0)
+    pipe = obstacle_shape(
+        Obstacle(
+            "pipe", "cylinder", (1.0, 0.0, 0.05), radius=0.05, length=0.9, axis=(0.0, 1.0, 0.0)
+        )
+    )
+    assert abs(pipe.crossing_normal[0]) == pytest.approx(1.0, abs=1e-6)
+    assert pipe.elongation == pytest.approx(9.0, rel=0.01)  # 0.9 m by 0.1 m
+    post = obstacle_shape(Obstacle("post", "cylinder", (1.0, 0.0, 0.5), radius=0.1, length=1.0))
+    block = obstacle_shape(Obstacle("block", "box", (1.0, 0.0, 0.05), size=(0.3, 0.3, 0.1)))
+    assert post.elongation == 1.0 and block.elongation == pytest.approx(1.0)
+
+
+def test_an_elongated_obstacle_is_stepped_over_only_near_square() -> None:
+    # straight swings 0.8 m long over the middle of a 0.08 m bar (10 m long), at angles to its
+    # normal: up to MAX_CROSSING_ANGLE_RAD they are raised, beyond it not (the design is
+    # planar); a 0.12 m square block of the same height is crossed at any angle
+    from planner.astar_swing import MAX_CROSSING_ANGLE_RAD, raise_swings
+
+    limit = math.degrees(MAX_CROSSING_ANGLE_RAD)
+    angles = np.radians(np.array([0.0, limit - 2.0, limit + 2.0, 40.0]))
+    ex, ey = 0.8 * np.cos(angles), 0.8 * np.sin(angles)
+    lx, ly = -0.4 * np.cos(angles), -0.4 * np.sin(angles)
+    for obstacle, expected in (
+        (Obstacle("bar", "box", (0.0, 0.0, 0.04), size=(0.1, 10.0, 0.08)), [1, 1, 0, 0]),
+        (Obstacle("block", "box", (0.0, 0.0, 0.04), size=(0.12, 0.12, 0.08)), [1, 1, 1, 1]),
+    ):
+        obstacle_map = ObstacleMap([obstacle])
+        ok = [
+            raise_swings(
+                obstacle_map, lx[i], ly[i], ex[i : i + 1], ey[i : i + 1], np.ones((1, 1), bool)
+            )[0][0]
+            for i in range(len(angles))
+        ]
+        assert [int(v) for v in ok] == expected, obstacle.name

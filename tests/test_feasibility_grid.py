@@ -10,9 +10,11 @@ from scripts.feasibility_grid import main
 
 def test_grid_reports_the_prediction_of_each_set(capsys, tmp_path):
     # bar_step_over's step 2 swings over the bar (its scene clearance, 0.1 m, is the step's
-    # dz floor: the grid clips 0.03 up to it, as the optimiser would); with the CoM at
-    # 0.61 m the ankle cannot follow (joint_limit), at 0.85 m the step is feasible
-    args = ["bar_step_over", "--step", "2", "--dz", "0.03,0.14", "--dy=0", "--H", "0.61,0.85"]
+    # dz floor: the grid clips 0.03 up to it, as the optimiser would; its 0.54 m step has a
+    # single H, the one that keeps the rear ankle in range, so 0.85 is clipped to 0.871):
+    # at 0.1 m the step is feasible, at the highest swing (0.32 m) the legs cannot follow
+    # inside their ranges (joint_limit)
+    args = ["bar_step_over", "--step", "2", "--dz", "0.03,0.32", "--dy=0", "--H", "0.85"]
     assert main([*args, "--out", str(tmp_path / "episode")]) == 0
     assert (tmp_path / "episode" / "summary.json").is_file()  # the episode's, not the repo's
     out = capsys.readouterr().out.splitlines()
@@ -21,11 +23,11 @@ def test_grid_reports_the_prediction_of_each_set(capsys, tmp_path):
         for r in out
         if r[:7].strip().replace(".", "").isdigit()
     }
-    assert sorted(rows) == [(0.1, 0.61), (0.1, 0.85), (0.14, 0.61), (0.14, 0.85)]
+    assert sorted(rows) == [(0.1, 0.871), (0.32, 0.871)]
     verdicts = {key: row.split()[3] for key, row in rows.items()}
-    assert verdicts[(0.14, 0.61)] == "joint_limit" and verdicts[(0.14, 0.85)] == "feasible"
+    assert verdicts[(0.1, 0.871)] == "feasible" and verdicts[(0.32, 0.871)] == "joint_limit"
     n_feasible = sum(v == "feasible" for v in verdicts.values())
-    assert out[-1] == f"feasible: {n_feasible} of 4 sets"
+    assert out[-1] == f"feasible: {n_feasible} of 2 sets"
 
 
 @pytest.mark.parametrize(

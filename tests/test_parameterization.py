@@ -1,6 +1,7 @@
 """Parameter sets: n3 and n7 round-trip, bounds from the kinematics, a third one plugs in."""
 
 import dataclasses
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -88,6 +89,24 @@ def test_bounds_follow_the_leg_geometry(limits):
     assert 0.1 < limits.max_dz_m(0.88) < 0.5
 
 
+def test_com_height_keeps_the_rear_ankle_in_range(limits):
+    # at H_min the flat rear foot half a step behind the hip has its ankle at the margined
+    # bound (the ankle, not the knee's 100 degrees, sets H_min from 0.1 m steps on); 1 cm
+    # lower it would be past it; long steps get a single H, the ankle's
+    from planner.step_over import leg_ik
+
+    top = limits.com_above_hip_m + limits.ankle_height_m
+    for length in (0.1, 0.3, 0.45, 0.55, 0.65):
+        h_lo, h_hi = limits.com_height_range(length)
+        assert h_lo <= h_hi
+        ankle = leg_ik(-0.5 * length, h_lo - top, limits.thigh_m, limits.shank_m)[2]
+        assert ankle == pytest.approx(limits.ankle_flexion_max_rad, abs=1e-4)
+        lower = leg_ik(-0.5 * length, h_lo - 0.01 - top, limits.thigh_m, limits.shank_m)[2]
+        assert lower > limits.ankle_flexion_max_rad + 0.01
+    assert limits.com_height_range(0.65)[0] == limits.com_height_range(0.65)[1]
+    assert limits.ankle_flexion_max_rad == pytest.approx(math.radians(48.0 - 5.0))
+
+
 def test_a_step_over_keeps_at_least_the_planners_clearance(limits):
     # the optimiser may raise a step-over's swing, never lower it below the planner's design
     # (n3 and n7, with and without the pitch extension); ordinary steps keep the nominal floor
@@ -136,11 +155,14 @@ def test_a_third_parameterization_needs_no_change_to_the_optimiser(limits):
     try:
         param = make_parameterization("h", CONFIG, limits)
 
-        def predict(p):
-            return fake_prediction((param.apply(p, step()).movement.com_height_m - 0.9) ** 2 + 1)
-
         lo, hi = param.bounds(step(), 0.3)
+        target = float(lo[0] + 0.25 * (hi[0] - lo[0]))  # inside the box, 2 cm from 0.88
+
+        def predict(p):
+            h = param.apply(p, step()).movement.com_height_m
+            return fake_prediction(1e3 * (h - target) ** 2 + 1)
+
         res = optimize(predict, param.initial(step()), lo, hi, param.labels, CountBudget(30))
-        assert res.cost_opt < res.cost_ref and abs(res.p_opt[0] - 0.9) < 0.01
+        assert res.cost_opt < res.cost_ref and abs(res.p_opt[0] - target) < 0.01
     finally:
         del PARAMETERIZATIONS["h"]
