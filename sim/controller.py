@@ -7,9 +7,10 @@ drift of the integration is corrected inside the law (closed-loop term K (w_d - 
 the real (simulated) robot does differently from its ideal model is the stabiliser's
 business (`sim/stabilizer.py`), which modifies the references w_d before the law sees them.
 
-Servo feed-forward: a position servo with damping kv and stiffness kp lags a moving target
-by kv/kp * qd, and the motor dynamics by their time constant; the joint controllers add
-qd * (kv/kp + T_motor) to the target, as a joint controller with velocity feed-forward does.
+Servo feed-forward (`sim.servo_feedforward`): the joint controllers add to the ideal joint
+angles what a position servo needs to hold them: qd (kv/kp + T_motor) against the damping
+and the motor's lag, and for the freely moving joints (swing leg, arms, head) the ideal
+model's inverse-dynamics torque over kp.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import pinocchio as pin
 
 from robot.control_law import ControlLaw, TaskReference
 from robot.model import CONTROL_PERIOD_S
+from sim.servo_feedforward import ServoFeedforward
 
 
 class WholeBodyController:
@@ -31,16 +33,13 @@ class WholeBodyController:
         mj_model: mujoco.MjModel,
         q0: np.ndarray,
         dt_s: float = CONTROL_PERIOD_S,
+        torque_feedforward: bool = True,
     ):
         self.law = law
         self.dt_s = dt_s
         self.q = np.array(q0, dtype=float)  # pinocchio configuration of the ideal model
         self.v = np.zeros(law.model.nv)
-        kp = mj_model.actuator_gainprm[:, 0]
-        kv = -mj_model.actuator_biasprm[:, 2]
-        tau_m = mj_model.actuator_dynprm[:, 0]
-        self._feedforward_s = kv / kp + tau_m  # (24,)
-        self.ctrl = np.zeros(mj_model.nu)
+        self.feedforward = ServoFeedforward(law.model, mj_model, dt_s, torque_feedforward)
 
     def re_anchor(self, yaw_rad: float, t_xy_m: np.ndarray) -> None:
         """Move the ideal model by the planar rigid motion p -> Rz(yaw) p + t.
@@ -63,6 +62,4 @@ class WholeBodyController:
         """One control period: qd from eq. (10), Euler step of q, servo targets (24,)."""
         self.q = self.law.step(self.q, ref, self.dt_s)
         self.v[:] = self.law.v
-        np.multiply(self.v[6:], self._feedforward_s, out=self.ctrl)
-        self.ctrl += self.q[7:]
-        return self.ctrl
+        return self.feedforward.targets(self.q, self.v, ref.swing)
