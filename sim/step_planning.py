@@ -9,9 +9,13 @@ full kinematic model and optimises its parameters (dz, dy, H) within the step's 
 (the A* and pattern already spent, the optimisation and the replans). When no feasible set
 is found, the planner is asked again (at most :data:`MAX_REPLANS` times) with the step
 excluded; an alternative is adopted only if its foot gets :data:`MIN_REPLAN_PROGRESS_M`
-nearer the goal. The step's record goes to summary.json's `steps`, its detail to
-`EpisodeResult.step_details`, and its plan, footholds, prediction and numbers to the
-recording.
+nearer the goal. A step for which still no feasible set is found is not executed (in the
+optimised mode): the robot stops safely where it stands, the step's record goes to
+summary.json's `rejected_steps` and the episode ends unreachable ("no_feasible_step") unless
+a command or a moving obstacle may change that. The heuristic mode executes every step as
+planned (it is the baseline the optimiser is compared with). The step's record goes to
+summary.json's `steps`, its detail to `EpisodeResult.step_details`, and its plan,
+footholds, prediction and numbers to the recording.
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ from sim.summary import EpisodeTrace
 MAX_REPLANS = 2
 #: A replanned step is adopted only if it brings its foot at least this much nearer the goal.
 MIN_REPLAN_PROGRESS_M = 0.25
+#: The stop's reason when a step has no feasible set (summary.json's stop_message names it).
+NO_FEASIBLE_STEP = "no_feasible_step"
 
 
 @dataclass
@@ -102,7 +108,14 @@ def plan_step(
             if chosen is not plan:
                 plan, stats = chosen, footsteps.last_stats
         _finish_record(setup, record, stats, pattern)
-        trace.steps.append(record)
+        optimised = setup.step_optimizer is not None and setup.options.optimizer.optimize
+        if optimised and record.get("feasible_opt") is False:
+            # a step predicted to fail is not a step to take: stop where the robot stands
+            trace.rejected_steps.append(record)
+            plan = setup.unit.stop(state, NO_FEASIBLE_STEP)
+            pattern = plan.pattern
+        else:
+            trace.steps.append(record)
     if setup.recorder is not None:
         _log_plan(setup.recorder, step_index, plan, pattern)
     return plan, pattern

@@ -31,6 +31,8 @@ class EpisodeTrace:
 
     Attributes:
         steps: summary.json's step records, one per walking step, in order.
+        rejected_steps: records of steps planned but not executed because no feasible set
+            was found for them (`sim.step_planning`); summary.json's `rejected_steps`.
         step_details: In-memory detail per optimised step (`sim.step_planning.StepDetail`).
         tick_times: Wall time of each `WholeBodyController.tick` [s].
         com_err2: Per tick, the squared distance of the CoM from its reference [m^2].
@@ -40,6 +42,7 @@ class EpisodeTrace:
     """
 
     steps: list[dict] = field(default_factory=list)
+    rejected_steps: list[dict] = field(default_factory=list)
     step_details: list = field(default_factory=list)
     tick_times: list[float] = field(default_factory=list)
     com_err2: list[float] = field(default_factory=list)
@@ -89,6 +92,7 @@ def episode_summary(
         "expect": setup.scene.expect,
         "collisions": collisions,
         "steps": trace.steps,
+        "rejected_steps": trace.rejected_steps,
         "commands_applied": commands_applied,
         "sim_time_s": round(float(data.time), 4),
         "wall_time_s": round(wall_s, 3),

@@ -81,3 +81,28 @@ def test_run_check_exit_codes(tmp_path):
 def test_curve_turn_and_model_error_reach_goal(tmp_path, name):
     s = run(name, tmp_path, record=False).summary
     assert not s["fell"] and s["reached_goal"] and s["stop_reason"] == "goal", s["stop_reason"]
+
+
+@pytest.mark.episode
+def test_a_step_without_a_feasible_set_is_not_executed(tmp_path):
+    """With a verdict no set can pass (a task error of at most 0 m), the optimised mode
+    takes no step: the first step is rejected, the robot stands, the episode is unreachable
+    with reason no_feasible_step. The heuristic mode, told the same, walks its steps."""
+    from dataclasses import replace
+
+    from optimizer.prediction import PredictionConfig
+    from optimizer.step_optimizer import StepOptimizerConfig
+
+    strict = PredictionConfig(max_task_error_m=0.0)
+    cfg = StepOptimizerConfig(deterministic=True, max_integrations=8, prediction=strict)
+    run("flat", tmp_path, optimizer=cfg, record=False)
+    s = json.loads((tmp_path / "flat" / "summary.json").read_text())
+    assert s["steps"] == [] and len(s["rejected_steps"]) == 1
+    assert s["rejected_steps"][0]["feasible_opt"] is False
+    assert s["stop_reason"] == "unreachable" and "no_feasible_step" in s["stop_message"]
+    assert not s["fell"] and s["collisions"] == []
+    out = tmp_path / "heuristic"
+    run("flat", out, optimizer=replace(cfg, optimize=False), record=False, time_limit_s=3.0)
+    h = json.loads((out / "flat" / "summary.json").read_text())
+    assert h["rejected_steps"] == [] and len(h["steps"]) >= 2
+    assert all(step["feasible_opt"] is False for step in h["steps"])
