@@ -96,7 +96,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             progress.planned(plan.footsteps.reason)
         if not plan.is_stop:
             ends.walking()
-        run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))
+        shift = run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))
         bar.update(round(data.time - bar.n, 2))
         if ends.stop_reason is not None:
             break
@@ -104,7 +104,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             state = pattern.end_state()
             ends.after_stop(plan, bool(commands.pending), motion.active)
         else:
-            state = touch_down(setup, trace, plan, pattern)
+            state = touch_down(setup, trace, plan, pattern, shift)
             swing_foot = other_foot(plan.params[0].foothold.foot)
             step_index += 1
     bar.close()

@@ -53,6 +53,9 @@ class EpisodeOptions:
     video: bool = False
     stabilizer: bool = True
     avoidance: bool = True
+    #: Localise once more at each lift-off (`sim.lift_off_localisation`); False: only at
+    #: touch-down.
+    lift_off_localisation: bool = True
     record: bool = True
     time_limit_s: float | None = None
     progress: bool = True

@@ -11,7 +11,8 @@ recording and the video look at the result; the end conditions decide whether th
 go on. This is the hot loop: it allocates nothing new and binds what it uses once per step.
 
 At touch-down the swing foot's landing error is measured and the plan is moved onto where
-the landed foot (the next stance foot) really is (localisation), and so is the ideal model.
+the landed foot (the next stance foot) really is (localisation), and so is the ideal model;
+at the next lift-off once more onto where that foot has settled (`sim.lift_off_localisation`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,13 @@ from planner.walking_pattern import PatternState, StepPattern, transform_state
 from robot.model import CONTROL_PERIOD_S
 from sim.end_conditions import EndConditions
 from sim.episode_setup import VIDEO_FPS, EpisodeSetup
+from sim.lift_off_localisation import (
+    LiftOffShift,
+    lift_off_index,
+    measure_shift,
+    shift_end_state,
+    shift_samples,
+)
 from sim.summary import EpisodeTrace
 
 
@@ -37,9 +45,10 @@ def run_ticks(
     plan,
     pattern: StepPattern,
     commands_pending: bool,
-) -> None:
+) -> LiftOffShift | None:
     """Execute `pattern` (of the planning unit's StepPlan `plan`) tick by tick until it ends
-    or an end condition stops it (`commands_pending`: a scene command is still to come)."""
+    or an end condition stops it (`commands_pending`: a scene command is still to come).
+    Returns the localisation at lift-off applied to it (None: it had no swing)."""
     model, data, n_sub = setup.model, setup.data, setup.n_sub
     law, controller, ref = setup.law, setup.controller, setup.ref
     sensors, stabilizer, monitor = setup.sensors, setup.stabilizer, setup.monitor
@@ -50,8 +59,17 @@ def run_ticks(
     times = pattern.control_times(CONTROL_PERIOD_S)
     samples = pattern.sample(times)
     stabilizer.start_step(pattern)
+    i_lift = lift_off_index(samples) if setup.options.lift_off_localisation else None
+    shift = None
     for i in range(times.size):
         t = float(times[i])
+        if i == i_lift:
+            stance = setup.sole_sites[1 - int(samples.swing_foot[i])]
+            shift = measure_shift(samples, i, data.site_xpos[stance], data.site_xmat[stance])
+            controller.re_anchor(shift.yaw_rad, shift.t_xy_m)
+            shift_samples(samples, i, shift)
+            if trace.steps:
+                trace.steps[-1]["lift_off_shift_m"] = round(float(np.hypot(*shift.t_xy_m)), 5)
         fill_reference(samples, i, ref)
         readings = sensors.read(data)
         stabilizer.update(t, ref, samples, i, readings)
@@ -79,6 +97,7 @@ def run_ticks(
             trace.next_frame_t += 1.0 / VIDEO_FPS
         if ends.after_tick(data, plan, commands_pending, obstacles_moving):
             break
+    return shift
 
 
 def _record_tick(recorder, law, data, samples, i: int, readings, com, sole_sites) -> None:
@@ -109,17 +128,21 @@ def _record_tick(recorder, law, data, samples, i: int, readings, com, sole_sites
 
 
 def touch_down(
-    setup: EpisodeSetup, trace: EpisodeTrace, plan, pattern: StepPattern
+    setup: EpisodeSetup,
+    trace: EpisodeTrace,
+    plan,
+    pattern: StepPattern,
+    shift: LiftOffShift | None = None,
 ) -> PatternState:
     """After a walking step: the landing error, the explicit footstep consumed, and the
-    state the next step is planned from, moved (with the ideal model) onto where the
-    landed foot really is."""
+    state the next step is planned from (with the step's lift-off localisation `shift`),
+    moved (with the ideal model) onto where the landed foot really is."""
     data = setup.data
     f = plan.params[0].foothold
     site = data.site(f"lola/{f.foot}_sole")
     trace.foothold_err.append(float(np.hypot(site.xpos[0] - f.x, site.xpos[1] - f.y)))
     setup.footsteps.step_taken()
-    state = pattern.end_state()
+    state = shift_end_state(pattern.end_state(), shift)
     real_yaw = math.atan2(site.xmat[3], site.xmat[0])
     ideal = state.feet[f.foot]
     dyaw = math.remainder(real_yaw - ideal.yaw, 2 * math.pi)

@@ -1,0 +1,135 @@
+"""Localisation at lift-off: the rest of the step moved onto where the stance foot settled.
+
+At touch-down (`sim.step_execution.touch_down`) the plan and the ideal model are moved onto
+where the landed foot is. That foot may still move: it lands a little short of the ideal
+one (the real feet are closer together than the ideal model's), and in the double support
+that follows the servos restore the ideal joint angles by pushing the feet apart; the less
+loaded landed foot slides. After a 0.64 m step over a 0.13 m bar it slid on by 2.5 cm, so
+the trailing swing ran 3 cm nearer the bar than its prediction and its toe touched it.
+
+So once more at the first single-support tick, when the stance foot carries the robot and
+stands still: the planar rigid motion T (yaw, then translation) that takes the stance
+foot's reference onto the real stance sole is applied to the ideal model
+(`WholeBodyController.re_anchor`) and to the rest of the step's references: CoM, CoP,
+torso yaw and the stance foot. The swing foot's reference is the path the prediction
+checked against the obstacles, in the world: it starts moved by T (where the foot really
+lifts off) and blends back to its world path over the first :data:`BLEND_PHASE` of the
+swing (smoothstep), so it crosses the obstacle and lands where it was planned. The step's
+end state, which the next step is planned from, gets the same T on CoM, support point and
+stance foot (`shift_end_state`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from planner.footstep_plan import Foothold
+from planner.walking_pattern import PatternState, TaskSamples
+
+#: Fraction of the swing over which the swing foot's reference returns to its world path.
+#: The foot is then still near its lift-off point, behind the obstacle it steps over.
+BLEND_PHASE = 0.25
+FEET = ("left", "right")  # index = TaskSamples' foot axis
+
+
+class LiftOffShift(NamedTuple):
+    """The rigid motion p -> Rz(yaw_rad) p + t_xy_m applied at a lift-off."""
+
+    stance_foot: str
+    yaw_rad: float
+    t_xy_m: np.ndarray  # (2,)
+
+
+def lift_off_index(samples: TaskSamples) -> int | None:
+    """The first single-support sample of a step's ticks, or None (no swing)."""
+    swing = np.flatnonzero(samples.swing_foot >= 0)
+    return int(swing[0]) if swing.size else None
+
+
+def measure_shift(samples: TaskSamples, i: int, sole_xpos, sole_xmat) -> LiftOffShift:
+    """T taking the stance foot's reference at sample i onto the real stance sole (its
+    site's world position (3,) and rotation matrix (9,))."""
+    stance = 1 - int(samples.swing_foot[i])
+    ref_xy = samples.foot_pos_m[i, stance, :2]
+    real_yaw = math.atan2(sole_xmat[3], sole_xmat[0])
+    dyaw = math.remainder(real_yaw - float(samples.foot_yaw_rad[i, stance]), 2 * math.pi)
+    c, s = math.cos(dyaw), math.sin(dyaw)
+    t = np.array(
+        [
+            sole_xpos[0] - (c * ref_xy[0] - s * ref_xy[1]),
+            sole_xpos[1] - (s * ref_xy[0] + c * ref_xy[1]),
+        ]
+    )
+    return LiftOffShift(FEET[stance], dyaw, t)
+
+
+def shift_samples(samples: TaskSamples, i: int, shift: LiftOffShift) -> None:
+    """Move the references of samples i.. in place (module docstring)."""
+    c, s = math.cos(shift.yaw_rad), math.sin(shift.yaw_rad)
+    R = np.array([[c, -s], [s, c]])
+    t = shift.t_xy_m
+    k = FEET.index(shift.stance_foot)
+    sw = 1 - k
+    sl = slice(i, None)
+
+    def move(p):  # (m, 2) positions in place
+        p[:] = p @ R.T + t
+
+    def turn(v):  # (m, 2) velocities in place
+        v[:] = v @ R.T
+
+    move(samples.com_pos_m[sl, :2])
+    turn(samples.com_vel_mps[sl, :2])
+    turn(samples.com_acc_mps2[sl, :2])
+    move(samples.cop_m[sl])
+    samples.torso_yaw_rad[sl] += shift.yaw_rad
+    move(samples.foot_pos_m[sl, k, :2])
+    turn(samples.foot_vel_mps[sl, k, :2])
+    samples.foot_yaw_rad[sl, k] += shift.yaw_rad
+    # the swing foot: moved by T at lift-off, back on its world path from BLEND_PHASE on
+    x = np.clip(samples.swing_phase[sl] / BLEND_PHASE, 0.0, 1.0)
+    w = 1.0 - x * x * (3.0 - 2.0 * x)  # (m,)
+    rate = np.where(x < 1.0, 1.0 / (BLEND_PHASE * samples.swing_duration_s[sl]), 0.0)
+    w_dot = -6.0 * x * (1.0 - x) * rate
+    p = samples.foot_pos_m[sl, sw, :2]
+    v = samples.foot_vel_mps[sl, sw, :2]
+    d = p @ R.T + t - p  # (m, 2) what T does to the world path
+    dv = v @ R.T - v
+    v += w[:, None] * dv + w_dot[:, None] * d
+    p += w[:, None] * d
+    samples.foot_yaw_rad[sl, sw] += w * shift.yaw_rad
+    samples.foot_yaw_rate_radps[sl, sw] += w_dot * shift.yaw_rad
+
+
+def shift_end_state(state: PatternState, shift: LiftOffShift | None) -> PatternState:
+    """The step's end state with T on the CoM, the support point and the stance foot (the
+    landed foot is where it was planned)."""
+    if shift is None:
+        return state
+    c, s = math.cos(shift.yaw_rad), math.sin(shift.yaw_rad)
+    R = np.array([[c, -s], [s, c]])
+    com = state.com_pos_m.copy()
+    com[:2] = R @ com[:2] + shift.t_xy_m
+    vel = state.com_vel_mps.copy()
+    vel[:2] = R @ vel[:2]
+    f = state.feet[shift.stance_foot]
+    x, y = R @ np.array([f.x, f.y]) + shift.t_xy_m
+    feet = dict(state.feet)
+    feet[shift.stance_foot] = Foothold(
+        f.foot, float(x), float(y), f.z, f.yaw + shift.yaw_rad, f.swing
+    )
+    support = R @ np.asarray(state.support_point_m) + shift.t_xy_m
+    return PatternState(state.time_s, com, vel, feet, support, state.standing)
+
+
+__all__ = [
+    "BLEND_PHASE",
+    "LiftOffShift",
+    "lift_off_index",
+    "measure_shift",
+    "shift_end_state",
+    "shift_samples",
+]
