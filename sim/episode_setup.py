@@ -56,6 +56,9 @@ class EpisodeOptions:
     #: Localise once more at each lift-off (`sim.lift_off_localisation`); False: only at
     #: touch-down.
     lift_off_localisation: bool = True
+    #: The servos' torque feed-forward on the freely moving joints (`sim.servo_feedforward`);
+    #: False: velocity feed-forward only.
+    servo_torque_feedforward: bool = True
     record: bool = True
     time_limit_s: float | None = None
     progress: bool = True
@@ -128,7 +131,9 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         velocity_mps=scene.velocity_mps,
         control_period_s=CONTROL_PERIOD_S,
     )
-    controller = WholeBodyController(law, model, q0, CONTROL_PERIOD_S)
+    controller = WholeBodyController(
+        law, model, q0, CONTROL_PERIOD_S, options.servo_torque_feedforward
+    )
     step_optimizer = None
     if options.optimizer is not None:
         predict_law = ControlLaw(control, pin_model, collision=CollisionModel(pin_model, scene))

@@ -121,3 +121,28 @@ def test_a_swinging_leg_follows_closer_with_the_torque_term():
     that without (measured: 0.0029 rad against 0.0064 rad)."""
     with_t, without = _track_leg(True), _track_leg(False)
     assert with_t < 0.6 * without, (with_t, without)
+
+
+@pytest.mark.episode
+def test_the_episode_option_switches_the_torque_term(tmp_path):
+    """EpisodeOptions.servo_torque_feedforward reaches the controller: the same 3 s of flat
+    walking lands its feet differently with and without it."""
+    import json
+
+    from scenes import load_scene, resolve_scene
+    from sim.episode import EpisodeOptions, run_episode
+
+    errors = {}
+    for on in (True, False):
+        opts = EpisodeOptions(
+            out_dir=tmp_path / str(on),
+            progress=False,
+            record=False,
+            optimizer=None,
+            time_limit_s=3.0,
+            servo_torque_feedforward=on,
+        )
+        run_episode(load_scene(resolve_scene("flat")), opts)
+        s = json.loads((tmp_path / str(on) / "summary.json").read_text())
+        errors[on] = s["metrics"]["foothold_error_m_mean"]
+    assert errors[True] != errors[False]
