@@ -8,8 +8,9 @@ loaded landed foot slides. After a 0.64 m step over a 0.13 m bar it slid on by 2
 the trailing swing ran 3 cm nearer the bar than its prediction and its toe touched it.
 
 So once more at the first single-support tick, when the stance foot carries the robot and
-stands still: the planar rigid motion T (yaw, then translation) that takes the stance
-foot's reference onto the real stance sole is applied to the ideal model
+stands still, if it stands flat (`stands_flat`; else the step keeps its touch-down
+anchor): the planar rigid motion T (yaw, then translation) that takes the stance foot's
+reference onto the real stance sole is applied to the ideal model
 (`WholeBodyController.re_anchor`) and to the rest of the step's references: CoM, CoP,
 torso yaw and the stance foot. The swing foot's reference is the path the prediction
 checked against the obstacles, in the world: it starts moved by T (where the foot really
@@ -29,6 +30,11 @@ import numpy as np
 from planner.footstep_plan import Foothold
 from planner.walking_pattern import PatternState, TaskSamples
 
+#: The stance sole counts as standing flat (a pose to localise on) within these [m], [rad]:
+#: measured flat stances were within 0.5 mm; a foot still rolling onto its sole or tilted
+#: by the stabiliser is no anchor (on walk_around_block one 4.6 mm up read as 2.2 cm off).
+FLAT_HEIGHT_M = 0.002
+FLAT_TILT_RAD = math.radians(1.0)
 #: Fraction of the swing over which the swing foot's reference returns to its world path.
 #: The foot is then still near its lift-off point, behind the obstacle it steps over.
 BLEND_PHASE = 0.25
@@ -47,6 +53,14 @@ def lift_off_index(samples: TaskSamples) -> int | None:
     """The first single-support sample of a step's ticks, or None (no swing)."""
     swing = np.flatnonzero(samples.swing_foot >= 0)
     return int(swing[0]) if swing.size else None
+
+
+def stands_flat(sole_xpos, sole_xmat) -> bool:
+    """Whether a sole (its site's world position (3,), rotation matrix (9,)) stands flat on
+    the floor (:data:`FLAT_HEIGHT_M`, :data:`FLAT_TILT_RAD`)."""
+    return abs(float(sole_xpos[2])) <= FLAT_HEIGHT_M and float(sole_xmat[8]) >= math.cos(
+        FLAT_TILT_RAD
+    )
 
 
 def measure_shift(samples: TaskSamples, i: int, sole_xpos, sole_xmat) -> LiftOffShift:
@@ -130,6 +144,7 @@ __all__ = [
     "LiftOffShift",
     "lift_off_index",
     "measure_shift",
+    "stands_flat",
     "shift_end_state",
     "shift_samples",
 ]

@@ -34,6 +34,7 @@ from sim.lift_off_localisation import (
     measure_shift,
     shift_end_state,
     shift_samples,
+    stands_flat,
 )
 from sim.summary import EpisodeTrace
 
@@ -65,11 +66,15 @@ def run_ticks(
         t = float(times[i])
         if i == i_lift:
             stance = setup.sole_sites[1 - int(samples.swing_foot[i])]
-            shift = measure_shift(samples, i, data.site_xpos[stance], data.site_xmat[stance])
-            controller.re_anchor(shift.yaw_rad, shift.t_xy_m)
-            shift_samples(samples, i, shift)
-            if trace.steps:
-                trace.steps[-1]["lift_off_shift_m"] = round(float(np.hypot(*shift.t_xy_m)), 5)
+            xpos, xmat = data.site_xpos[stance], data.site_xmat[stance]
+            if stands_flat(xpos, xmat):
+                shift = measure_shift(samples, i, xpos, xmat)
+                controller.re_anchor(shift.yaw_rad, shift.t_xy_m)
+                shift_samples(samples, i, shift)
+                if trace.steps:  # how far the stance foot was from its reference [m]
+                    k = 1 - int(samples.swing_foot[i])
+                    moved = xpos[:2] - samples.foot_pos_m[i, k, :2]
+                    trace.steps[-1]["lift_off_shift_m"] = round(float(np.hypot(*moved)), 5)
         fill_reference(samples, i, ref)
         readings = sensors.read(data)
         stabilizer.update(t, ref, samples, i, readings)

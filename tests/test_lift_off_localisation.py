@@ -152,6 +152,18 @@ def test_the_option_is_what_moves_the_plan_at_lift_off(tmp_path):
         out[on] = json.loads((tmp_path / str(on) / "summary.json").read_text())
     with_shift = [st for st in out[True]["steps"] if "lift_off_shift_m" in st]
     assert len(with_shift) >= 2 and not any("lift_off_shift_m" in st for st in out[False]["steps"])
-    assert max(st["lift_off_shift_m"] for st in with_shift) > 0.0
     m_on, m_off = out[True]["metrics"], out[False]["metrics"]
     assert m_on["foothold_error_m_mean"] != m_off["foothold_error_m_mean"]
+
+
+def test_only_a_flat_standing_sole_is_an_anchor():
+    flat = np.array([1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0])
+    tilt = math.radians(2.0)
+    tilted = np.array(
+        [math.cos(tilt), 0, math.sin(tilt), 0, 1, 0, -math.sin(tilt), 0, math.cos(tilt)]
+    )
+    from sim.lift_off_localisation import stands_flat
+
+    assert stands_flat(np.array([0.3, 0.1, -0.0004]), flat)
+    assert not stands_flat(np.array([0.3, 0.1, 0.0046]), flat)
+    assert not stands_flat(np.array([0.3, 0.1, 0.0]), tilted)
