@@ -312,7 +312,7 @@ class Search:
             clear = np.zeros(0, dtype=bool)
         return idx, clear, scx, scy, (ex, ey, dyaw, sx, sy, syaw, cos_s, sin_s)
 
-    def _swings(self, lift, stance_xy, only_over, clear, swept) -> tuple:
+    def _swings(self, lift, only_over, clear, swept) -> tuple:
         """(valid, dz, dy, over_cost) (k,) of the k placeable candidates (``clear`` of the
         swept samples): the nominal swing must miss every obstacle, or a raised one over
         the low obstacles it meets; longer steps are valid only as steps over."""
@@ -340,7 +340,7 @@ class Search:
         if hit_any.any():
             lx, ly, lyaw = lift.x, lift.y, lift.yaw
             j = np.flatnonzero(hit_any & valid)
-            ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex[j], ey[j], hits[j], stance_xy)
+            ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex[j], ey[j], hits[j])
             if ok.any():
                 # The raised swing must clear everything (also what it now passes).
                 jj = j[ok]
@@ -373,7 +373,7 @@ class Search:
         if k == 0:
             dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
             return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
-        valid, dz, dy, over_cost, raised = self._swings(lift, (x, y), only_over, clear, swept)
+        valid, dz, dy, over_cost, raised = self._swings(lift, only_over, clear, swept)
         valid = shortest_step_overs(valid, only_over, fwd)
         if raised is not None:
             short = fwd[raised] <= lim.max_step_length_m + 1e-9

@@ -27,7 +27,6 @@ from planner.foothold_validity import (
     soles_apart,
 )
 from planner.footstep_plan import Foothold
-from planner.sole_geometry import ObstacleShape
 from planner.step_over import SOLE_MARGIN_M, design_step_over_batch, swing_samples
 from planner.swing_parameters import SwingParameters, is_raised
 from robot.model import SOLE_HALF_WIDTH_M
@@ -174,34 +173,13 @@ MAX_CROSSING_ANGLE_RAD = math.radians(20.0)
 #: only those have one way across; a post or a square block is crossed from any side.
 ELONGATED_RATIO = 2.0
 COS_MAX_CROSSING = math.cos(MAX_CROSSING_ANGLE_RAD)
-#: How much more oblique [rad] the trailing step of a crossing (its stance foot already
-#: beyond the obstacle, the swing foot before it) may be. It is committed: refused, the robot
-#: stays straddling the obstacle. Its direction is nearly the lead step's, which met the
-#: limit as planned, but the feet stand where the executed lead step put them: on a
-#: generated course (a bar crossed 19.8 degrees off square as planned) 0.6 degrees more
-#: yaw at the touch-down left no trailing step and the robot stopped astride the bar.
-TRAILING_CROSSING_SLACK_RAD = math.radians(5.0)
-COS_MAX_TRAILING_CROSSING = math.cos(MAX_CROSSING_ANGLE_RAD + TRAILING_CROSSING_SLACK_RAD)
-
-
-def straddles(shape: ObstacleShape, lift_xy, stance_xy) -> bool:
-    """Whether the lift-off point and the stance foot (x, y) [m] lie on opposite sides of
-    ``shape`` along its shortest way across (the robot stands astride it)."""
-    n = shape.crossing_normal
-    along = shape.vertices @ n
-    lo, hi = along.min() - shape.radius, along.max() + shape.radius
-    a = lift_xy[0] * n[0] + lift_xy[1] * n[1]
-    b = stance_xy[0] * n[0] + stance_xy[1] * n[1]
-    return bool((a < lo and b > hi) or (a > hi and b < lo))
 
 
 def raise_swings(
-    obstacle_map: ObstacleMap, lx: float, ly: float, ex, ey, hits, stance_xy=None
+    obstacle_map: ObstacleMap, lx: float, ly: float, ex, ey, hits
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Raised swings (ok, dz [m], dy [m]), each (k,), over the obstacles ``hits``
-    (k, n_shapes) of the straight steps from (lx, ly) by (ex, ey) (k,); ``stance_xy``: the
-    stance foot (x, y) [m], for the trailing step's crossing limit (None: every step is a
-    lead step)."""
+    (k, n_shapes) of the straight steps from (lx, ly) by (ex, ey) (k,)."""
     length = np.hypot(ex, ey)
     ux, uy = ex / np.maximum(length, 1e-9), ey / np.maximum(length, 1e-9)
     used = np.flatnonzero(hits.any(axis=0))
@@ -218,9 +196,7 @@ def raise_swings(
         top[:, col] = shape.z_high
         if shape.elongation >= ELONGATED_RATIO:
             nx, ny = shape.crossing_normal
-            trailing = stance_xy is not None and straddles(shape, (lx, ly), stance_xy)
-            limit = COS_MAX_TRAILING_CROSSING if trailing else COS_MAX_CROSSING
-            square = np.abs(ux * nx + uy * ny) >= limit
+            square = np.abs(ux * nx + uy * ny) >= COS_MAX_CROSSING
             square_on &= square | ~hits[:, j]
     ok, dz, dy = design_step_over_batch(length, start, end, top, hits[:, used])
     ok &= (length > 1e-6) & square_on
@@ -247,7 +223,6 @@ __all__ = [
     "raise_swings",
     "shortest_step_overs",
     "step_foothold",
-    "straddles",
     "swing_clears_stance",
     "swing_hits",
     "upper_body_clear",

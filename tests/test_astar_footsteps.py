@@ -707,34 +707,3 @@ def test_an_elongated_obstacle_is_stepped_over_only_near_square() -> None:
             for i in range(len(angles))
         ]
         assert [int(v) for v in ok] == expected, obstacle.name
-
-
-
-def test_the_trailing_step_of_a_crossing_may_be_a_little_more_oblique() -> None:
-    # the same 0.8 m swings over a 0.08 m bar: with the stance foot beyond the bar (the robot
-    # astride it) a swing up to MAX_CROSSING_ANGLE_RAD + TRAILING_CROSSING_SLACK_RAD off square
-    # is raised, beyond that not; with the stance foot before the bar (a lead step) the lead
-    # limit holds
-    from planner.astar_swing import (
-        MAX_CROSSING_ANGLE_RAD,
-        TRAILING_CROSSING_SLACK_RAD,
-        raise_swings,
-        straddles,
-    )
-
-    lead = math.degrees(MAX_CROSSING_ANGLE_RAD)
-    trailing = lead + math.degrees(TRAILING_CROSSING_SLACK_RAD)
-    angles = np.radians(np.array([lead + 2.0, trailing - 1.0, trailing + 1.0]))
-    bar = Obstacle("bar", "box", (0.0, 0.0, 0.04), size=(0.1, 10.0, 0.08))
-    obstacle_map = ObstacleMap([bar])
-    shape = obstacle_map.shapes[0]
-    assert straddles(shape, (-0.4, 0.0), (0.3, 0.2)) and straddles(shape, (0.4, 0.0), (-0.3, 0))
-    assert not straddles(shape, (-0.4, 0.0), (-0.2, 0.2))
-    for stance, expected in (((0.2, 0.2), [1, 1, 0]), ((-0.2, 0.2), [0, 0, 0])):
-        ok = []
-        for a in angles:
-            ex, ey = 0.8 * math.cos(a), 0.8 * math.sin(a)
-            lx, ly = -0.4 * math.cos(a), -0.4 * math.sin(a)
-            hit = np.ones((1, 1), bool)
-            ok.append(raise_swings(obstacle_map, lx, ly, [ex], [ey], hit, stance)[0][0])
-        assert [int(v) for v in ok] == expected, stance
