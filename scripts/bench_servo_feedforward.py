@@ -2,10 +2,11 @@
 
 Runs the same short episode (default: `flat`, 6 s of sim time, no prediction, no recording)
 with and without `EpisodeOptions.servo_torque_feedforward`, alternating, `--repeats` times
-each, and prints per setting the median of the episodes' `metrics.tick_us_median` (the
-controller tick's median wall time), their ratio from the same run, and the episode's mean
-and largest touch-down distance from the planned foothold (deterministic: the same every
-repeat).
+each after one discarded warm-up pair, and prints per setting the median of the episodes'
+`metrics.tick_us_median` (the controller tick's median wall time), their ratio from the
+same run, and the episode's mean and largest touch-down distance from the planned foothold
+(deterministic: the same every repeat). The tick's wall time varies by 30 % between
+episodes on a 2-core machine, so use several repeats on an otherwise idle machine.
 
 Run: `python scripts/bench_servo_feedforward.py [--scene NAME] [--repeats N]`
 """
@@ -35,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     ticks: dict[bool, list[float]] = {True: [], False: []}
     landing: dict[bool, tuple[float, float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for r in range(args.repeats):
+        for r in range(-1, args.repeats):  # r = -1: the warm-up pair, not counted
             for torque in (True, False):
                 options = EpisodeOptions(
                     out_dir=Path(tmp) / f"{torque}_{r}",
@@ -46,6 +47,8 @@ def main(argv: list[str] | None = None) -> int:
                     servo_torque_feedforward=torque,
                 )
                 m = run_episode(scene, options).summary["metrics"]
+                if r < 0:
+                    continue
                 ticks[torque].append(m["tick_us_median"])
                 landing[torque] = (m["foothold_error_m_mean"], m["foothold_error_m_max"])
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
