@@ -23,12 +23,12 @@ stance foot (`shift_end_state`).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
-from planner.footstep_plan import Foothold
-from planner.walking_pattern import PatternState, TaskSamples
+from planner.walking_pattern import PatternState, TaskSamples, transform_state
 
 #: The stance sole counts as standing flat (a pose to localise on) within these [m], [rad]:
 #: measured flat stances were within 0.5 mm; a foot still rolling onto its sole or tilted
@@ -47,6 +47,23 @@ class LiftOffShift(NamedTuple):
     stance_foot: str
     yaw_rad: float
     t_xy_m: np.ndarray  # (2,)
+    stance_offset_m: float = 0.0  # how far the real stance sole was from its reference [m]
+
+
+def anchor_motion(ideal_xy, ideal_yaw_rad: float, sole_xpos, sole_xmat) -> tuple[float, np.ndarray]:
+    """(yaw [rad], t (2,) [m]) of the planar rigid motion p -> Rz(yaw) p + t that takes an
+    ideal foot pose onto a real sole (its site's world position (3,), rotation matrix (9,)):
+    the localisation at touch-down and at lift-off."""
+    real_yaw = math.atan2(sole_xmat[3], sole_xmat[0])
+    dyaw = math.remainder(real_yaw - ideal_yaw_rad, 2 * math.pi)
+    c, s = math.cos(dyaw), math.sin(dyaw)
+    t = np.array(
+        [
+            sole_xpos[0] - (c * ideal_xy[0] - s * ideal_xy[1]),
+            sole_xpos[1] - (s * ideal_xy[0] + c * ideal_xy[1]),
+        ]
+    )
+    return dyaw, t
 
 
 def lift_off_index(samples: TaskSamples) -> int | None:
@@ -68,16 +85,9 @@ def measure_shift(samples: TaskSamples, i: int, sole_xpos, sole_xmat) -> LiftOff
     site's world position (3,) and rotation matrix (9,))."""
     stance = 1 - int(samples.swing_foot[i])
     ref_xy = samples.foot_pos_m[i, stance, :2]
-    real_yaw = math.atan2(sole_xmat[3], sole_xmat[0])
-    dyaw = math.remainder(real_yaw - float(samples.foot_yaw_rad[i, stance]), 2 * math.pi)
-    c, s = math.cos(dyaw), math.sin(dyaw)
-    t = np.array(
-        [
-            sole_xpos[0] - (c * ref_xy[0] - s * ref_xy[1]),
-            sole_xpos[1] - (s * ref_xy[0] + c * ref_xy[1]),
-        ]
-    )
-    return LiftOffShift(FEET[stance], dyaw, t)
+    dyaw, t = anchor_motion(ref_xy, float(samples.foot_yaw_rad[i, stance]), sole_xpos, sole_xmat)
+    offset = math.hypot(sole_xpos[0] - ref_xy[0], sole_xpos[1] - ref_xy[1])
+    return LiftOffShift(FEET[stance], dyaw, t, offset)
 
 
 def shift_samples(samples: TaskSamples, i: int, shift: LiftOffShift) -> None:
@@ -123,25 +133,17 @@ def shift_end_state(state: PatternState, shift: LiftOffShift | None) -> PatternS
     landed foot is where it was planned)."""
     if shift is None:
         return state
-    c, s = math.cos(shift.yaw_rad), math.sin(shift.yaw_rad)
-    R = np.array([[c, -s], [s, c]])
-    com = state.com_pos_m.copy()
-    com[:2] = R @ com[:2] + shift.t_xy_m
-    vel = state.com_vel_mps.copy()
-    vel[:2] = R @ vel[:2]
-    f = state.feet[shift.stance_foot]
-    x, y = R @ np.array([f.x, f.y]) + shift.t_xy_m
-    feet = dict(state.feet)
-    feet[shift.stance_foot] = Foothold(
-        f.foot, float(x), float(y), f.z, f.yaw + shift.yaw_rad, f.swing
-    )
-    support = R @ np.asarray(state.support_point_m) + shift.t_xy_m
-    return PatternState(state.time_s, com, vel, feet, support, state.standing)
+    moved = transform_state(state, shift.yaw_rad, shift.t_xy_m)
+    landed = next(foot for foot in state.feet if foot != shift.stance_foot)
+    feet = dict(moved.feet)
+    feet[landed] = state.feet[landed]
+    return replace(moved, feet=feet)
 
 
 __all__ = [
     "BLEND_PHASE",
     "LiftOffShift",
+    "anchor_motion",
     "lift_off_index",
     "measure_shift",
     "stands_flat",

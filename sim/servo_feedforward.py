@@ -77,13 +77,13 @@ class ServoFeedforward:
             )
             for side in SIDES
         )
-        self._moving = tuple(
-            np.concatenate([self.free_joints, leg]) for leg in self.leg_joints
-        )  # per swing foot
-        self._moving_v = tuple(6 + j for j in self._moving)  # the same in the nv vector
-        self._free_v = 6 + self.free_joints
-        self._buf = tuple(np.zeros(j.size) for j in self._moving)
-        self._free_buf = np.zeros(self.free_joints.size)
+        # per swing (-1 none, 0 left, 1 right): 1 on the joints that get the torque term
+        self._masks = {-1: np.zeros(mj_model.nu)}
+        self._masks[-1][self.free_joints] = 1.0
+        for k, leg in enumerate(self.leg_joints):
+            self._masks[k] = self._masks[-1].copy()
+            self._masks[k][leg] = 1.0
+        self._offset_rad = np.zeros(mj_model.nu)
         self._v_prev = np.zeros(model.nv)
         self._a = np.zeros(model.nv)
         self._started = False
@@ -104,12 +104,7 @@ class ServoFeedforward:
         self._v_prev[:] = v
         self._a[:6] = 0.0  # the base held unaccelerated: only subtree torques are used
         tau = pin.rnea(self._model, self._data, q, v, self._a)
-        if swing < 0:
-            joints, joints_v, buf = self.free_joints, self._free_v, self._free_buf
-        else:
-            joints, joints_v, buf = self._moving[swing], self._moving_v[swing], self._buf[swing]
-        self.torque_nm.fill(0.0)
-        np.take(tau, joints_v, out=buf)
-        self.torque_nm[joints] = buf
-        self.ctrl += self.torque_nm * self.inverse_kp
+        np.multiply(tau[6:], self._masks[swing], out=self.torque_nm)
+        np.multiply(self.torque_nm, self.inverse_kp, out=self._offset_rad)
+        self.ctrl += self._offset_rad
         return self.ctrl

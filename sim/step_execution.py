@@ -17,7 +17,6 @@ at the next lift-off once more onto where that foot has settled (`sim.lift_off_l
 
 from __future__ import annotations
 
-import math
 import time
 
 import mujoco
@@ -30,6 +29,7 @@ from sim.end_conditions import EndConditions
 from sim.episode_setup import VIDEO_FPS, EpisodeSetup
 from sim.lift_off_localisation import (
     LiftOffShift,
+    anchor_motion,
     lift_off_index,
     measure_shift,
     shift_end_state,
@@ -71,10 +71,8 @@ def run_ticks(
                 shift = measure_shift(samples, i, xpos, xmat)
                 controller.re_anchor(shift.yaw_rad, shift.t_xy_m)
                 shift_samples(samples, i, shift)
-                if trace.steps:  # how far the stance foot was from its reference [m]
-                    k = 1 - int(samples.swing_foot[i])
-                    moved = xpos[:2] - samples.foot_pos_m[i, k, :2]
-                    trace.steps[-1]["lift_off_shift_m"] = round(float(np.hypot(*moved)), 5)
+                if trace.steps:
+                    trace.steps[-1]["lift_off_shift_m"] = round(shift.stance_offset_m, 5)
         fill_reference(samples, i, ref)
         readings = sensors.read(data)
         stabilizer.update(t, ref, samples, i, readings)
@@ -148,16 +146,8 @@ def touch_down(
     trace.foothold_err.append(float(np.hypot(site.xpos[0] - f.x, site.xpos[1] - f.y)))
     setup.footsteps.step_taken()
     state = shift_end_state(pattern.end_state(), shift)
-    real_yaw = math.atan2(site.xmat[3], site.xmat[0])
     ideal = state.feet[f.foot]
-    dyaw = math.remainder(real_yaw - ideal.yaw, 2 * math.pi)
-    c, s_ = math.cos(dyaw), math.sin(dyaw)
-    t_xy = np.array(
-        [
-            site.xpos[0] - (c * ideal.x - s_ * ideal.y),
-            site.xpos[1] - (s_ * ideal.x + c * ideal.y),
-        ]
-    )
+    dyaw, t_xy = anchor_motion((ideal.x, ideal.y), ideal.yaw, site.xpos, site.xmat)
     state = transform_state(state, dyaw, t_xy)
     setup.controller.re_anchor(dyaw, t_xy)
     return state

@@ -28,3 +28,28 @@ def steps_in_place_toml():
     """The text of a scene of two explicit steps in place (the shortest real episode), for a
     seed: ``steps_in_place_toml(seed)``."""
     return lambda seed: _STEPS_IN_PLACE.format(seed=seed)
+
+
+@pytest.fixture
+def brief_flat_summary():
+    """summary.json (a dict) of 3 s of the flat scene's walking, without prediction or
+    recording, in a folder `out_dir`, with `EpisodeOptions` fields `options`:
+    ``brief_flat_summary(out_dir, **options)``."""
+    import json
+
+    from scenes import load_scene, resolve_scene
+    from sim.episode import EpisodeOptions, run_episode
+
+    def run(out_dir, **options):
+        opts = EpisodeOptions(
+            out_dir=out_dir,
+            progress=False,
+            record=False,
+            optimizer=None,
+            time_limit_s=3.0,
+            **options,
+        )
+        run_episode(load_scene(resolve_scene("flat")), opts)
+        return json.loads((out_dir / "summary.json").read_text())
+
+    return run

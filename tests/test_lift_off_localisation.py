@@ -4,7 +4,6 @@ episode."""
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -133,23 +132,11 @@ def test_the_end_state_moves_the_stance_side_but_not_the_landed_foot():
 
 
 @pytest.mark.episode
-def test_the_option_is_what_moves_the_plan_at_lift_off(tmp_path):
+def test_the_option_is_what_moves_the_plan_at_lift_off(tmp_path, brief_flat_summary):
     """An episode with it records each step's lift-off shift and differs from one without."""
-    from scenes import load_scene, resolve_scene
-    from sim.episode import EpisodeOptions, run_episode
-
-    out = {}
-    for on in (True, False):
-        opts = EpisodeOptions(
-            out_dir=tmp_path / str(on),
-            progress=False,
-            record=False,
-            optimizer=None,
-            time_limit_s=3.0,
-            lift_off_localisation=on,
-        )
-        run_episode(load_scene(resolve_scene("flat")), opts)
-        out[on] = json.loads((tmp_path / str(on) / "summary.json").read_text())
+    out = {
+        on: brief_flat_summary(tmp_path / str(on), lift_off_localisation=on) for on in (True, False)
+    }
     with_shift = [st for st in out[True]["steps"] if "lift_off_shift_m" in st]
     assert len(with_shift) >= 2 and not any("lift_off_shift_m" in st for st in out[False]["steps"])
     m_on, m_off = out[True]["metrics"], out[False]["metrics"]

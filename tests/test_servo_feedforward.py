@@ -124,25 +124,13 @@ def test_a_swinging_leg_follows_closer_with_the_torque_term():
 
 
 @pytest.mark.episode
-def test_the_episode_option_switches_the_torque_term(tmp_path):
+def test_the_episode_option_switches_the_torque_term(tmp_path, brief_flat_summary):
     """EpisodeOptions.servo_torque_feedforward reaches the controller: the same 3 s of flat
     walking lands its feet differently with and without it."""
-    import json
-
-    from scenes import load_scene, resolve_scene
-    from sim.episode import EpisodeOptions, run_episode
-
-    errors = {}
-    for on in (True, False):
-        opts = EpisodeOptions(
-            out_dir=tmp_path / str(on),
-            progress=False,
-            record=False,
-            optimizer=None,
-            time_limit_s=3.0,
-            servo_torque_feedforward=on,
-        )
-        run_episode(load_scene(resolve_scene("flat")), opts)
-        s = json.loads((tmp_path / str(on) / "summary.json").read_text())
-        errors[on] = s["metrics"]["foothold_error_m_mean"]
+    errors = {
+        on: brief_flat_summary(tmp_path / str(on), servo_torque_feedforward=on)["metrics"][
+            "foothold_error_m_mean"
+        ]
+        for on in (True, False)
+    }
     assert errors[True] != errors[False]
