@@ -139,6 +139,7 @@ def test_the_option_is_what_moves_the_plan_at_lift_off(tmp_path, brief_flat_summ
     }
     with_shift = [st for st in out[True]["steps"] if "lift_off_shift_m" in st]
     assert len(with_shift) >= 2 and not any("lift_off_shift_m" in st for st in out[False]["steps"])
+    assert max(st["lift_off_shift_m"] for st in with_shift) > 0.0
     m_on, m_off = out[True]["metrics"], out[False]["metrics"]
     assert m_on["foothold_error_m_mean"] != m_off["foothold_error_m_mean"]
 
