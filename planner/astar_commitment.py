@@ -40,13 +40,17 @@ class CommittedPlan:
     g: tuple[float, ...]
 
 
+def _pose_offset(a: Foothold, b: Foothold, tol_m: float, tol_rad: float) -> float:
+    """How far apart two poses of the same foot are, in units of the tolerances (inf for
+    different feet): max(distance / ``tol_m``, |yaw difference| / ``tol_rad``)."""
+    if a.foot != b.foot:
+        return math.inf
+    return max(math.hypot(a.x - b.x, a.y - b.y) / tol_m, abs(wrap_angle(a.yaw - b.yaw)) / tol_rad)
+
+
 def same_pose(a: Foothold, b: Foothold, tol_m: float, tol_rad: float) -> bool:
     """The same foot within ``tol_m`` [m] and ``tol_rad`` [rad]."""
-    return (
-        a.foot == b.foot
-        and math.hypot(a.x - b.x, a.y - b.y) <= tol_m
-        and abs(wrap_angle(a.yaw - b.yaw)) <= tol_rad
-    )
+    return _pose_offset(a, b, tol_m, tol_rad) <= 1.0
 
 
 def as_exclusion(item) -> Exclusion:
@@ -95,19 +99,26 @@ def not_excluded(
 
 def _start_index(committed: CommittedPlan, stance: Foothold, swing: Foothold, cfg) -> int | None:
     """Index of the committed step whose stance foothold is the current stance foot (and
-    whose lift-off the current swing foot), or None."""
+    whose lift-off the current swing foot), or None.
+
+    Of the steps that match within the tolerances the closest one wins (the later on a
+    tie): a short step (a 3 cm shuffle before a step over) leaves both the plan's start
+    and its next foothold within ``commit_tol_m`` of the foot, and taking the first match
+    sent the robot back to the start of its plan before every step, a loop in place."""
     seq = [committed.stance] + [f for f, _, _ in committed.steps]
     lifts = [committed.swing, committed.stance] + seq[1:-1]  # lift-off of step j - 1
+    tol_m, tol_rad = cfg.commit_tol_m, cfg.commit_tol_rad
+    best, best_offset = None, math.inf
     for j in range(1, len(seq)):
         # the stance foot on the step's stance foothold and the swing foot on its
         # lift-off (a plan may pass a pose twice, e.g. turning on the spot)
-        if (
-            seq[j].foot == swing.foot
-            and same_pose(seq[j - 1], stance, cfg.commit_tol_m, cfg.commit_tol_rad)
-            and same_pose(lifts[j - 1], swing, 2 * cfg.commit_tol_m, 2 * cfg.commit_tol_rad)
-        ):
-            return j - 1
-    return None
+        if seq[j].foot != swing.foot:
+            continue
+        on_stance = _pose_offset(seq[j - 1], stance, tol_m, tol_rad)
+        on_lift = _pose_offset(lifts[j - 1], swing, 2 * tol_m, 2 * tol_rad)
+        if on_stance <= 1.0 and on_lift <= 1.0 and on_stance + on_lift <= best_offset:
+            best, best_offset = j - 1, on_stance + on_lift
+    return best
 
 
 def committed_remainder(

@@ -582,6 +582,36 @@ def test_commitment_follows_goal_exclusions_and_short_searches(tmp_path) -> None
     assert goal_reached(moved.footholds[-1], moved.footholds[-2], other)
 
 
+def test_committed_rest_starts_at_the_closest_matching_foothold() -> None:
+    """A short step leaves the plan's start and its next foothold both within the commit
+    tolerance of the landed foot: the rest goes on from the closest (the foothold just
+    reached), not from the start (which made the robot step in place for ever in front of
+    a 0.23 m deep block)."""
+    from planner.astar_commitment import CommittedPlan, committed_remainder
+
+    goal = Pose2D(3.0, 0.0, 0.0)
+    stance = Foothold("left", 1.199, 0.089, 0.0, 0.0)
+    swing = Foothold("right", 1.122, -0.087, 0.0, 0.0)
+    steps = (
+        (Foothold("right", 1.099, -0.101, 0.0, -0.15), NOMINAL_DZ_M, 0.0),
+        (Foothold("left", 1.227, 0.072, 0.0, 0.0), NOMINAL_DZ_M, 0.0),
+        (Foothold("right", 1.851, -0.119, 0.0, 0.0), 0.19, 0.27),
+        (Foothold("left", 2.177, 0.071, 0.0, 0.0), 0.19, 0.0),
+    )
+    plan = CommittedPlan(goal, stance, swing, steps, (1.0, 2.0, 3.0, 4.0))
+    always = lambda *args, **kwargs: True  # noqa: E731
+    # the left foot landed 5 mm past its foothold, 3.3 cm past the plan's start
+    landed = Foothold("left", 1.232, 0.063, 0.0, 0.0)
+    lift = Foothold("right", 1.116, -0.103, 0.0, -0.14)
+    assert DETERMINISTIC.commit_tol_m > math.hypot(landed.x - stance.x, landed.y - stance.y)
+    rest, cost = committed_remainder(plan, goal, landed, lift, DETERMINISTIC, always)
+    assert [f for f, _, _ in rest] == [f for f, _, _ in steps[2:]]
+    assert cost == pytest.approx(2.0)
+    # from the plan's start the whole plan remains
+    rest, cost = committed_remainder(plan, goal, stance, swing, DETERMINISTIC, always)
+    assert len(rest) == 4 and cost == pytest.approx(4.0)
+
+
 def test_strip_interval_matches_sampled_footprints() -> None:
     # the extent along a swing of the part of a footprint within the foot's strip, against
     # dense samples of the swept footprint (boxes, a segment and a point, random swings)
