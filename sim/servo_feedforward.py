@@ -7,14 +7,19 @@ deliver: without it the joint lags by tau_d / kp. Two terms, as a joint controll
 velocity and torque feed-forward has them:
 
 * velocity: qd_d (kv / kp + T) for every joint (the damping and the motor's lag);
-* torque: tau_d / kp for the joints whose subtree moves freely, the swing leg (hip to toe),
-  the arms and the head. tau_d is the inverse dynamics of the ideal model (pinocchio's
-  RNEA, rotor inertia included: the MJCF's armature) at its q, qd and qdd with the base
-  held unaccelerated; a joint's torque is the dynamics of its subtree, so for these joints
-  it does not depend on how the base or the other leg move. The stance leg and the pelvis
-  joints carry the robot on the ground: their torques come from the contact forces, which
-  a kinematic model does not know, so they get no torque term (their deviation is the
-  stabiliser's business).
+* torque: tau_d / kp for every joint, from the inverse dynamics of the ideal model
+  (pinocchio's RNEA, rotor inertia included: the MJCF's armature) at its q, qd and qdd:
+
+  - the joints whose subtree moves freely (the swing leg from hip to toe, the arms, the
+    head) get their subtree's torque with the base held unaccelerated;
+  - the joints that carry the robot on the ground (the stance leg or, in double support,
+    both legs, and the two pelvis joints between the upper body and the legs) get the
+    contact-consistent torque: with the base accelerating as the ideal model's does, the
+    contact wrench f at the stance sole is what the floating base needs
+    (J_c,base^T f = tau_base, 6 equations), and tau_joints = tau_rnea - J_c,joints^T f.
+    In double support the two soles share the base wrench by the least weighted norm
+    (weights: where the upper body stands between the soles, :func:`support_shares`),
+    which is exact for the sum and a model for the split.
 
 Why the torque term: the hip of a swinging leg has about 3.7 times the rotor's inertia in
 its links (joint-space inertia 2.96 kg m^2 against the armature's 0.8), so the servo's
@@ -35,6 +40,21 @@ import pinocchio as pin
 SIDES = ("left", "right")  # index = TaskReference.swing
 LEG_JOINT_KEYS = ("hip", "knee", "ankle", "toe")
 FREE_JOINT_KEYS = ("shoulder", "elbow", "head")
+PELVIS_KEY = "pelvis"
+#: Least share of the base wrench a sole in double support is given (keeps the split's
+#: weighted solve well-posed when the upper body stands over one sole).
+MIN_SUPPORT_SHARE = 0.02
+
+
+def support_shares(base_xy, left_xy, right_xy) -> tuple[float, float]:
+    """(left, right) shares of the base wrench in double support: where the upper body's
+    ground point ``base_xy`` projects on the segment between the soles ``left_xy`` and
+    ``right_xy`` (each (2,) [m]), each at least :data:`MIN_SUPPORT_SHARE`."""
+    d = np.asarray(right_xy, float) - np.asarray(left_xy, float)
+    n2 = float(d @ d)
+    t = 0.5 if n2 < 1e-12 else float((np.asarray(base_xy, float) - left_xy) @ d) / n2
+    t = min(max(t, MIN_SUPPORT_SHARE), 1.0 - MIN_SUPPORT_SHARE)
+    return 1.0 - t, t
 
 
 def _joint_indices(model: pin.Model, keep) -> np.ndarray:
@@ -59,7 +79,12 @@ class ServoFeedforward:
     """
 
     def __init__(
-        self, model: pin.Model, mj_model: mujoco.MjModel, dt_s: float, torque: bool = True
+        self,
+        model: pin.Model,
+        mj_model: mujoco.MjModel,
+        dt_s: float,
+        torque: bool = True,
+        support: bool = True,
     ) -> None:
         kp = mj_model.actuator_gainprm[:, 0]
         kv = -mj_model.actuator_biasprm[:, 2]
@@ -67,9 +92,11 @@ class ServoFeedforward:
         self.velocity_gain_s = kv / kp + tau_m  # (24,)
         self.inverse_kp = 1.0 / kp  # (24,) [rad/Nm]
         self.torque = bool(torque)
+        self.support = bool(support) and self.torque
         self.dt_s = float(dt_s)
         self._model = model
         self._data = model.createData()
+        self._data_support = model.createData()
         self.free_joints = _joint_indices(model, lambda n: any(k in n for k in FREE_JOINT_KEYS))
         self.leg_joints = tuple(
             _joint_indices(
@@ -77,17 +104,29 @@ class ServoFeedforward:
             )
             for side in SIDES
         )
-        # per swing (-1 none, 0 left, 1 right): 1 on the joints that get the torque term
+        self.pelvis_joints = _joint_indices(model, lambda n: n.startswith(PELVIS_KEY))
+        self._soles = tuple(model.getFrameId(f"{side}_sole") for side in SIDES)
+        # per swing (-1 none, 0 left, 1 right): 1 on the joints whose subtree moves freely
         self._masks = {-1: np.zeros(mj_model.nu)}
         self._masks[-1][self.free_joints] = 1.0
         for k, leg in enumerate(self.leg_joints):
             self._masks[k] = self._masks[-1].copy()
             self._masks[k][leg] = 1.0
+        # ... and 1 on the joints that carry the robot (the contact-consistent torque)
+        self.support_masks = {-1: np.zeros(mj_model.nu)}
+        self.support_masks[-1][np.concatenate([self.pelvis_joints, *self.leg_joints])] = 1.0
+        for k in (0, 1):
+            self.support_masks[k] = np.zeros(mj_model.nu)
+            self.support_masks[k][np.concatenate([self.pelvis_joints, self.leg_joints[1 - k]])] = (
+                1.0
+            )
         self._offset_rad = np.zeros(mj_model.nu)
         self._v_prev = np.zeros(model.nv)
         self._a = np.zeros(model.nv)
+        self._a_base = np.zeros(6)
         self._started = False
         self.torque_nm = np.zeros(mj_model.nu)  # the last torque term's tau_d (0 where none)
+        self.contact_wrench = np.zeros(12)  # the last (left, right) sole wrenches (LOCAL)
         self.ctrl = np.zeros(mj_model.nu)
 
     def targets(self, q: np.ndarray, v: np.ndarray, swing: int) -> np.ndarray:
@@ -102,9 +141,41 @@ class ServoFeedforward:
             self._a /= self.dt_s
         self._started = True
         self._v_prev[:] = v
+        self._a_base[:] = self._a[:6]
         self._a[:6] = 0.0  # the base held unaccelerated: only subtree torques are used
         tau = pin.rnea(self._model, self._data, q, v, self._a)
         np.multiply(tau[6:], self._masks[swing], out=self.torque_nm)
+        if self.support:
+            self._a[:6] = self._a_base
+            self.torque_nm += self.support_torque(q, v, self._a, swing) * self.support_masks[swing]
         np.multiply(self.torque_nm, self.inverse_kp, out=self._offset_rad)
         self.ctrl += self._offset_rad
         return self.ctrl
+
+    def support_torque(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, swing: int) -> np.ndarray:
+        """Joint torques (24,) [Nm] of the motion (q, v, a) (base included) carried by the
+        stance sole (swing 0 or 1) or both soles (-1) (module docstring); the sole wrenches
+        go to :attr:`contact_wrench`."""
+        model, data = self._model, self._data_support
+        tau = pin.rnea(model, data, q, v, a)
+        pin.computeJointJacobians(model, data, q)
+        self.contact_wrench[:] = 0.0
+        if swing >= 0:
+            stance = 1 - swing
+            jac = pin.getFrameJacobian(model, data, self._soles[stance], pin.LOCAL)
+            f = np.linalg.solve(jac[:, :6].T, tau[:6])
+            self.contact_wrench[6 * stance : 6 * stance + 6] = f
+            return tau[6:] - jac[:, 6:].T @ f
+        jl = pin.getFrameJacobian(model, data, self._soles[0], pin.LOCAL)
+        jr = pin.getFrameJacobian(model, data, self._soles[1], pin.LOCAL)
+        feet = []
+        for fid in self._soles:
+            pin.updateFramePlacement(model, data, fid)
+            feet.append(data.oMf[fid].translation[:2])
+        left, right = support_shares(q[:2], *feet)
+        base = np.vstack((jl[:, :6], jr[:, :6]))  # (12, 6): J_c,base of both soles
+        w = np.repeat((left, right), 6)
+        y = np.linalg.solve(base.T @ (w[:, None] * base), tau[:6])
+        f = w * (base @ y)
+        self.contact_wrench[:] = f
+        return tau[6:] - jl[:, 6:].T @ f[:6] - jr[:, 6:].T @ f[6:]

@@ -44,16 +44,33 @@ def test_flat_reaches_goal_without_fall_or_collision(tmp_path):
     assert result.summary["metrics"]["foothold_error_m_mean"] < 0.03
 
 
+#: The shipped push (8 N s) scaled so that the stabiliser makes the difference: with the
+#: servos' torque feed-forward on the loaded joints the robot also absorbs the shipped push
+#: without the stabiliser (measured, no prediction: without it the robot survives 1.5 times
+#: the push and falls at 1.7; with it it survives 1.9 times and falls at 2).
+PUSH_SCALE = 1.8
+
+
+def strong_push_scene(tmp_path):
+    """The `push` scene with its push PUSH_SCALE times as strong, as a scene file."""
+    text = resolve_scene("push").read_text()
+    assert "force = [0.0, 80.0, 0.0]" in text
+    path = tmp_path / "strong_push.toml"
+    strong = f"force = [0.0, {80 * PUSH_SCALE}, 0.0]"
+    path.write_text(text.replace("force = [0.0, 80.0, 0.0]", strong))
+    return path
+
+
 @pytest.mark.episode
 def test_push_survived_with_stabilizer_not_without(tmp_path):
-    scene = load_scene(resolve_scene("push"))
+    scene = load_scene(strong_push_scene(tmp_path))
     impulse = sum(abs(p.force_n[1]) * p.duration_s for p in scene.pushes)
-    assert impulse >= 5.0
-    with_stab = run("push", tmp_path, record=False)
+    assert impulse >= 14.0
+    options = {"progress": False, "record": False, "optimizer": None}
+    with_stab = run_episode(scene, EpisodeOptions(out_dir=tmp_path / "stab", **options))
     assert not with_stab.summary["fell"] and with_stab.summary["reached_goal"]
     without = run_episode(
-        scene,
-        EpisodeOptions(out_dir=tmp_path / "nostab", progress=False, record=False, stabilizer=False),
+        scene, EpisodeOptions(out_dir=tmp_path / "nostab", stabilizer=False, **options)
     )
     assert without.summary["fell"] and without.summary["stop_reason"] == "fell"
 
@@ -67,7 +84,9 @@ def test_run_check_exit_codes(tmp_path):
             timeout=600,
         )
 
-    r = lola("run", "push", "--no-stabilizer", "--check", "--quiet", "--out", str(tmp_path / "a"))
+    push = str(strong_push_scene(tmp_path))
+    out = str(tmp_path / "a")
+    r = lola("run", push, "--no-stabilizer", "--no-optimize", "--check", "--quiet", "--out", out)
     assert r.returncode == 1, r.stderr
     assert json.loads((tmp_path / "a" / "summary.json").read_text())["fell"]
     r = lola("run", "nowhere", "--check")
@@ -106,3 +125,27 @@ def test_a_step_without_a_feasible_set_is_not_executed(tmp_path):
     h = json.loads((out / "flat" / "summary.json").read_text())
     assert h["rejected_steps"] == [] and len(h["steps"]) >= 2
     assert all(step["feasible_opt"] is False for step in h["steps"])
+
+
+def test_check_fails_on_a_joint_past_its_margined_range_by_more_than_the_tolerance(tmp_path):
+    """`--check` (EpisodeResult.ok): a simulated joint more than JOINT_EXCESS_TOLERANCE_DEG
+    past its margined range fails an episode that reached its goal cleanly."""
+    from sim.episode import EpisodeResult
+    from sim.joint_monitor import JOINT_EXCESS_TOLERANCE_DEG
+
+    def result(excess_deg: float, **changes) -> EpisodeResult:
+        summary = {
+            "fell": False,
+            "collisions": [],
+            "reached_goal": True,
+            "stop_reason": "goal",
+            "expect": "reached",
+            "metrics": {"joint_limit_excess_deg": {"joint": "pelvis_adduction", "deg": excess_deg}},
+        }
+        return EpisodeResult(summary | changes, tmp_path)
+
+    assert result(-2.0).ok and result(JOINT_EXCESS_TOLERANCE_DEG - 0.01).ok
+    assert not result(JOINT_EXCESS_TOLERANCE_DEG + 0.01).ok
+    assert not result(0.0, fell=True).ok and not result(0.0, reached_goal=False).ok
+    unreachable = {"expect": "unreachable", "reached_goal": False, "stop_reason": "unreachable"}
+    assert result(0.5, **unreachable).ok and not result(1.5, **unreachable).ok

@@ -58,29 +58,102 @@ def test_pinocchio_inverse_dynamics_matches_mujoco_on_the_moving_joints(models):
         np.testing.assert_allclose(tau[6 + joints], expected, rtol=1e-6, atol=1e-6)
 
 
-def test_the_torque_term_is_on_the_swing_leg_arms_and_head_only(models):
-    """Targets with the torque term minus those without: tau/kp on the swing leg, arms and
-    head, exactly zero on the stance leg and the pelvis joints; none at all in double
-    support for the legs."""
+def test_the_supported_torque_balances_the_base_in_mujoco(models):
+    """The contact-consistent torque of the joints that carry the robot, against MuJoCo: with
+    contacts off, mj_inverse's generalised force less that of the sole wrenches
+    (mj_applyFT at the sole frames) is zero on the floating base (the wrenches carry it)
+    and equals the term on every joint, in single support on each foot and in double
+    support (1e-6 relative). The base is at rest (its acceleration is then the same in
+    both conventions) and accelerating."""
+    import pinocchio as pin
+
+    pin_model, mj_model = models
+    m = load_model()
+    m.dof_damping[:] = 0.0
+    m.dof_frictionloss[:] = 0.0
+    m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    d = mujoco.MjData(m)
+    pdata = pin_model.createData()
+    rng = np.random.default_rng(7)
+    ff = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S)
+    for swing in (0, 1, -1):
+        qpos, qd, qdd = _random_state(m, rng)
+        qdd[:6] = rng.uniform(-2.0, 2.0, 6)  # the base accelerates (at rest)
+        q = mj_to_pin_q(qpos)
+        tau = ff.support_torque(q, qd, qdd, swing)
+        d.qpos[:], d.qvel[:] = qpos, qd
+        rot = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().toRotationMatrix()
+        d.qacc[:] = qdd
+        d.qacc[:3] = rot @ qdd[:3]  # MuJoCo's root acceleration is in the world frame
+        mujoco.mj_inverse(m, d)
+        pin.framesForwardKinematics(pin_model, pdata, q)
+        ext = np.zeros(m.nv)
+        for k, side in enumerate(("left", "right")):
+            wrench = ff.contact_wrench[6 * k : 6 * k + 6]
+            if swing == k:
+                assert not wrench.any()  # the swing sole carries nothing
+                continue
+            sole = pdata.oMf[pin_model.getFrameId(f"{side}_sole")]
+            body = m.site_bodyid[m.site(f"{side}_sole").id]
+            mujoco.mj_applyFT(
+                m,
+                d,
+                sole.rotation @ wrench[:3],
+                sole.rotation @ wrench[3:],
+                sole.translation,
+                body,
+                ext,
+            )
+        residual = d.qfrc_inverse - ext
+        scale = np.abs(d.qfrc_inverse).max()
+        np.testing.assert_allclose(residual[:6], 0.0, atol=1e-6 * scale)
+        np.testing.assert_allclose(tau, residual[6:], rtol=1e-6, atol=1e-6 * scale)
+
+
+def test_support_shares_follow_the_upper_body_between_the_soles():
+    from sim.servo_feedforward import MIN_SUPPORT_SHARE, support_shares
+
+    left, right = np.array([0.0, 0.1]), np.array([0.4, -0.1])
+    assert support_shares([0.2, 0.0], left, right) == pytest.approx((0.5, 0.5))
+    assert support_shares([0.1, 0.05], left, right) == pytest.approx((0.75, 0.25))
+    assert support_shares([-1.0, 0.0], left, right) == pytest.approx(
+        (1.0 - MIN_SUPPORT_SHARE, MIN_SUPPORT_SHARE)
+    )
+    assert support_shares([0.0, 0.0], left, left) == pytest.approx((0.5, 0.5))
+
+
+def test_the_torque_term_by_joint_group(models):
+    """Targets with the torque term minus those without are tau/kp on every joint: the
+    subtree torque on the swing leg, arms and head, the supported torque on the stance
+    leg(s) and the pelvis (`support_torque`); without the supported part, exactly zero on
+    the stance leg and the pelvis joints (and on both legs in double support)."""
     pin_model, mj_model = models
     rng = np.random.default_rng(5)
     qpos, qd0, qdd = _random_state(mj_model, rng)
     q = mj_to_pin_q(qpos)
     qd1 = qd0 + qdd * CONTROL_PERIOD_S
     for swing in (-1, 0, 1):
-        with_t = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S, torque=True)
-        without = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S, torque=False)
-        for v in (qd0, qd1):  # the second call sees qdd
-            a = with_t.targets(q, v, swing).copy()
-            b = without.targets(q, v, swing).copy()
-        moving = set(with_t.free_joints) | (set(with_t.leg_joints[swing]) if swing >= 0 else set())
-        diff = a - b
-        for j in range(mj_model.nu):
-            if j in moving:
+        for support in (True, False):
+            with_t = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S, support=support)
+            without = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S, torque=False)
+            for v in (qd0, qd1):  # the second call sees qdd
+                a = with_t.targets(q, v, swing).copy()
+                b = without.targets(q, v, swing).copy()
+            moving = set(with_t.free_joints)
+            if swing >= 0:
+                moving |= set(with_t.leg_joints[swing])
+            carrying = set(np.flatnonzero(with_t.support_masks[swing]))
+            assert not moving & carrying and len(moving | carrying) == mj_model.nu
+            diff = a - b
+            for j in range(mj_model.nu):
+                name = mj_model.actuator(j).name
                 assert diff[j] == pytest.approx(with_t.torque_nm[j] * with_t.inverse_kp[j])
-                assert with_t.torque_nm[j] != 0.0
-            else:
-                assert diff[j] == 0.0, mj_model.actuator(j).name
+                if j in moving:
+                    assert with_t.torque_nm[j] != 0.0, name
+                elif support:
+                    assert with_t.torque_nm[j] != 0.0, name
+                else:
+                    assert diff[j] == 0.0, name
 
 
 def _track_leg(torque: bool) -> float:
