@@ -8,10 +8,10 @@ pattern (eq. 9); unless switched off, the step optimiser predicts the first step
 full kinematic model and optimises its parameters (dz, dy, H) within the step's one budget
 (the A* and pattern already spent, the optimisation and the replans). When no feasible set
 is found, the planner is asked again (at most :data:`MAX_REPLANS` times) with the step
-excluded; an alternative is adopted only if its foot gets :data:`MIN_REPLAN_PROGRESS_M`
-nearer the goal. A step for which still no feasible set is found is not executed (in the
-optimised mode): the robot stops safely where it stands, the step's record goes to
-summary.json's `rejected_steps` and the episode ends unreachable ("no_feasible_step") unless
+excluded; an alternative is adopted only if its foot gets no farther from the goal
+(:data:`MIN_REPLAN_PROGRESS_M`). A step for which still no feasible set is found is not
+executed (in the optimised mode): the robot stops safely where it stands, the step's record
+goes to summary.json's `rejected_steps` and the episode ends unreachable ("no_feasible_step") unless
 a command or a moving obstacle may change that. The heuristic mode executes every step as
 planned (it is the baseline the optimiser is compared with). The step's record goes to
 summary.json's `steps`, its detail to `EpisodeResult.step_details`, and its plan,
@@ -36,8 +36,13 @@ from sim.summary import EpisodeTrace
 
 #: How often the planner is asked again for a step whose parameters cannot be repaired.
 MAX_REPLANS = 2
-#: A replanned step is adopted only if it brings its foot at least this much nearer the goal.
-MIN_REPLAN_PROGRESS_M = 0.25
+#: A replanned step is adopted only if it brings its foot at least this much nearer the goal
+#: (0: no farther from it). A feasible alternative that does not turn back beats stopping:
+#: in front of a 0.15 m bar whose step over from the stance foot was infeasible, the
+#: alternative that moves the swing foot 0.1 m on and steps over from there reached the
+#: goal, where 0.25 m had stopped the robot; a robot that only dithers is stopped by the
+#: progress watch (`sim.progress`).
+MIN_REPLAN_PROGRESS_M = 0.0
 #: The stop's reason when a step has no feasible set (summary.json's stop_message names it).
 NO_FEASIBLE_STEP = "no_feasible_step"
 
