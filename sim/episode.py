@@ -36,6 +36,7 @@ from scenes import Scene
 from sim.commands import CommandQueue, commands_in_time_order
 from sim.end_conditions import EndConditions, default_time_limit_s
 from sim.episode_setup import EpisodeOptions, first_swing_foot, set_up_episode
+from sim.joint_monitor import JOINT_EXCESS_TOLERANCE_DEG
 from sim.progress import ProgressMonitor
 from sim.step_execution import run_ticks, touch_down
 from sim.step_planning import StepDetail, plan_step
@@ -55,10 +56,13 @@ class EpisodeResult:
 
     @property
     def ok(self) -> bool:
-        """What `--check` asks: no fall, no collision, and the expected outcome (the goal
-        reached, or for a scene with `expect = "unreachable"` the unreachable stop)."""
+        """What `--check` asks: no fall, no collision, every simulated joint within
+        `JOINT_EXCESS_TOLERANCE_DEG` of its margined range, and the expected outcome (the
+        goal reached, or for a scene with `expect = "unreachable"` the unreachable stop)."""
         s = self.summary
         if s["fell"] or s["collisions"]:
+            return False
+        if s["metrics"]["joint_limit_excess_deg"]["deg"] > JOINT_EXCESS_TOLERANCE_DEG:
             return False
         if s.get("expect") == "unreachable":
             return s["stop_reason"] == "unreachable"

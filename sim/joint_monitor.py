@@ -18,6 +18,11 @@ import numpy as np
 from robot.joint_limits import joint_margins_rad
 from robot.model import JOINT_NAMES
 
+#: How far past its margined range a simulated joint may go (the servos' lag and
+#: compliance) before `lola run --check` fails: 1 degree (issue 13's "joint limits that
+#: hold": the ideal model stays inside the margined ranges, MuJoCo within 1 degree of them).
+JOINT_EXCESS_TOLERANCE_DEG = 1.0
+
 
 class JointRangeMonitor:
     """Largest excursion of each actuated joint past its margined range over the episode."""
