@@ -43,6 +43,7 @@ def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskRefe
     ref.swing = int(samples.swing_foot[i])
     ref.swing_phase = float(samples.swing_phase[i])
     ref.swing_duration_s = float(samples.swing_duration_s[i])
+    ref.cop_m[:] = samples.cop_m[i]
     return ref
 
 

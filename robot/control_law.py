@@ -129,6 +129,9 @@ class TaskReference:
         self.swing = -1  # index of the swinging foot (0 left, 1 right), -1: none
         self.swing_phase = 0.0  # progress of the swing in [0, 1]
         self.swing_duration_s = 1.0  # duration of the swing [s]
+        #: The desired centre of pressure (world x, y) [m]: the pattern's, moved by the
+        #: stabiliser; the servos' feed-forward splits a double support's load by it.
+        self.cop_m = np.zeros(2)
 
     @classmethod
     def zeros(cls) -> TaskReference:
@@ -143,6 +146,7 @@ class TaskReference:
         other.toe_rate_radps[:] = self.toe_rate_radps
         other.swing, other.swing_phase = self.swing, self.swing_phase
         other.swing_duration_s = self.swing_duration_s
+        other.cop_m[:] = self.cop_m
         return other
 
 

@@ -62,4 +62,4 @@ class WholeBodyController:
         """One control period: qd from eq. (10), Euler step of q, servo targets (24,)."""
         self.q = self.law.step(self.q, ref, self.dt_s)
         self.v[:] = self.law.v
-        return self.feedforward.targets(self.q, self.v, ref.swing)
+        return self.feedforward.targets(self.q, self.v, ref.swing, ref.cop_m)

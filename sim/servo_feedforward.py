@@ -18,8 +18,11 @@ velocity and torque feed-forward has them:
     contact wrench f at the stance sole is what the floating base needs
     (J_c,base^T f = tau_base, 6 equations), and tau_joints = tau_rnea - J_c,joints^T f.
     In double support the two soles share the base wrench by the least weighted norm
-    (weights: where the upper body stands between the soles, :func:`support_shares`),
-    which is exact for the sum and a model for the split.
+    (weights: where the desired centre of pressure lies between the soles,
+    :func:`support_shares`), which is exact for the sum and a model for the split (with the
+    upper body's position as the weight the front leg was given its share as soon as it
+    landed, and its servos slid the still unloaded foot 3.7 cm forward). The pelvis joints'
+    torque does not depend on the split (it is the upper body's own dynamics).
 
 Why the torque term: the hip of a swinging leg has about 3.7 times the rotor's inertia in
 its links (joint-space inertia 2.96 kg m^2 against the armature's 0.8), so the servo's
@@ -46,13 +49,13 @@ PELVIS_KEY = "pelvis"
 MIN_SUPPORT_SHARE = 0.02
 
 
-def support_shares(base_xy, left_xy, right_xy) -> tuple[float, float]:
-    """(left, right) shares of the base wrench in double support: where the upper body's
-    ground point ``base_xy`` projects on the segment between the soles ``left_xy`` and
+def support_shares(cop_xy, left_xy, right_xy) -> tuple[float, float]:
+    """(left, right) shares of the base wrench in double support: where the desired centre
+    of pressure ``cop_xy`` projects on the segment between the soles ``left_xy`` and
     ``right_xy`` (each (2,) [m]), each at least :data:`MIN_SUPPORT_SHARE`."""
     d = np.asarray(right_xy, float) - np.asarray(left_xy, float)
     n2 = float(d @ d)
-    t = 0.5 if n2 < 1e-12 else float((np.asarray(base_xy, float) - left_xy) @ d) / n2
+    t = 0.5 if n2 < 1e-12 else float((np.asarray(cop_xy, float) - left_xy) @ d) / n2
     t = min(max(t, MIN_SUPPORT_SHARE), 1.0 - MIN_SUPPORT_SHARE)
     return 1.0 - t, t
 
@@ -129,9 +132,11 @@ class ServoFeedforward:
         self.contact_wrench = np.zeros(12)  # the last (left, right) sole wrenches (LOCAL)
         self.ctrl = np.zeros(mj_model.nu)
 
-    def targets(self, q: np.ndarray, v: np.ndarray, swing: int) -> np.ndarray:
-        """Position targets (24,) [rad] for ideal q (nq,), qd v (nv,) and the swing foot
-        (0 left, 1 right, -1 none). Returns an internal buffer, overwritten by the next call."""
+    def targets(self, q: np.ndarray, v: np.ndarray, swing: int, cop_xy=None) -> np.ndarray:
+        """Position targets (24,) [rad] for ideal q (nq,), qd v (nv,), the swing foot
+        (0 left, 1 right, -1 none) and the desired centre of pressure (world x, y) [m] that
+        splits a double support's load (None: under the base). Returns an internal buffer,
+        overwritten by the next call."""
         np.multiply(v[6:], self.velocity_gain_s, out=self.ctrl)
         self.ctrl += q[7:]
         if not self.torque:
@@ -147,15 +152,19 @@ class ServoFeedforward:
         np.multiply(tau[6:], self._masks[swing], out=self.torque_nm)
         if self.support:
             self._a[:6] = self._a_base
-            self.torque_nm += self.support_torque(q, v, self._a, swing) * self.support_masks[swing]
+            supported = self.support_torque(q, v, self._a, swing, cop_xy)
+            self.torque_nm += supported * self.support_masks[swing]
         np.multiply(self.torque_nm, self.inverse_kp, out=self._offset_rad)
         self.ctrl += self._offset_rad
         return self.ctrl
 
-    def support_torque(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, swing: int) -> np.ndarray:
+    def support_torque(
+        self, q: np.ndarray, v: np.ndarray, a: np.ndarray, swing: int, cop_xy=None
+    ) -> np.ndarray:
         """Joint torques (24,) [Nm] of the motion (q, v, a) (base included) carried by the
-        stance sole (swing 0 or 1) or both soles (-1) (module docstring); the sole wrenches
-        go to :attr:`contact_wrench`."""
+        stance sole (swing 0 or 1) or both soles (-1), split by the desired centre of
+        pressure ``cop_xy`` (world x, y [m]; None: under the base) (module docstring); the
+        sole wrenches go to :attr:`contact_wrench`."""
         model, data = self._model, self._data_support
         tau = pin.rnea(model, data, q, v, a)
         pin.computeJointJacobians(model, data, q)
@@ -172,7 +181,7 @@ class ServoFeedforward:
         for fid in self._soles:
             pin.updateFramePlacement(model, data, fid)
             feet.append(data.oMf[fid].translation[:2])
-        left, right = support_shares(q[:2], *feet)
+        left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *feet)
         base = np.vstack((jl[:, :6], jr[:, :6]))  # (12, 6): J_c,base of both soles
         w = np.repeat((left, right), 6)
         y = np.linalg.solve(base.T @ (w[:, None] * base), tau[:6])

@@ -133,6 +133,7 @@ class Stabilizer:
         self.zmp_shift_m[0], self.zmp_shift_m[1] = dpx, dpy
         px, py = float(samples.cop_m[i, 0]) + dpx, float(samples.cop_m[i, 1]) + dpy
         self.cop_desired_m[0], self.cop_desired_m[1] = px, py
+        ref.cop_m[0], ref.cop_m[1] = px, py
         contact_l, contact_r = bool(samples.in_contact[i, 0]), bool(samples.in_contact[i, 1])
         # 2. ankle strategy: each loaded support foot turns with the body's inclination
         lim = cfg.max_foot_rot_rad

@@ -207,3 +207,25 @@ def test_the_episode_option_switches_the_torque_term(tmp_path, brief_flat_summar
         for on in (True, False)
     }
     assert errors[True] != errors[False]
+
+
+def test_double_support_load_follows_the_desired_cop(models):
+    """In double support the sole under the desired centre of pressure carries nearly all
+    the weight (the vertical forces of the split, in the soles' frames, near level)."""
+    import pinocchio as pin
+
+    pin_model, mj_model = models
+    ff = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S)
+    qpos = home_qpos(mj_model).copy()
+    q = mj_to_pin_q(qpos)
+    data = pin_model.createData()
+    pin.framesForwardKinematics(pin_model, data, q)
+    soles = [data.oMf[pin_model.getFrameId(f"{s}_sole")].translation[:2] for s in ("left", "right")]
+    zero = np.zeros(pin_model.nv)
+    for k in (0, 1):
+        ff.support_torque(q, zero, zero, -1, soles[k])
+        fz = ff.contact_wrench[[2, 8]]
+        assert fz[k] > 0.9 * fz.sum() > 0.0, fz
+    ff.support_torque(q, zero, zero, -1, 0.5 * (soles[0] + soles[1]))
+    fz = ff.contact_wrench[[2, 8]]
+    assert fz[0] == pytest.approx(fz[1], rel=0.05)
