@@ -40,6 +40,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from sim.support_share import right_share
+
 SIDES = ("left", "right")  # index = TaskReference.swing
 LEG_JOINT_KEYS = ("hip", "knee", "ankle", "toe")
 FREE_JOINT_KEYS = ("shoulder", "elbow", "head")
@@ -52,10 +54,13 @@ MIN_SUPPORT_SHARE = 0.02
 def support_shares(cop_xy, left_xy, right_xy) -> tuple[float, float]:
     """(left, right) shares of the base wrench in double support: where the desired centre
     of pressure ``cop_xy`` projects on the segment between the soles ``left_xy`` and
-    ``right_xy`` (each (2,) [m]), each at least :data:`MIN_SUPPORT_SHARE`."""
-    d = np.asarray(right_xy, float) - np.asarray(left_xy, float)
-    n2 = float(d @ d)
-    t = 0.5 if n2 < 1e-12 else float((np.asarray(cop_xy, float) - left_xy) @ d) / n2
+    ``right_xy`` (each (2,) [m]; `sim.support_share.right_share`, 0.5 each for soles that
+    coincide), each at least :data:`MIN_SUPPORT_SHARE`."""
+    ax, ay = float(left_xy[0]), float(left_xy[1])
+    bx, by = float(right_xy[0]) - ax, float(right_xy[1]) - ay
+    if bx * bx + by * by < 1e-12:
+        return 0.5, 0.5
+    t = right_share(float(cop_xy[0]), float(cop_xy[1]), ax, ay, bx, by)
     t = min(max(t, MIN_SUPPORT_SHARE), 1.0 - MIN_SUPPORT_SHARE)
     return 1.0 - t, t
 
@@ -182,9 +187,9 @@ class ServoFeedforward:
             pin.updateFramePlacement(model, data, fid)
             feet.append(data.oMf[fid].translation[:2])
         left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *feet)
-        base = np.vstack((jl[:, :6], jr[:, :6]))  # (12, 6): J_c,base of both soles
-        w = np.repeat((left, right), 6)
-        y = np.linalg.solve(base.T @ (w[:, None] * base), tau[:6])
-        f = w * (base @ y)
-        self.contact_wrench[:] = f
-        return tau[6:] - jl[:, 6:].T @ f[:6] - jr[:, 6:].T @ f[6:]
+        # least weighted norm: f_k = w_k B_k y, (sum_k w_k B_k^T B_k) y = tau_base, B = J_c,base
+        bl, br = jl[:, :6], jr[:, :6]
+        y = np.linalg.solve(left * (bl.T @ bl) + right * (br.T @ br), tau[:6])
+        fl, fr = left * (bl @ y), right * (br @ y)
+        self.contact_wrench[:6], self.contact_wrench[6:] = fl, fr
+        return tau[6:] - jl[:, 6:].T @ fl - jr[:, 6:].T @ fr

@@ -36,6 +36,7 @@ from planner.walking_pattern import MassModel, StepPattern, TaskSamples
 from robot.control_law import TaskReference
 from robot.model import CONTROL_PERIOD_S
 from sim.sensors import SensorReadings
+from sim.support_share import right_share
 
 
 @dataclass(frozen=True)
@@ -158,8 +159,7 @@ class Stabilizer:
         if contact_l and contact_r and (readings.loaded[0] or readings.loaded[1]):
             ax, ay = float(ref.foot_pos_m[0, 0]), float(ref.foot_pos_m[0, 1])
             bx, by = float(ref.foot_pos_m[1, 0]) - ax, float(ref.foot_pos_m[1, 1]) - ay
-            alpha = ((px - ax) * bx + (py - ay) * by) / max(bx * bx + by * by, 1e-9)
-            alpha = min(1.0, max(0.0, alpha))
+            alpha = right_share(px, py, ax, ay, bx, by)
             fl, frt = float(readings.force_n[0, 2]), float(readings.force_n[1, 2])
             f_total = fl + frt
             err = f_total * (1.0 - 2.0 * alpha) - (fl - frt)
