@@ -187,9 +187,9 @@ class ServoFeedforward:
             pin.updateFramePlacement(model, data, fid)
             feet.append(data.oMf[fid].translation[:2])
         left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *feet)
-        # least weighted norm: f_k = w_k B_k y, (sum_k w_k B_k^T B_k) y = tau_base, B = J_c,base
-        bl, br = jl[:, :6], jr[:, :6]
-        y = np.linalg.solve(left * (bl.T @ bl) + right * (br.T @ br), tau[:6])
-        fl, fr = left * (bl @ y), right * (br @ y)
-        self.contact_wrench[:6], self.contact_wrench[6:] = fl, fr
-        return tau[6:] - jl[:, 6:].T @ fl - jr[:, 6:].T @ fr
+        base = np.vstack((jl[:, :6], jr[:, :6]))  # (12, 6): J_c,base of both soles
+        w = np.repeat((left, right), 6)
+        y = np.linalg.solve(base.T @ (w[:, None] * base), tau[:6])
+        f = w * (base @ y)
+        self.contact_wrench[:] = f
+        return tau[6:] - jl[:, 6:].T @ f[:6] - jr[:, 6:].T @ f[6:]
