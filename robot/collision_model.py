@@ -214,6 +214,8 @@ class CollisionModel:
         for g1, g2, _ in pairs:
             gm.addCollisionPair(pin.CollisionPair(g1, g2))
         self.geom_data = gm.createData()
+        # live views of the geoms' world positions (updateGeometryPlacements writes them)
+        self._geom_translations = [m.translation for m in self.geom_data.oMg]
         self._configure_requests()
         self.n_pairs = len(pairs)
         self.pair_names: tuple[tuple[str, str], ...] = tuple(
@@ -344,7 +346,7 @@ class CollisionModel:
             if len(self._selections) > 64:
                 self._selections.clear()
             mask = self._group_masks[pairs] if isinstance(pairs, str) else pairs.copy()
-            sel = PairSelection(self._table, mask)
+            sel = PairSelection(self._table, mask, self._geom_translations)
             self._selections[key] = sel
         return sel
 
@@ -455,11 +457,10 @@ class CollisionModel:
         """The selection's pairs whose bounds come closer than d_cull [m]: the robot geom's
         bounding sphere against the other's box bound, one numpy pass over preallocated
         arrays."""
-        placements = self.geom_data.oMg.tolist()
         centres = self._centres
-        centres[sel.robot_geoms] = np.concatenate(
-            [placements[g].translation for g in sel.robot_geoms_list]
-        ).reshape(-1, 3)  # robot primitives are centred on their placement
+        if sel.robot_translations:  # robot primitives are centred on their placement
+            np.concatenate(sel.robot_translations, out=sel.robot_centres_flat)
+            centres[sel.robot_geoms] = sel.robot_centres
         # distance of the robot geom's sphere centre to the other's bounding box
         ends, c = sel.ends, sel.local
         if sel.pose_version != self._pose_version:

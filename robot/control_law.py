@@ -214,6 +214,11 @@ class ControlLaw:
         m = self.model
         self.torso_frame = m.getFrameId("torso", pin.BODY)
         self.sole_frames = [m.getFrameId(f"{foot}_sole") for foot in FEET]
+        # live views into `data` (reading them back through the bindings costs per call)
+        frames = [self.data.oMf[f] for f in (self.torso_frame, *self.sole_frames)]
+        self._frame_rotations = [f.rotation for f in frames]  # torso, left, right
+        self._sole_translations = [f.translation for f in frames[1:]]
+        self._com_view = self.data.com[0]
         held = {6 + JOINT_NAMES.index(j) for j in HELD_JOINTS}
         self.toe_dofs = np.array([6 + JOINT_NAMES.index(j) for j in TOE_JOINTS])
         self.active_dofs = np.array([i for i in range(m.nv) if i not in held])  # (28,)
@@ -234,6 +239,12 @@ class ControlLaw:
         self.xd = np.zeros(N_TASK)
         self.grad_h = np.zeros(m.nv)  # zero on the base and the held joints
         self.held_dofs = np.array(sorted(held))
+        # 1 on the columns that solve the tasks, 0 on the held ones (and the base for grad H)
+        self._solve_columns = np.ones(m.nv)
+        self._solve_columns[self.held_dofs] = 0.0
+        self._gradient_columns = self._solve_columns.copy()
+        self._gradient_columns[:6] = 0.0
+        self._toe_q = self.toe_dofs + 1  # the toes' indices in q
         self._lam2_eye = self.config.damping**2 * np.eye(N_TASK)
         self._eye6 = np.eye(6)
         self.v = np.zeros(m.nv)
@@ -265,7 +276,7 @@ class ControlLaw:
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacements(m, d)
         self.J[0:3] = pin.jacobianCenterOfMass(m, d, False)
-        self.com_m[:] = d.com[0]
+        self.com_m[:] = self._com_view
         self.J[3:6] = pin.getFrameJacobian(m, d, self.torso_frame, pin.LOCAL_WORLD_ALIGNED)[3:]
         for k, fid in enumerate(self.sole_frames):
             self.J[6 + 6 * k : 12 + 6 * k] = pin.getFrameJacobian(
@@ -280,18 +291,12 @@ class ControlLaw:
         frame (Luh, Walker and Paul's orientation error): equal to the rotation vector to
         first order, and cheap; the errors the law corrects are small.
         """
-        d, e = self.data, self.error
-        oMf = d.oMf
-        torso, left, right = (
-            oMf[self.torso_frame],
-            oMf[self.sole_frames[0]],
-            oMf[self.sole_frames[1]],
-        )
+        e = self.error
         R = self._R
-        R[0], R[1], R[2] = torso.rotation, left.rotation, right.rotation
+        R[0], R[1], R[2] = self._frame_rotations
         np.subtract(ref.com_pos_m, self.com_m, out=e[0:3])
-        np.subtract(ref.foot_pos_m[0], left.translation, out=e[6:9])
-        np.subtract(ref.foot_pos_m[1], right.translation, out=e[12:15])
+        np.subtract(ref.foot_pos_m[0], self._sole_translations[0], out=e[6:9])
+        np.subtract(ref.foot_pos_m[1], self._sole_translations[1], out=e[12:15])
         Re = np.matmul(ref.rot, R.transpose(0, 2, 1))  # (3, 3, 3)
         rot_err = self._rot_err
         rot_err[:, 0] = Re[:, 2, 1] - Re[:, 1, 2]
@@ -310,8 +315,7 @@ class ControlLaw:
         if cfg.k_angular_momentum > 0.0:
             A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
             g += (cfg.k_angular_momentum * float(A_z @ self.v_prev)) * A_z
-        g[:6] = 0.0
-        g[self.held_dofs] = 0.0
+        np.multiply(g, self._gradient_columns, out=g)
         return g
 
     def _apply_offset(self, ref: TaskReference) -> TaskReference:
@@ -322,7 +326,7 @@ class ControlLaw:
         out.vel[:] = ref.vel
         out.swing, out.swing_phase = ref.swing, ref.swing_phase
         k = ref.swing
-        if k < 0 or not (self.offset.any() or self.offset_rate.any()):
+        if k < 0 or not (np.count_nonzero(self.offset) or np.count_nonzero(self.offset_rate)):
             return out
         beta, dbeta = self.blend(ref.swing_phase, ref.swing_duration_s)
         off = self.offset
@@ -427,12 +431,11 @@ class ControlLaw:
         self._offset_swing, self._offset_phase = ref.swing, ref.swing_phase
         self.kinematics(q)
         J = self.J  # (18, nv), the held joints' and the toes' columns are zero
-        J[:, self.held_dofs] = 0.0
+        np.multiply(J, self._solve_columns, out=J)
         g = self.nullspace_gradient(q)
         if self.collision is not None:
             self._collision_terms(q, ref, dt_s)
-            g[:6] = 0.0
-            g[self.held_dofs] = 0.0
+            np.multiply(g, self._gradient_columns, out=g)
         wref = self._apply_offset(ref)
         e = self.task_error(wref)
         xd = self.xd
@@ -450,7 +453,7 @@ class ControlLaw:
         lim.apply(q, self.v, J, xd, g, dt_s)
         self.n_clamped = lim.n_clamped
         toe = self.toe_dofs
-        self.v[toe] = ref.toe_rate_radps + self.config.k_task_per_s * (ref.toe_rad - q[toe + 1])
+        self.v[toe] = ref.toe_rate_radps + self.config.k_task_per_s * (ref.toe_rad - q[self._toe_q])
         self.v_prev[:] = self.v
         return self.v
 

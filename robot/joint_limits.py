@@ -105,6 +105,8 @@ class JointLimitClamp:
         self.row_weight = np.ones(18)  # W of the clamped solve (set per call by the law)
         self._J = None
         self._next = np.empty(nj)
+        self._above = np.empty(nj, bool)
+        self._below = np.empty(nj, bool)
 
     def apply(
         self,
@@ -121,13 +123,15 @@ class JointLimitClamp:
         nxt = self._next
         np.multiply(v[6:], dt_s, out=nxt)
         nxt += q[7:]
-        bad = ((nxt > self.hi) | (nxt < self.lo)) & self.limited
+        bad = np.greater(nxt, self.hi, out=self._above)
+        bad |= np.less(nxt, self.lo, out=self._below)
+        bad &= self.limited
         if self.n_clamped:
             self.clamped[:] = False
             self.gain[:] = 0.0
             self.v_clamped[:] = 0.0
             self.n_clamped = 0
-        if not bad.any():
+        if not np.count_nonzero(bad):
             return False
         if self._J is None or self._J.shape != J.shape:
             self._J = np.empty_like(J)

@@ -34,7 +34,9 @@ class PairTable:
 class PairSelection:
     """Cull data of one pair selection: its pairs, the robot geoms whose centres it reads."""
 
-    def __init__(self, table: PairTable, mask: np.ndarray) -> None:
+    def __init__(self, table: PairTable, mask: np.ndarray, translations: list) -> None:
+        """`translations`: live views of every geom's world position (the geometry data's
+        placements), read by the broadphase for the robot geoms of this selection."""
         self.pairs = np.flatnonzero(mask)  # (ns,) pair indices
         self.pairs_list = self.pairs.tolist()
         used = np.zeros(table.ngeoms, dtype=bool)
@@ -43,6 +45,9 @@ class PairSelection:
         used[table.n_robot :] = False
         self.robot_geoms = np.flatnonzero(used)
         self.robot_geoms_list = self.robot_geoms.tolist()
+        self.robot_translations = [translations[g] for g in self.robot_geoms_list]
+        self.robot_centres = np.empty((self.robot_geoms.size, 3))  # [m], world
+        self.robot_centres_flat = self.robot_centres.reshape(-1)  # a view of the same
         self.geoms = np.stack([table.g1[mask], table.g2[mask]])  # (2, ns)
         self.ends = np.empty((2, self.pairs.size, 3))  # centres of both ends [m]
         self.rotations = np.empty((self.pairs.size, 3, 3))  # R_world_geom2
