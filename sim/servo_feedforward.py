@@ -39,6 +39,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dgesv
 
 from sim.support_share import right_share
 
@@ -114,6 +115,10 @@ class ServoFeedforward:
         )
         self.pelvis_joints = _joint_indices(model, lambda n: n.startswith(PELVIS_KEY))
         self._soles = tuple(model.getFrameId(f"{side}_sole") for side in SIDES)
+        # live views of the soles' positions in the support data (after updateFramePlacement)
+        self._sole_xy = tuple(self._data_support.oMf[f].translation[:2] for f in self._soles)
+        self._base12 = np.zeros((12, 6))  # J_c,base of both soles, stacked
+        self._w12 = np.zeros(12)  # the soles' shares, per wrench row
         # per swing (-1 none, 0 left, 1 right): 1 on the joints whose subtree moves freely
         self._masks = {-1: np.zeros(mj_model.nu)}
         self._masks[-1][self.free_joints] = 1.0
@@ -177,19 +182,20 @@ class ServoFeedforward:
         if swing >= 0:
             stance = 1 - swing
             jac = pin.getFrameJacobian(model, data, self._soles[stance], pin.LOCAL)
-            f = np.linalg.solve(jac[:, :6].T, tau[:6])
+            f = dgesv(jac[:, :6].T, tau[:6])[2]
             self.contact_wrench[6 * stance : 6 * stance + 6] = f
             return tau[6:] - jac[:, 6:].T @ f
         jl = pin.getFrameJacobian(model, data, self._soles[0], pin.LOCAL)
         jr = pin.getFrameJacobian(model, data, self._soles[1], pin.LOCAL)
-        feet = []
         for fid in self._soles:
             pin.updateFramePlacement(model, data, fid)
-            feet.append(data.oMf[fid].translation[:2])
-        left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *feet)
-        base = np.vstack((jl[:, :6], jr[:, :6]))  # (12, 6): J_c,base of both soles
-        w = np.repeat((left, right), 6)
-        y = np.linalg.solve(base.T @ (w[:, None] * base), tau[:6])
+        left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *self._sole_xy)
+        base, w = self._base12, self._w12
+        base[:6] = jl[:, :6]
+        base[6:] = jr[:, :6]
+        w[:6] = left
+        w[6:] = right
+        y = dgesv(base.T @ (w[:, None] * base), tau[:6])[2]
         f = w * (base @ y)
         self.contact_wrench[:] = f
         return tau[6:] - jl[:, 6:].T @ f[:6] - jr[:, 6:].T @ f[6:]
