@@ -17,19 +17,17 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from scenes.exceptions import LolaError  # noqa: E402
-from scripts.arguments import non_negative_int, positive_float, positive_int  # noqa: E402
+from scripts.arguments import (  # noqa: E402
+    OneLineParser,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 from scripts.bench import add_bench_parser  # noqa: E402
 from scripts.exceptions import UsageError  # noqa: E402
 from scripts.generate import add_generate_parser  # noqa: E402
 from scripts.report import add_report_parser  # noqa: E402
 from scripts.suite import add_suite_parser  # noqa: E402
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line (the usage is in --help)."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -213,7 +211,7 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = OneLineParser(
         prog="lola",
         description="Lola walks obstacle courses in MuJoCo with predictive kinematic "
         "evaluation and optimisation of every step (Hildebrandt et al. 2016).",

@@ -37,8 +37,9 @@ if __package__ in (None, ""):  # run as `python scripts/compare_summaries.py`
     sys.path.insert(0, str(ROOT))
 
 from scenes.exceptions import LolaError  # noqa: E402
-from scripts.arguments import positive_int  # noqa: E402
+from scripts.arguments import OneLineParser, positive_int  # noqa: E402
 from scripts.exceptions import UsageError  # noqa: E402
+from scripts.worktrees import checked_out, commit_sha  # noqa: E402
 
 #: The summary.json fields that measure wall-clock time, so differ between two runs of the
 #: same deterministic episode: dotted key paths, ``[]`` standing for every item of a list.
@@ -194,27 +195,6 @@ def ci_courses(ci_run: Path = CI_RUN) -> tuple[str, ...]:
     return tuple(match.group(1).split())
 
 
-def _git(*args: str) -> str:
-    r = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True)
-    if r.returncode != 0:
-        message = (r.stderr.strip().splitlines() or ["failed"])[-1]
-        raise UsageError(f"git {' '.join(args)}: {message}")
-    return r.stdout.strip()
-
-
-def _commit(name: str) -> str:
-    """The full hash of commit `name` in this repository."""
-    r = subprocess.run(
-        ["git", "rev-parse", "--verify", "--quiet", f"{name}^{{commit}}"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-    )
-    if r.returncode != 0:
-        raise UsageError(f"'{name}' is not a commit of the repository at {ROOT}")
-    return r.stdout.strip()
-
-
 def _run_scene(worktree: Path, label: str, scene: str, out: Path) -> None:
     """One CI episode of the commit checked out in `worktree`; its log in ``<out>.log``."""
     start = time.monotonic()
@@ -235,38 +215,23 @@ def run_commits(
     Each commit is checked out into a temporary git worktree (removed afterwards) and its
     own code runs there, so the commits need not contain this script.
     """
-    shas = [_commit(commit_a), _commit(commit_b)]
+    shas = [commit_sha(commit_a), commit_sha(commit_b)]
     dirs = (out / "a", out / "b")
-    with tempfile.TemporaryDirectory(prefix="compare_summaries_") as tmp:
-        trees = [Path(tmp) / label for label in ("a", "b")]
-        try:
-            for tree, sha in zip(trees, shas, strict=True):
-                _git("worktree", "add", "--detach", "--quiet", str(tree), sha)
-            tasks = [
-                (tree, f"{label} {sha[:8]}", scene, directory / scene)
-                for tree, label, sha, directory in zip(trees, "ab", shas, dirs, strict=True)
-                for scene in scenes
-            ]
-            for directory in dirs:
-                directory.mkdir(parents=True, exist_ok=True)
-            with ThreadPoolExecutor(max_workers=jobs) as pool:
-                list(pool.map(lambda task: _run_scene(*task), tasks))
-        finally:
-            for tree in trees:
-                if tree.exists():
-                    _git("worktree", "remove", "--force", str(tree))
+    with checked_out(shas, prefix="compare_summaries_") as trees:
+        tasks = [
+            (tree, f"{label} {sha[:8]}", scene, directory / scene)
+            for tree, label, sha, directory in zip(trees, "ab", shas, dirs, strict=True)
+            for scene in scenes
+        ]
+        for directory in dirs:
+            directory.mkdir(parents=True, exist_ok=True)
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            list(pool.map(lambda task: _run_scene(*task), tasks))
     return dirs
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line (the usage is in --help)."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = OneLineParser(
         prog="compare_summaries",
         description="Compare deterministic summary.json files scene by scene, without the "
         "wall-clock fields " + ", ".join(WALL_CLOCK_FIELDS) + ".",

@@ -1,0 +1,97 @@
+"""The controller tick of two commits, measured in the same run on this machine.
+
+Runs the same short episode (default: `flat`, 6 s of sim time, ``--no-optimize
+--deterministic``) with each commit's own code, checked out into temporary git worktrees
+(`scripts.worktrees`), alternating A and B `--repeats` times after one warm-up pair that is
+not counted, and prints each pair's `metrics.tick_us_median` (the median wall time of the
+episode's controller ticks: the control law's solve and Euler step and the servo targets),
+the median of each commit over the repeats and their ratio B / A. The tick's median varies by
+up to 30 % between episodes on a 2-core virtual machine, more than between the commits it is
+meant to compare: alternate, repeat, and use an otherwise idle machine.
+
+Run: ``python scripts/bench_tick.py --against COMMIT [--commit COMMIT] [--scene NAME]
+[--repeats N] [--sim-time S]``. Issue 13's limit on the tick: ``--against f6558cc`` (the
+last commit before it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if __package__ in (None, ""):  # run as `python scripts/bench_tick.py`
+    sys.path.insert(0, str(ROOT))
+
+from scenes.exceptions import LolaError  # noqa: E402
+from scripts.arguments import OneLineParser, positive_float, positive_int  # noqa: E402
+from scripts.exceptions import UsageError  # noqa: E402
+from scripts.worktrees import checked_out, commit_sha  # noqa: E402
+
+
+def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> float:
+    """`metrics.tick_us_median` [us] of one episode of the commit checked out in `tree`."""
+    command = [sys.executable, "-m", "scripts.cli", "run", scene, "--no-optimize"]
+    command += ["--deterministic", "--quiet", "--time-limit", f"{sim_time_s:g}", "--out", str(out)]
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONPATH": str(tree)}
+    r = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
+    summary = out / "summary.json"
+    if not summary.is_file():
+        last = (r.stderr.strip().splitlines() or ["no output"])[-1]
+        raise UsageError(f"{scene} at {tree.name} wrote no summary (exit {r.returncode}): {last}")
+    return float(json.loads(summary.read_text())["metrics"]["tick_us_median"])
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = OneLineParser(prog="bench_tick", description=__doc__.splitlines()[0])
+    parser.add_argument("--against", required=True, metavar="COMMIT", help="commit A")
+    parser.add_argument("--commit", default="HEAD", help="commit B (default HEAD)")
+    parser.add_argument("--scene", default="flat", help="scene name (default flat)")
+    parser.add_argument(
+        "--repeats", type=positive_int, default=7, help="episodes per commit (default 7)"
+    )
+    parser.add_argument(
+        "--sim-time", type=positive_float, default=6.0, help="sim seconds (default 6)"
+    )
+    return parser
+
+
+def _main(args: argparse.Namespace) -> int:
+    shas = [commit_sha(args.against), commit_sha(args.commit)]
+    ticks: list[list[float]] = [[], []]
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
+    print(f"scene {args.scene}, {args.sim_time:g} sim s, --no-optimize --deterministic")
+    print(f"A {shas[0][:8]}  B {shas[1][:8]}: tick medians [us] per pair")
+    with checked_out(shas, prefix="bench_tick_") as trees, tempfile.TemporaryDirectory() as tmp:
+        for r in range(-1, args.repeats):  # r = -1: the warm-up pair
+            pair = [
+                episode_tick_us(tree, args.scene, args.sim_time, Path(tmp) / f"{k}_{r}")
+                for k, tree in enumerate(trees)
+            ]
+            if r >= 0:
+                for k in (0, 1):
+                    ticks[k].append(pair[k])
+                print(f"  {r + 1:2d}  A {pair[0]:7.1f}  B {pair[1]:7.1f}", flush=True)
+    a, b = statistics.median(ticks[0]), statistics.median(ticks[1])
+    print(f"median over {args.repeats}: A {a:.1f} us, B {b:.1f} us, ratio B / A {b / a:.3f}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _main(args)
+    except LolaError as err:
+        print(f"bench_tick: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

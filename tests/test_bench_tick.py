@@ -1,0 +1,52 @@
+"""scripts/bench_tick.py: the controller tick of two commits, in the same run."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "scripts" / "bench_tick.py"
+
+
+def bench(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args], cwd=ROOT, capture_output=True, text=True
+    )
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--against", "no_such_commit_xyz"], "is not a commit"),
+        (["--against", "HEAD", "--commit", "no_such_commit_xyz"], "is not a commit"),
+        (["--against", "HEAD", "--repeats", "0"], "positive"),
+        (["--against", "HEAD", "--sim-time", "-1"], "positive"),
+        (["--against", "HEAD", "--repeats", "1", "--scene", "no_such_scene"], "no_such_scene"),
+        ([], "--against"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, needle):
+    r = bench(*args)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr
+
+
+def test_two_commits_alternate_and_give_medians_and_their_ratio():
+    r = bench("--against", "HEAD", "--commit", "HEAD", "--repeats", "2", "--sim-time", "0.3")
+    assert r.returncode == 0, r.stdout + r.stderr
+    pairs = re.findall(r"^\s+(\d)\s+A\s+([\d.]+)\s+B\s+([\d.]+)$", r.stdout, re.M)
+    assert [p[0] for p in pairs] == ["1", "2"]  # the warm-up pair is not printed
+    ticks = [float(x) for p in pairs for x in p[1:]]
+    assert all(0.0 < t < 1e5 for t in ticks)
+    a = sorted(ticks[0::2])
+    median = re.search(r"A ([\d.]+) us, B ([\d.]+) us, ratio B / A ([\d.]+)", r.stdout)
+    assert median and float(median.group(1)) == pytest.approx(sum(a) / 2, abs=0.06)
+    worktrees = subprocess.run(
+        ["git", "worktree", "list"], cwd=ROOT, capture_output=True, text=True
+    ).stdout
+    assert "bench_tick_" not in worktrees
