@@ -468,7 +468,7 @@ class CollisionModel:
             sel.pose_version = self._pose_version
         np.take(centres, sel.geoms, axis=0, out=ends)
         np.subtract(ends[0], ends[1], out=ends[0])
-        np.einsum("ni,nik->nk", ends[0], sel.rotations, out=c)  # R2^T (c1 - c2): (ns, 3)
+        np.matmul(sel.ends_row, sel.rotations, out=sel.local_row)  # R2^T (c1 - c2): (ns, 3)
         np.abs(c, out=c)
         np.subtract(c, sel.half, out=c)
         np.maximum(c, 0.0, out=c)

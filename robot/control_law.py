@@ -57,6 +57,11 @@ from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot array
 
 HELD_JOINTS = ("head_pan", "head_tilt")
 N_TASK = 18
+#: The orientation rows of the task (torso, left sole, right sole), one frame per row.
+_ROTATION_ROWS = np.array([[3, 4, 5], [9, 10, 11], [15, 16, 17]])
+#: vee(R_e - R_e^T) = R_e.flat[_VEE_PLUS] - R_e.flat[_VEE_MINUS] for a row-major 3 x 3 R_e.
+_VEE_PLUS = np.array([7, 2, 3])
+_VEE_MINUS = np.array([5, 6, 1])
 
 
 @dataclass(frozen=True)
@@ -245,6 +250,12 @@ class ControlLaw:
         self._gradient_columns = self._solve_columns.copy()
         self._gradient_columns[:6] = 0.0
         self._toe_q = self.toe_dofs + 1  # the toes' indices in q
+        # W of the clamped solve per swing (-1 none, 0 left, 1 right): the swing foot's
+        # orientation rows yield first
+        self._row_weights = {-1: np.ones(N_TASK)}
+        for k in (0, 1):
+            self._row_weights[k] = np.ones(N_TASK)
+            self._row_weights[k][9 + 6 * k : 12 + 6 * k] = SWING_ROTATION_WEIGHT
         self._lam2_eye = self.config.damping**2 * np.eye(N_TASK)
         self._eye6 = np.eye(6)
         self.v = np.zeros(m.nv)
@@ -297,15 +308,12 @@ class ControlLaw:
         np.subtract(ref.com_pos_m, self.com_m, out=e[0:3])
         np.subtract(ref.foot_pos_m[0], self._sole_translations[0], out=e[6:9])
         np.subtract(ref.foot_pos_m[1], self._sole_translations[1], out=e[12:15])
-        Re = np.matmul(ref.rot, R.transpose(0, 2, 1))  # (3, 3, 3)
+        Re = np.matmul(ref.rot, R.transpose(0, 2, 1)).reshape(3, 9)  # (3, 3 x 3)
         rot_err = self._rot_err
-        rot_err[:, 0] = Re[:, 2, 1] - Re[:, 1, 2]
-        rot_err[:, 1] = Re[:, 0, 2] - Re[:, 2, 0]
-        rot_err[:, 2] = Re[:, 1, 0] - Re[:, 0, 1]
+        # (R_e[2, 1] - R_e[1, 2], R_e[0, 2] - R_e[2, 0], R_e[1, 0] - R_e[0, 1]) per frame
+        np.subtract(Re[:, _VEE_PLUS], Re[:, _VEE_MINUS], out=rot_err)
         rot_err *= 0.5
-        e[3:6] = rot_err[0]
-        e[9:12] = rot_err[1]
-        e[15:18] = rot_err[2]
+        e[_ROTATION_ROWS] = rot_err
         return e
 
     def nullspace_gradient(self, q: np.ndarray) -> np.ndarray:
@@ -446,10 +454,7 @@ class ControlLaw:
             raise np.linalg.LinAlgError(f"task-space system not positive definite (info {info})")
         np.subtract(J.T @ y, g, out=self.v)
         lim = self.limits
-        lim.row_weight[:] = 1.0
-        if ref.swing >= 0:
-            rot = 9 + 6 * ref.swing
-            lim.row_weight[rot : rot + 3] = SWING_ROTATION_WEIGHT
+        lim.row_weight = self._row_weights[ref.swing]
         lim.apply(q, self.v, J, xd, g, dt_s)
         self.n_clamped = lim.n_clamped
         toe = self.toe_dofs

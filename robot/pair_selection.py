@@ -53,6 +53,8 @@ class PairSelection:
         self.rotations = np.empty((self.pairs.size, 3, 3))  # R_world_geom2
         self.pose_version = -1  # of the obstacle poses in `rotations`
         self.local = np.empty((self.pairs.size, 3))  # centre 1 in geom 2's box frame [m]
+        self.ends_row = self.ends[0][:, None, :]  # (ns, 1, 3) views, for a stacked product
+        self.local_row = self.local[:, None, :]
         self.half = table.half[self.geoms[1]]  # (ns, 3) [m]
         self.d2 = np.empty(self.pairs.size)  # squared centre distances [m^2]
         self.close = np.empty(self.pairs.size, dtype=bool)

@@ -104,8 +104,8 @@ class ServoFeedforward:
         self.support = bool(support) and self.torque
         self.dt_s = float(dt_s)
         self._model = model
+        # one pinocchio data for both inverse dynamics (each overwrites what it reads)
         self._data = model.createData()
-        self._data_support = model.createData()
         self.free_joints = _joint_indices(model, lambda n: any(k in n for k in FREE_JOINT_KEYS))
         self.leg_joints = tuple(
             _joint_indices(
@@ -116,7 +116,7 @@ class ServoFeedforward:
         self.pelvis_joints = _joint_indices(model, lambda n: n.startswith(PELVIS_KEY))
         self._soles = tuple(model.getFrameId(f"{side}_sole") for side in SIDES)
         # live views of the soles' positions in the support data (after updateFramePlacement)
-        self._sole_xy = tuple(self._data_support.oMf[f].translation[:2] for f in self._soles)
+        self._sole_xy = tuple(self._data.oMf[f].translation[:2] for f in self._soles)
         self._base12 = np.zeros((12, 6))  # J_c,base of both soles, stacked
         self._w12 = np.zeros(12)  # the soles' shares, per wrench row
         # per swing (-1 none, 0 left, 1 right): 1 on the joints whose subtree moves freely
@@ -135,8 +135,8 @@ class ServoFeedforward:
             )
         self._offset_rad = np.zeros(mj_model.nu)
         self._v_prev = np.zeros(model.nv)
-        self._a = np.zeros(model.nv)
-        self._a_base = np.zeros(6)
+        self._a = np.zeros(model.nv)  # qdd of the ideal model, base included
+        self._a_held = np.zeros(model.nv)  # the same with the base held unaccelerated
         self._started = False
         self.torque_nm = np.zeros(mj_model.nu)  # the last torque term's tau_d (0 where none)
         self.contact_wrench = np.zeros(12)  # the last (left, right) sole wrenches (LOCAL)
@@ -151,20 +151,20 @@ class ServoFeedforward:
         self.ctrl += q[7:]
         if not self.torque:
             return self.ctrl
+        a = self._a
         if self._started:
-            np.subtract(v, self._v_prev, out=self._a)
-            self._a /= self.dt_s
+            np.subtract(v, self._v_prev, out=a)
+            a /= self.dt_s
         self._started = True
         self._v_prev[:] = v
-        self._a_base[:] = self._a[:6]
-        self._a[:6] = 0.0  # the base held unaccelerated: only subtree torques are used
-        tau = pin.rnea(self._model, self._data, q, v, self._a)
-        np.multiply(tau[6:], self._masks[swing], out=self.torque_nm)
+        held = self._a_held
+        held[6:] = a[6:]  # the base held unaccelerated: only subtree torques are used
+        tau = pin.rnea(self._model, self._data, q, v, held)
+        torque = self.torque_nm
+        np.multiply(tau[6:], self._masks[swing], out=torque)
         if self.support:
-            self._a[:6] = self._a_base
-            supported = self.support_torque(q, v, self._a, swing, cop_xy)
-            self.torque_nm += supported * self.support_masks[swing]
-        np.multiply(self.torque_nm, self.inverse_kp, out=self._offset_rad)
+            torque += self.support_torque(q, v, a, swing, cop_xy) * self.support_masks[swing]
+        np.multiply(torque, self.inverse_kp, out=self._offset_rad)
         self.ctrl += self._offset_rad
         return self.ctrl
 
@@ -175,7 +175,7 @@ class ServoFeedforward:
         stance sole (swing 0 or 1) or both soles (-1), split by the desired centre of
         pressure ``cop_xy`` (world x, y [m]; None: under the base) (module docstring); the
         sole wrenches go to :attr:`contact_wrench`."""
-        model, data = self._model, self._data_support
+        model, data = self._model, self._data
         tau = pin.rnea(model, data, q, v, a)
         pin.computeJointJacobians(model, data, q)
         self.contact_wrench[:] = 0.0
