@@ -201,20 +201,7 @@ class ControlLaw:
         self.model = model if model is not None else load_pin_model()
         self.collision = collision
         if collision is not None:
-            env = [collision.pair_mask("env", side=foot) for foot in FEET]
-            slf = collision.pair_mask("self")
-            body = collision.pair_mask("body")
-            self.is_self_pair = slf  # (n_pairs,) bool
-            self.is_body_pair = body  # (n_pairs,) bool: upper body against an obstacle
-            self._pair_masks = {}
-            for swing in (-1, 0, 1):
-                for with_self in (False, True):
-                    m = env[swing].copy() if swing >= 0 else np.zeros_like(slf)
-                    if with_self:
-                        m |= slf
-                    if config.avoidance:
-                        m |= body
-                    self._pair_masks[(swing, with_self)] = m if m.any() else None
+            self._build_pair_masks(collision)
         self.data = self.model.createData()
         m = self.model
         self.torso_frame = m.getFrameId("torso", pin.BODY)
@@ -244,18 +231,7 @@ class ControlLaw:
         self.xd = np.zeros(N_TASK)
         self.grad_h = np.zeros(m.nv)  # zero on the base and the held joints
         self.held_dofs = np.array(sorted(held))
-        # 1 on the columns that solve the tasks, 0 on the held ones (and the base for grad H)
-        self._solve_columns = np.ones(m.nv)
-        self._solve_columns[self.held_dofs] = 0.0
-        self._gradient_columns = self._solve_columns.copy()
-        self._gradient_columns[:6] = 0.0
-        self._toe_q = self.toe_dofs + 1  # the toes' indices in q
-        # W of the clamped solve per swing (-1 none, 0 left, 1 right): the swing foot's
-        # orientation rows yield first
-        self._row_weights = {-1: np.ones(N_TASK)}
-        for k in (0, 1):
-            self._row_weights[k] = np.ones(N_TASK)
-            self._row_weights[k][9 + 6 * k : 12 + 6 * k] = SWING_ROTATION_WEIGHT
+        self._build_solve_constants()
         self._lam2_eye = self.config.damping**2 * np.eye(N_TASK)
         self._eye6 = np.eye(6)
         self.v = np.zeros(m.nv)
@@ -279,6 +255,39 @@ class ControlLaw:
         self.n_clamped = 0  # joints clamped at their bounds in the last call
         self.implicit = np.eye(6)  # (I + dt M), the offset's implicit factor of the last call
         self.implicit_coupling = 0.0  # dt 2 k / d_a^2 of the last call's pairs in it
+
+    def _build_pair_masks(self, collision) -> None:
+        """The collision pairs each velocity call asks, per (swing, with self pairs)."""
+        env = [collision.pair_mask("env", side=foot) for foot in FEET]
+        slf = collision.pair_mask("self")
+        body = collision.pair_mask("body")
+        self.is_self_pair = slf  # (n_pairs,) bool
+        self.is_body_pair = body  # (n_pairs,) bool: upper body against an obstacle
+        self._pair_masks = {}
+        for swing in (-1, 0, 1):
+            for with_self in (False, True):
+                m = env[swing].copy() if swing >= 0 else np.zeros_like(slf)
+                if with_self:
+                    m |= slf
+                if self.config.avoidance:
+                    m |= body
+                self._pair_masks[(swing, with_self)] = m if m.any() else None
+
+    def _build_solve_constants(self) -> None:
+        """Column masks, the toes' q indices and the clamp's row weights per swing."""
+        nv = self.model.nv
+        # 1 on the columns that solve the tasks, 0 on the held ones (and the base for grad H)
+        self._solve_columns = np.ones(nv)
+        self._solve_columns[self.held_dofs] = 0.0
+        self._gradient_columns = self._solve_columns.copy()
+        self._gradient_columns[:6] = 0.0
+        self._toe_q = self.toe_dofs + 1  # the toes' indices in q
+        # W of the clamped solve per swing (-1 none, 0 left, 1 right): the swing foot's
+        # orientation rows yield first
+        self._row_weights = {-1: np.ones(N_TASK)}
+        for k in (0, 1):
+            self._row_weights[k] = np.ones(N_TASK)
+            self._row_weights[k][9 + 6 * k : 12 + 6 * k] = SWING_ROTATION_WEIGHT
 
     # ------------------------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> None:
