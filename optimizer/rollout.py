@@ -17,20 +17,36 @@ from typing import Protocol
 import numpy as np
 
 from planner.walking_pattern import StepPattern, TaskSamples
-from robot.control_law import ControlLaw, TaskReference, rot_y, rot_z
+from robot.control_law import ControlLaw, TaskReference
+
+
+def _set_rotation(R: np.ndarray, yaw, pitch=0.0) -> None:
+    """R (3, 3) = Rz(yaw) Ry(pitch), written in place: the entries of `rot_z(yaw) @
+    rot_y(pitch)` (whose other products are exact zeros), without building either matrix."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    if pitch == 0.0:
+        R[0, 0], R[0, 1], R[0, 2] = c, -s, 0.0
+        R[1, 0], R[1, 1], R[1, 2] = s, c, 0.0
+        R[2, 0], R[2, 1], R[2, 2] = 0.0, 0.0, 1.0
+        return
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    # "+ 0.0": where s is 0 the product's sum of zeros is +0 (an exact zero's sign kept)
+    R[0, 0], R[0, 1], R[0, 2] = c * cp, -s + 0.0, c * sp
+    R[1, 0], R[1, 1], R[1, 2] = s * cp + 0.0, c, s * sp + 0.0
+    R[2, 0], R[2, 1], R[2, 2] = -sp, 0.0, cp
 
 
 def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskReference:
     """Copy sample `i` of a walking pattern into a TaskReference (in place)."""
     ref.com_pos_m[:] = samples.com_pos_m[i]
     ref.com_vel_mps[:] = samples.com_vel_mps[i]
-    ref.torso_rot[:] = rot_z(samples.torso_yaw_rad[i])
+    _set_rotation(ref.torso_rot, samples.torso_yaw_rad[i])
     ref.torso_omega_radps[:] = (0.0, 0.0, samples.torso_yaw_rate_radps[i])
     ref.foot_pos_m[:] = samples.foot_pos_m[i]
     ref.foot_vel_mps[:] = samples.foot_vel_mps[i]
     for k in range(2):
         yaw, pitch = samples.foot_yaw_rad[i, k], samples.foot_pitch_rad[i, k]
-        ref.foot_rot[k] = rot_z(yaw) if pitch == 0.0 else rot_z(yaw) @ rot_y(pitch)
+        _set_rotation(ref.foot_rot[k], yaw, pitch)
         rate = samples.foot_pitch_rate_radps[i, k]
         # omega = yaw rate e_z + pitch rate along the foot's (yawed) y axis
         ref.foot_omega_radps[k] = (
