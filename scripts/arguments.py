@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from scenes.exceptions import LolaError
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -10,6 +14,21 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def run_script(
+    parser: argparse.ArgumentParser,
+    body: Callable[[argparse.Namespace], int],
+    argv: Sequence[str] | None = None,
+) -> int:
+    """A script's `main`: parse `argv`, return `body(args)`; a `LolaError` (bad input) is
+    one line on stderr, ``<prog>: error: ...``, and exit code 2."""
+    args = parser.parse_args(argv)
+    try:
+        return body(args)
+    except LolaError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
 
 
 def _whole_number(text: str, minimum: int, expected: str) -> int:

@@ -36,8 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if __package__ in (None, ""):  # run as `python scripts/compare_summaries.py`
     sys.path.insert(0, str(ROOT))
 
-from scenes.exceptions import LolaError  # noqa: E402
-from scripts.arguments import OneLineParser, positive_int  # noqa: E402
+from scripts.arguments import OneLineParser, positive_int, run_script  # noqa: E402
 from scripts.exceptions import UsageError  # noqa: E402
 from scripts.worktrees import checked_out, commit_sha  # noqa: E402
 
@@ -276,12 +275,7 @@ def _main(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return _main(args)
-    except LolaError as err:
-        print(f"compare_summaries: error: {err}", file=sys.stderr)
-        return 2
+    return run_script(build_parser(), _main, argv)
 
 
 if __name__ == "__main__":
