@@ -30,8 +30,8 @@ def _set_rotation(R: np.ndarray, yaw, pitch=0.0) -> None:
         R[2, 0], R[2, 1], R[2, 2] = 0.0, 0.0, 1.0
         return
     cp, sp = np.cos(pitch), np.sin(pitch)
-    # "+ 0.0": where s is 0 the product's sum of zeros is +0 (an exact zero's sign kept)
-    R[0, 0], R[0, 1], R[0, 2] = c * cp, -s + 0.0, c * sp
+    # "+ 0.0": where s (or a denormal pitch's c sp) is 0 the product's sum of zeros is +0
+    R[0, 0], R[0, 1], R[0, 2] = c * cp, -s + 0.0, c * sp + 0.0
     R[1, 0], R[1, 1], R[1, 2] = s * cp + 0.0, c, s * sp + 0.0
     R[2, 0], R[2, 1], R[2, 2] = -sp, 0.0, cp
 

@@ -276,11 +276,11 @@ class ControlLaw:
     def _build_solve_constants(self) -> None:
         """Column masks, the toes' q indices and the clamp's row weights per swing."""
         nv = self.model.nv
-        # 1 on the columns that solve the tasks, 0 on the held ones (and the base for grad H)
-        self._solve_columns = np.ones(nv)
-        self._solve_columns[self.held_dofs] = 0.0
-        self._gradient_columns = self._solve_columns.copy()
-        self._gradient_columns[:6] = 0.0
+        # the columns held out of the task solve (and, for grad H, the base's too)
+        self._held_columns = np.zeros(nv, bool)
+        self._held_columns[self.held_dofs] = True
+        self._zero_gradient = self._held_columns.copy()
+        self._zero_gradient[:6] = True
         self._toe_q = self.toe_dofs + 1  # the toes' indices in q
         # W of the clamped solve per swing (-1 none, 0 left, 1 right): the swing foot's
         # orientation rows yield first
@@ -288,6 +288,8 @@ class ControlLaw:
         for k in (0, 1):
             self._row_weights[k] = np.ones(N_TASK)
             self._row_weights[k][9 + 6 * k : 12 + 6 * k] = SWING_ROTATION_WEIGHT
+        for w in self._row_weights.values():
+            w.setflags(write=False)  # shared by every call: `limits.row_weight` is one of them
 
     # ------------------------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> None:
@@ -332,7 +334,7 @@ class ControlLaw:
         if cfg.k_angular_momentum > 0.0:
             A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
             g += (cfg.k_angular_momentum * float(A_z @ self.v_prev)) * A_z
-        np.multiply(g, self._gradient_columns, out=g)
+        np.copyto(g, 0.0, where=self._zero_gradient)
         return g
 
     def _apply_offset(self, ref: TaskReference) -> TaskReference:
@@ -448,11 +450,11 @@ class ControlLaw:
         self._offset_swing, self._offset_phase = ref.swing, ref.swing_phase
         self.kinematics(q)
         J = self.J  # (18, nv), the held joints' and the toes' columns are zero
-        np.multiply(J, self._solve_columns, out=J)
+        np.copyto(J, 0.0, where=self._held_columns)
         g = self.nullspace_gradient(q)
         if self.collision is not None:
             self._collision_terms(q, ref, dt_s)
-            np.multiply(g, self._gradient_columns, out=g)
+            np.copyto(g, 0.0, where=self._zero_gradient)
         wref = self._apply_offset(ref)
         e = self.task_error(wref)
         xd = self.xd

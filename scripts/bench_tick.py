@@ -4,10 +4,11 @@ Runs the same short episode (default: `flat`, 6 s of sim time, ``--no-optimize
 --deterministic``) with each commit's own code, checked out into temporary git worktrees
 (`scripts.worktrees`), alternating A and B `--repeats` times after one warm-up pair that is
 not counted, and prints each pair's `metrics.tick_us_median` (the median wall time of the
-episode's controller ticks: the control law's solve and Euler step and the servo targets),
-the median of each commit over the repeats and their ratio B / A. The tick's median varies by
-up to 30 % between episodes on a 2-core virtual machine, more than between the commits it is
-meant to compare: alternate, repeat, and use an otherwise idle machine.
+episode's controller ticks: the control law's solve and Euler step and the servo targets;
+which commit runs first alternates from pair to pair), the median of each commit over the
+repeats and their ratio B / A. The tick's median varies by up to 30 % between episodes on a
+2-core virtual machine, more than between the commits it is meant to compare: alternate,
+repeat, and use an otherwise idle machine.
 
 Run: ``python scripts/bench_tick.py --against COMMIT [--commit COMMIT] [--scene NAME]
 [--repeats N] [--sim-time S]``. Issue 13's limit on the tick: ``--against f6558cc`` (the
@@ -42,10 +43,13 @@ def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> flo
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONPATH": str(tree)}
     r = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
     summary = out / "summary.json"
-    if not summary.is_file():
-        last = (r.stderr.strip().splitlines() or ["no output"])[-1]
-        raise UsageError(f"{scene} at {tree.name} wrote no summary (exit {r.returncode}): {last}")
-    return float(json.loads(summary.read_text())["metrics"]["tick_us_median"])
+    last = (r.stderr.strip().splitlines() or ["no output"])[-1]
+    if r.returncode != 0 or not summary.is_file():
+        raise UsageError(f"{scene} at {tree.name} failed (exit {r.returncode}): {last}")
+    tick = json.loads(summary.read_text()).get("metrics", {}).get("tick_us_median")
+    if not isinstance(tick, int | float):
+        raise UsageError(f"{scene} at {tree.name}: no metrics.tick_us_median in {summary}")
+    return float(tick)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -70,10 +74,11 @@ def _main(args: argparse.Namespace) -> int:
     print(f"A {shas[0][:8]}  B {shas[1][:8]}: tick medians [us] per pair")
     with checked_out(shas, prefix="bench_tick_") as trees, tempfile.TemporaryDirectory() as tmp:
         for r in range(-1, args.repeats):  # r = -1: the warm-up pair
-            pair = [
-                episode_tick_us(tree, args.scene, args.sim_time, Path(tmp) / f"{k}_{r}")
-                for k, tree in enumerate(trees)
-            ]
+            order = (0, 1) if r % 2 == 0 else (1, 0)  # who runs first alternates
+            pair = [0.0, 0.0]
+            for k in order:
+                out = Path(tmp) / f"{k}_{r}"
+                pair[k] = episode_tick_us(trees[k], args.scene, args.sim_time, out)
             if r >= 0:
                 for k in (0, 1):
                     ticks[k].append(pair[k])

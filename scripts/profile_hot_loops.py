@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if __package__ in (None, ""):  # run as `python scripts/profile_hot_loops.py`
     sys.path.insert(0, str(ROOT))
 
-from scripts.arguments import OneLineParser, positive_int  # noqa: E402
+from scripts.arguments import OneLineParser, positive_int, run_script  # noqa: E402
 
 SECTIONS = ("prediction", "astar", "tick")
 
@@ -142,16 +142,7 @@ def profile_tick(top: int) -> str:
     return head + "\n" + _top(profile, top)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = OneLineParser(prog="profile_hot_loops", description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS), help="what to profile"
-    )
-    parser.add_argument("--top", type=positive_int, default=12, help="entries each (default 12)")
-    parser.add_argument(
-        "--calls", type=positive_int, default=5, help="predictions profiled (default 5)"
-    )
-    args = parser.parse_args(argv)
+def _main(args) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}")  # fmt: skip
@@ -164,6 +155,18 @@ def main(argv: list[str] | None = None) -> int:
             text = profile_tick(args.top)
         print("\n" + text, flush=True)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = OneLineParser(prog="profile_hot_loops", description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS), help="what to profile"
+    )
+    parser.add_argument("--top", type=positive_int, default=12, help="entries each (default 12)")
+    parser.add_argument(
+        "--calls", type=positive_int, default=5, help="predictions profiled (default 5)"
+    )
+    return run_script(parser, _main, argv)
 
 
 if __name__ == "__main__":

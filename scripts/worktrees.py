@@ -53,4 +53,8 @@ def checked_out(shas: Sequence[str], prefix: str) -> Iterator[list[Path]]:
         finally:
             for tree in trees:
                 if tree.exists():
-                    git("worktree", "remove", "--force", str(tree))
+                    try:
+                        git("worktree", "remove", "--force", str(tree))
+                    except UsageError:
+                        pass  # the prune below drops its record once the folder is gone
+            subprocess.run(["git", "worktree", "prune"], cwd=ROOT, capture_output=True)

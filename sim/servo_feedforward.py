@@ -66,6 +66,15 @@ def support_shares(cop_xy, left_xy, right_xy) -> tuple[float, float]:
     return 1.0 - t, t
 
 
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x of a x = b by LAPACK's LU (`dgesv`, what np.linalg.solve calls, without its
+    wrapper's cost); raises LinAlgError on a singular a, as np.linalg.solve does."""
+    _, _, x, info = dgesv(a, b)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular system in the support wrench (dgesv info {info})")
+    return x
+
+
 def _joint_indices(model: pin.Model, keep) -> np.ndarray:
     """Actuated-joint indices (0-based after the floating base) of the 1-DoF joints whose
     name satisfies `keep`."""
@@ -182,7 +191,7 @@ class ServoFeedforward:
         if swing >= 0:
             stance = 1 - swing
             jac = pin.getFrameJacobian(model, data, self._soles[stance], pin.LOCAL)
-            f = dgesv(jac[:, :6].T, tau[:6])[2]
+            f = _solve(jac[:, :6].T, tau[:6])
             self.contact_wrench[6 * stance : 6 * stance + 6] = f
             return tau[6:] - jac[:, 6:].T @ f
         jl = pin.getFrameJacobian(model, data, self._soles[0], pin.LOCAL)
@@ -195,7 +204,7 @@ class ServoFeedforward:
         base[6:] = jr[:, :6]
         w[:6] = left
         w[6:] = right
-        y = dgesv(base.T @ (w[:, None] * base), tau[:6])[2]
+        y = _solve(base.T @ (w[:, None] * base), tau[:6])
         f = w * (base @ y)
         self.contact_wrench[:] = f
         return tau[6:] - jl[:, 6:].T @ f[:6] - jr[:, 6:].T @ f[6:]

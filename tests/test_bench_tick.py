@@ -24,7 +24,7 @@ def bench(*args: str) -> subprocess.CompletedProcess:
         (["--against", "HEAD", "--commit", "no_such_commit_xyz"], "is not a commit"),
         (["--against", "HEAD", "--repeats", "0"], "positive"),
         (["--against", "HEAD", "--sim-time", "-1"], "positive"),
-        (["--against", "HEAD", "--repeats", "1", "--scene", "no_such_scene"], "no_such_scene"),
+        (["--against", "HEAD", "--repeats", "1", "--scene", "no_such_scene"], "neither an"),
         ([], "--against"),
     ],
 )

@@ -11,7 +11,11 @@ from robot.control_law import TaskReference, rot_y, rot_z
 def samples(n: int, rng: np.random.Generator) -> SimpleNamespace:
     yaw = rng.uniform(-3.5, 3.5, (n, 2))
     yaw[:4] = 0.0  # exact zeros: the rotations' signed zeros must match too
+    yaw[4:6] = -0.0
     pitch = np.where(rng.random((n, 2)) < 0.5, 0.0, rng.uniform(-1.0, 1.0, (n, 2)))
+    pitch[:4, 0] = (5e-324, -5e-324, 1e-310, -0.0)  # denormal products and a negative zero
+    yaw[8:12, 1] = (2.0, -2.0, 3.0, -3.0)  # |cos yaw| < 1: c sin(denormal) underflows to 0
+    pitch[8:12, 1] = 5e-324
     return SimpleNamespace(
         com_pos_m=rng.normal(size=(n, 3)),
         com_vel_mps=rng.normal(size=(n, 3)),
