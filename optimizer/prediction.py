@@ -104,7 +104,6 @@ class PredictionRecorder:
         self.com = np.empty((n, 3))
         self.soles = np.empty((n, 2, 3))
         self.clamped = np.zeros((n, law.model.nv), bool)  # joints clamped per step
-        self.left, self.right = law.sole_frames
         cost.reset()
 
     def before(self, i: int, q: np.ndarray, ref: TaskReference) -> None:
@@ -119,9 +118,7 @@ class PredictionRecorder:
         self.com[i] = law.com_m
         if law.n_clamped:
             self.clamped[i] = law.limits.clamped
-        oMf = law.data.oMf
-        self.soles[i, 0] = oMf[self.left].translation
-        self.soles[i, 1] = oMf[self.right].translation
+        self.soles[i] = law.sole_positions_m  # (left, right) live views
 
 
 class Predictor:

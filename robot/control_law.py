@@ -178,7 +178,7 @@ class ControlLaw:
       and `offset_rate` (6), `tracked_reference` (w_d with the offset applied), `data` (the
       kinematics at q), `distances` (the call's DistanceResult when
       :meth:`pair_mask_for` gave a mask), `h_coll`, `min_env_distance_m`,
-      `min_self_distance_m`, `com_m`;
+      `min_self_distance_m`, `com_m`, `sole_positions_m`;
     - before :meth:`velocity`: `v_prev` (the previous call's qd, read by the angular-momentum
       criterion) and :meth:`resets_offset`;
     - after :meth:`velocity`, for the clamp at the joint limits and the offset's implicit
@@ -209,7 +209,9 @@ class ControlLaw:
         # live views into `data` (reading them back through the bindings costs per call)
         frames = [self.data.oMf[f] for f in (self.torso_frame, *self.sole_frames)]
         self._frame_rotations = [f.rotation for f in frames]  # torso, left, right
-        self._sole_translations = [f.translation for f in frames[1:]]
+        #: The soles' positions (left, right) [m], world: live views of `data`, valid after
+        #: :meth:`kinematics` (and so after :meth:`velocity`).
+        self.sole_positions_m = [f.translation for f in frames[1:]]
         self._com_view = self.data.com[0]
         held = {6 + JOINT_NAMES.index(j) for j in HELD_JOINTS}
         self.toe_dofs = np.array([6 + JOINT_NAMES.index(j) for j in TOE_JOINTS])
@@ -317,8 +319,8 @@ class ControlLaw:
         R = self._R
         R[0], R[1], R[2] = self._frame_rotations
         np.subtract(ref.com_pos_m, self.com_m, out=e[0:3])
-        np.subtract(ref.foot_pos_m[0], self._sole_translations[0], out=e[6:9])
-        np.subtract(ref.foot_pos_m[1], self._sole_translations[1], out=e[12:15])
+        np.subtract(ref.foot_pos_m[0], self.sole_positions_m[0], out=e[6:9])
+        np.subtract(ref.foot_pos_m[1], self.sole_positions_m[1], out=e[12:15])
         Re = np.matmul(ref.rot, R.transpose(0, 2, 1)).reshape(3, 9)  # (3, 3 x 3)
         rot_err = self._rot_err
         # (R_e[2, 1] - R_e[1, 2], R_e[0, 2] - R_e[2, 0], R_e[1, 0] - R_e[0, 1]) per frame

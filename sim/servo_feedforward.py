@@ -124,7 +124,7 @@ class ServoFeedforward:
         )
         self.pelvis_joints = _joint_indices(model, lambda n: n.startswith(PELVIS_KEY))
         self._soles = tuple(model.getFrameId(f"{side}_sole") for side in SIDES)
-        # live views of the soles' positions in the support data (after updateFramePlacement)
+        # live views of the soles' positions in `_data` (valid after updateFramePlacement)
         self._sole_xy = tuple(self._data.oMf[f].translation[:2] for f in self._soles)
         self._base12 = np.zeros((12, 6))  # J_c,base of both soles, stacked
         self._w12 = np.zeros(12)  # the soles' shares, per wrench row
