@@ -36,8 +36,9 @@ from scripts.exceptions import UsageError  # noqa: E402
 from scripts.worktrees import checked_out, commit_sha  # noqa: E402
 
 
-def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> float:
-    """`metrics.tick_us_median` [us] of one episode of the commit checked out in `tree`."""
+def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> tuple[float, float]:
+    """`metrics.tick_us_median` [us] and the simulated time [s] of one episode of the commit
+    checked out in `tree`."""
     command = [sys.executable, "-m", "scripts.cli", "run", scene, "--no-optimize"]
     command += ["--deterministic", "--quiet", "--time-limit", f"{sim_time_s:g}", "--out", str(out)]
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONPATH": str(tree)}
@@ -46,10 +47,11 @@ def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> flo
     last = (r.stderr.strip().splitlines() or ["no output"])[-1]
     if r.returncode != 0 or not summary.is_file():
         raise UsageError(f"{scene} at {tree.name} failed (exit {r.returncode}): {last}")
-    tick = json.loads(summary.read_text()).get("metrics", {}).get("tick_us_median")
+    result = json.loads(summary.read_text())
+    tick = result.get("metrics", {}).get("tick_us_median")
     if not isinstance(tick, int | float):
         raise UsageError(f"{scene} at {tree.name}: no metrics.tick_us_median in {summary}")
-    return float(tick)
+    return float(tick), float(result.get("sim_time_s", float("nan")))
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -75,14 +77,18 @@ def _main(args: argparse.Namespace) -> int:
     with checked_out(shas, prefix="bench_tick_") as trees, tempfile.TemporaryDirectory() as tmp:
         for r in range(-1, args.repeats):  # r = -1: the warm-up pair
             order = (0, 1) if r % 2 == 0 else (1, 0)  # who runs first alternates
-            pair = [0.0, 0.0]
+            pair, sim_s = [0.0, 0.0], [0.0, 0.0]
             for k in order:
                 out = Path(tmp) / f"{k}_{r}"
-                pair[k] = episode_tick_us(trees[k], args.scene, args.sim_time, out)
+                pair[k], sim_s[k] = episode_tick_us(trees[k], args.scene, args.sim_time, out)
             if r >= 0:
                 for k in (0, 1):
                     ticks[k].append(pair[k])
-                print(f"  {r + 1:2d}  A {pair[0]:7.1f}  B {pair[1]:7.1f}", flush=True)
+                print(
+                    f"  {r + 1:2d}  A {pair[0]:7.1f}  B {pair[1]:7.1f}  "
+                    f"(sim {sim_s[0]:.2f} / {sim_s[1]:.2f} s)",
+                    flush=True,
+                )
     a, b = statistics.median(ticks[0]), statistics.median(ticks[1])
     print(f"median over {args.repeats}: A {a:.1f} us, B {b:.1f} us, ratio B / A {b / a:.3f}")
     return 0

@@ -39,9 +39,11 @@ def test_bad_input_is_one_line_and_exit_2(args, needle):
 def test_two_commits_alternate_and_give_medians_and_their_ratio():
     r = bench("--against", "HEAD", "--commit", "HEAD", "--repeats", "2", "--sim-time", "0.3")
     assert r.returncode == 0, r.stdout + r.stderr
-    pairs = re.findall(r"^\s+(\d)\s+A\s+([\d.]+)\s+B\s+([\d.]+)$", r.stdout, re.M)
+    pattern = r"^\s+(\d)\s+A\s+([\d.]+)\s+B\s+([\d.]+)\s+\(sim ([\d.]+) / ([\d.]+) s\)$"
+    pairs = re.findall(pattern, r.stdout, re.M)
     assert [p[0] for p in pairs] == ["1", "2"]  # the warm-up pair is not printed
-    ticks = [float(x) for p in pairs for x in p[1:]]
+    assert all(float(t) <= 0.6 for p in pairs for t in p[3:])  # --sim-time 0.3 (to a tick)
+    ticks = [float(x) for p in pairs for x in p[1:3]]
     assert all(0.0 < t < 1e5 for t in ticks)
     a = sorted(ticks[0::2])
     median = re.search(r"A ([\d.]+) us, B ([\d.]+) us, ratio B / A ([\d.]+)", r.stdout)
