@@ -155,9 +155,12 @@ class _Evaluations:
         self.history: list[float] = []
 
     def run(self, p: np.ndarray) -> Prediction:
+        # charged with the budget's clock over the whole call (the pattern of the set too)
+        clock = self.budget.clock
+        t0 = clock()
         pred = self.predict(p)
         self.times.append(pred.wall_time_s)
-        self.budget.charge(1, pred.wall_time_s)
+        self.budget.charge(1, clock() - t0)
         return pred
 
     def trial(self, p: np.ndarray):
@@ -189,10 +192,12 @@ def _gradient(ev: _Evaluations, p, pred, lo, hi, config, gradient, gradient_cost
     """dH/dp at p: forward differences through the evaluations, or the provider's."""
     if gradient is None:
         return fd_gradient(lambda x: ev.run(x).cost, p, lo, hi, config.fd_step, pred.cost)
+    clock = ev.budget.clock
+    t0 = clock()
     est = gradient(p, pred.cost, lo, hi)
     ev.times.extend(est.integration_times_s)
     ev.budget.charge(gradient_cost if gradient_cost is not None else est.integrations,
-                     est.wall_time_s)  # fmt: skip
+                     clock() - t0)  # fmt: skip
     return est.grad
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from optimizer.budget import CountBudget, WallClockBudget
+from optimizer.budget import CostRecord, CountBudget, WallClockBudget
 from optimizer.exceptions import OptimizerError
 from optimizer.gradient import (
     ANALYTIC_GRADIENT_COST,
@@ -104,14 +104,30 @@ class OptimizedStep:
 
 
 class StepOptimizer:
+    """Evaluates and optimises steps (module docstring).
+
+    Args:
+        law: The prediction's control law.
+        walking, masses: The pattern generator's configuration and mass model.
+        config: The options.
+        clock: The wall clock of the budgets [s] (injected by tests that slow it down).
+
+    Attributes:
+        integration_costs: The measured cost of one integration, kept from step to step (the
+            wall-clock budgets' estimate, :class:`optimizer.budget.CostRecord`).
+    """
+
     def __init__(
         self,
         law: ControlLaw,
         walking: WalkingConfig,
         masses: MassModel,
         config: StepOptimizerConfig = StepOptimizerConfig(),
+        clock: Callable[[], float] = time.perf_counter,
     ):
         self.config = config
+        self.clock = clock
+        self.integration_costs = CostRecord()
         self.walking = walking
         self.masses = masses
         self.predictor = Predictor(law, config.prediction)
@@ -134,11 +150,24 @@ class StepOptimizer:
         is planned (a snapshot; the prediction does not extrapolate their motion)."""
         return self.predictor.law
 
-    def budget(self, step_time_s: float, already_used_s: float):
+    def budget_s(self, step_time_s: float) -> float:
+        """The wall-time budget of a step's planning [s]: `--budget`, else its step time."""
+        return self.config.budget_s if self.config.budget_s is not None else step_time_s
+
+    def budget(self, step_time_s: float, start_s: float, reserve_s: float = 0.0):
+        """The budget of one step's planning: integrations counted (deterministic), or
+        :meth:`budget_s` of wall time on :attr:`clock` from `start_s` (when the planning
+        began, so that the search and pattern count), keeping `reserve_s` for what follows
+        the optimisation."""
         if self.config.deterministic:
             return CountBudget(self.config.max_integrations)
-        seconds = self.config.budget_s if self.config.budget_s is not None else step_time_s
-        return WallClockBudget(max(seconds - already_used_s, 1e-3))
+        return WallClockBudget(
+            self.budget_s(step_time_s),
+            self.clock,
+            start=start_s,
+            costs=self.integration_costs,
+            reserve_s=reserve_s,
+        )
 
     def problem(self, q_ideal: np.ndarray, state: PatternState, plan: StepPlan) -> StepProblem:
         """The optimisation problem of the first step of `plan` from `state` (ideal model

@@ -90,7 +90,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -156,6 +156,8 @@ class AStarFootsteps:
     scene_obstacles: tuple[Obstacle, ...] | list[Obstacle] = ()
     limits: FootstepLimits = field(default_factory=FootstepLimits)
     config: AStarConfig = field(default_factory=AStarConfig)
+    #: The wall clock of the time limits [s] (injected by tests that slow it down).
+    clock: Callable[[], float] = field(default=time.perf_counter, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, FootstepLimits):
@@ -316,6 +318,7 @@ class AStarFootsteps:
         goal: Pose2D,
         max_steps: int,
         excluded: Iterable[Foothold | tuple[Foothold, Foothold]] = (),
+        time_limit_s: float | None = None,
     ) -> FootstepPlan:
         """Plan footholds from the current feet to the goal stance (module docstring).
 
@@ -326,6 +329,10 @@ class AStarFootsteps:
             max_steps: Most footholds to return, >= 0.
             excluded: Extra footholds or ``(stance, foothold)`` transitions to avoid in this
                 plan only (see :meth:`exclude`).
+            time_limit_s: Most wall time of this search [s] when it is shorter than the
+                configured one (the step's remaining budget); ignored when ``deterministic``.
+                A search that runs out of it ends with reason "limit" (its best partial plan,
+                or the committed plan while that holds).
 
         Returns:
             Footholds at z = stance.z; step-over steps carry ``swing`` and ``step_over``. Reasons:
@@ -334,7 +341,7 @@ class AStarFootsteps:
         Raises:
             PlanningError: Both feet are the same foot, or max_steps is negative.
         """
-        t0 = time.perf_counter()
+        t0 = self.clock()
         if stance.foot == swing.foot:
             raise PlanningError(
                 f"stance and swing are both the {stance.foot} foot; the swing foot must be "
@@ -343,12 +350,14 @@ class AStarFootsteps:
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
             raise PlanningError(f"max_steps must be an integer >= 0, got {max_steps!r}")
         if self._free_space.stands_at(stance, swing, goal):
-            self.last_stats = SearchStats(0, 0, 0.0, time.perf_counter() - t0, "goal")
+            self.last_stats = SearchStats(0, 0, 0.0, self.clock() - t0, "goal")
             return FootstepPlan((), True, "goal")
         exclusions = self._excluded + [as_exclusion(item) for item in excluded]
         first = not self._planned
         self._planned = True
         search = Search(self, stance, swing, goal, exclusions, t0, max_steps=max_steps, first=first)
+        if time_limit_s is not None:
+            search.time_limit_s = min(search.time_limit_s, time_limit_s)
         kept = None
         if self._committed is not None:
             kept = committed_remainder(
@@ -370,7 +379,7 @@ class AStarFootsteps:
         if reason == "horizon" or (reached and len(steps) > max_steps):
             reached, reason = False, "horizon"
         footholds = tuple(f for f, _, _ in steps[:max_steps])
-        elapsed = time.perf_counter() - t0
+        elapsed = self.clock() - t0
         self.last_stats = SearchStats(
             search.expansions, search.generated, cost, elapsed, reason, committed
         )
@@ -462,7 +471,7 @@ class AStarFootsteps:
         area or exclusions)."""
         pad = self.config.search_padding_m
         region = search_region([stance, lift_off], goal, self.scene_obstacles, pad)
-        search = Search(self, stance, lift_off, goal, [], time.perf_counter(), region=region)
+        search = Search(self, stance, lift_off, goal, [], self.clock(), region=region)
         return search.children(stance.x, stance.y, stance.yaw, stance.foot, lift_off)
 
 

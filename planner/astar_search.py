@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -109,7 +108,7 @@ class Search:
             actions, costs, heuristic, swing samples, obstacle map and expansion cache).
         stance, swing: The current feet; goal: the goal stance's midpoint.
         exclusions: (stance or None, foothold) pairs to avoid.
-        t0: Start of the planning (``time.perf_counter()``) [s].
+        t0: Start of the planning (on the planner's ``clock``) [s].
         region: The search area, default :func:`search_region`.
         max_steps: The plan's horizon; first: the first plan (its limits).
 
@@ -542,7 +541,7 @@ class Search:
             if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
                 best, best_h = i, h
             if self.expansions >= budget or (
-                not cfg.deterministic and time.perf_counter() - self.t0 > self.time_limit_s
+                not cfg.deterministic and self.p.clock() - self.t0 > self.time_limit_s
             ):
                 return nodes, best, "limit" if reachable else "unreachable"
             self.expansions += 1

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from planner.exceptions import PlanningError
@@ -71,8 +72,10 @@ class PlanningUnit:
         step_time_max_s: float,
         velocity_mps: float,
         control_period_s: float,
+        clock: Callable[[], float] = time.perf_counter,
     ) -> None:
         self.footsteps = footsteps
+        self.clock = clock  # times `StepPlan.plan_time_s` [s]
         self.config = config
         self.masses = masses
         self.t_min = step_time_min_s
@@ -119,21 +122,33 @@ class PlanningUnit:
     def stop(self, state: PatternState, reason: str) -> StepPlan:
         """A plan without a step: the robot comes to rest between its feet (`reason`: why,
         the footstep plan's reason, e.g. "no_progress")."""
-        t0 = time.perf_counter()
+        t0 = self.clock()
         pattern = stop_pattern(state, self.config, self.masses)
-        elapsed = time.perf_counter() - t0
+        elapsed = self.clock() - t0
         return StepPlan(pattern, FootstepPlan((), False, reason), (), elapsed, True)
 
-    def plan(self, state: PatternState, swing_foot: str, goal: Pose2D) -> StepPlan:
-        t0 = time.perf_counter()
+    def plan(
+        self,
+        state: PatternState,
+        swing_foot: str,
+        goal: Pose2D,
+        search_time_s: float | None = None,
+    ) -> StepPlan:
+        """The next step from `state` towards `goal`, swinging `swing_foot` (module
+        docstring); `search_time_s`: the most wall time the footstep search may take [s]
+        (the A* planner's ``time_limit_s``; only given to a planner that searches), None: its
+        own limits."""
+        t0 = self.clock()
         stance_foot = other_foot(swing_foot)
+        limit = {} if search_time_s is None else {"time_limit_s": search_time_s}
         plan = self.footsteps.plan(
-            state.feet[stance_foot], state.feet[swing_foot], goal, self.config.horizon_steps
-        )
+            state.feet[stance_foot], state.feet[swing_foot], goal, self.config.horizon_steps,
+            **limit,
+        )  # fmt: skip
         if not plan.footholds or plan.reason == "unreachable":
             # nothing to walk (at the goal), or the goal cannot be reached: stop safely here
             pattern = stop_pattern(state, self.config, self.masses)
-            return StepPlan(pattern, plan, (), time.perf_counter() - t0, True)
+            return StepPlan(pattern, plan, (), self.clock() - t0, True)
         params = []
         feet = dict(state.feet)
         for f in plan.footholds[: self.config.horizon_steps]:
@@ -145,4 +160,4 @@ class PlanningUnit:
         if swing != params[0].swing:
             params[0] = replace(params[0], movement=MovementParams.from_swing(swing))
             pattern = traj(state, params, self.config, self.masses, stop_at_end=True)
-        return StepPlan(pattern, plan, tuple(params), time.perf_counter() - t0, False)
+        return StepPlan(pattern, plan, tuple(params), self.clock() - t0, False)

@@ -48,6 +48,7 @@ WALL_CLOCK_FIELDS: tuple[str, ...] = (
     "steps[].predict_time_s",
     "metrics.real_time_factor",
     "metrics.tick_us_median",
+    "metrics.budget_overruns",
 )
 #: The CI script whose `for scene in ...; do` loop lists the CI courses.
 CI_RUN = ROOT / ".ci" / "run"
@@ -85,10 +86,11 @@ def _remove(node: object, parts: list[str]) -> None:
             del node[head]
 
 
-def without_wall_clock(summary: dict) -> dict:
-    """A copy of a summary without the `WALL_CLOCK_FIELDS` (absent ones are skipped)."""
+def without_wall_clock(summary: dict, ignore: Sequence[str] = ()) -> dict:
+    """A copy of a summary without the `WALL_CLOCK_FIELDS` and the `ignore` fields (same
+    notation; absent ones are skipped)."""
     out = copy.deepcopy(summary)
-    for field in WALL_CLOCK_FIELDS:
+    for field in (*WALL_CLOCK_FIELDS, *ignore):
         _remove(out, _field_parts(field))
     return out
 
@@ -148,13 +150,17 @@ def _scene_dirs(directory: Path) -> set[str]:
     return {p.parent.name for p in directory.glob("*/summary.json")}
 
 
-def compare_scene(scene: str, dir_a: Path, dir_b: Path) -> tuple[bool, str]:
-    """(identical?, the scene's line) for ``<dir>/<scene>/summary.json`` of both sides."""
+def compare_scene(
+    scene: str, dir_a: Path, dir_b: Path, ignore: Sequence[str] = ()
+) -> tuple[bool, str]:
+    """(identical?, the scene's line) for ``<dir>/<scene>/summary.json`` of both sides,
+    without the wall-clock fields and `ignore`."""
     path_a, path_b = dir_a / scene / "summary.json", dir_b / scene / "summary.json"
     missing = [str(d) for d, p in ((dir_a, path_a), (dir_b, path_b)) if not p.is_file()]
     if missing:
         return False, f"{scene}: no summary.json in {' and '.join(missing)}"
-    found = list(differences(without_wall_clock(_load(path_a)), without_wall_clock(_load(path_b))))
+    a, b = (without_wall_clock(_load(p), ignore) for p in (path_a, path_b))
+    found = list(differences(a, b))
     if not found:
         return True, f"{scene}: identical"
     shown = "; ".join(f"{p}: {_show(va)} != {_show(vb)}" for p, va, vb in found[:SHOWN_DIFFERENCES])
@@ -165,9 +171,10 @@ def compare_scene(scene: str, dir_a: Path, dir_b: Path) -> tuple[bool, str]:
 
 
 def compare_directories(
-    dir_a: Path, dir_b: Path, scenes: Sequence[str] | None = None
+    dir_a: Path, dir_b: Path, scenes: Sequence[str] | None = None, ignore: Sequence[str] = ()
 ) -> tuple[bool, list[str]]:
-    """(all identical?, one line per scene) for the scenes given, or all found under either.
+    """(all identical?, one line per scene) for the scenes given, or all found under either;
+    `ignore`: fields left out besides the wall-clock ones.
 
     Raises:
         UsageError: a directory does not exist, neither holds a summary, or a summary is
@@ -178,7 +185,7 @@ def compare_directories(
         scenes = sorted(found_a | found_b)
         if not scenes:
             raise UsageError(f"no <scene>/summary.json under '{dir_a}' or '{dir_b}'")
-    results = [compare_scene(scene, dir_a, dir_b) for scene in scenes]
+    results = [compare_scene(scene, dir_a, dir_b, ignore) for scene in scenes]
     return all(ok for ok, _ in results), [line for _, line in results]
 
 
@@ -256,6 +263,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--jobs", type=positive_int, default=1, help="with --run: episodes at once (default 1)"
     )
+    parser.add_argument(
+        "--ignore",
+        nargs="+",
+        default=[],
+        metavar="FIELD",
+        help="also leave out these fields (dotted paths, [] for every list item, e.g. "
+        "steps[].standing: a key that B adds)",
+    )
     return parser
 
 
@@ -263,13 +278,13 @@ def _main(args: argparse.Namespace) -> int:
     if not args.run:
         if args.keep or args.jobs != 1:
             raise UsageError("--keep and --jobs go with --run")
-        ok, lines = compare_directories(Path(args.a), Path(args.b), args.scenes)
+        ok, lines = compare_directories(Path(args.a), Path(args.b), args.scenes, args.ignore)
     else:
         scenes = tuple(args.scenes) if args.scenes else ci_courses()
         with tempfile.TemporaryDirectory(prefix="compare_summaries_out_") as tmp:
             out = Path(args.keep) if args.keep else Path(tmp)
             dir_a, dir_b = run_commits(args.a, args.b, scenes, out, args.jobs)
-            ok, lines = compare_directories(dir_a, dir_b, scenes)
+            ok, lines = compare_directories(dir_a, dir_b, scenes, args.ignore)
     print("\n".join(lines))
     return 0 if ok else 1
 

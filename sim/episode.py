@@ -88,6 +88,7 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s",
     )
     step_index = 0
+    standing = True  # no step executing: the first plan, and the first after a stop
     progress = ProgressMonitor()
     while ends.stop_reason is None:
         goal = commands.apply_due(data.time, step_index, goal, setup.unit)
@@ -96,10 +97,11 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             plan = setup.unit.stop(state, "no_progress")
             pattern = plan.pattern
         else:
-            plan, pattern = plan_step(setup, trace, state, swing_foot, goal, step_index)
+            plan, pattern = plan_step(setup, trace, state, swing_foot, goal, step_index, standing)
             progress.planned(plan.footsteps.reason)
         if not plan.is_stop:
             ends.walking()
+        standing = plan.is_stop
         shift = run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))
         bar.update(round(data.time - bar.n, 2))
         if ends.stop_reason is not None:

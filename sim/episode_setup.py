@@ -13,6 +13,8 @@ the recording and the video renderer, if asked for.
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -36,6 +38,7 @@ from sim.collision_monitor import CollisionMonitor
 from sim.controller import WholeBodyController
 from sim.end_conditions import default_time_limit_s
 from sim.joint_monitor import JointRangeMonitor
+from sim.planning_budget import PlanningBudget
 from sim.scene_builder import ObstacleMotion, SceneModel, compile_scene, reset
 from sim.sensors import Sensors
 from sim.stabilizer import Stabilizer, StabilizerConfig
@@ -67,6 +70,9 @@ class EpisodeOptions:
     stabilizer_config: StabilizerConfig = field(default_factory=StabilizerConfig)
     #: Prediction and optimisation before every step; None: neither (pattern as planned).
     optimizer: StepOptimizerConfig | None = field(default_factory=StepOptimizerConfig)
+    #: The planning's wall clock [s]: the search's time limits, the budgets, `plan_time_s`
+    #: (tests inject a slowed one; `sim.planning_budget`).
+    clock: Callable[[], float] = time.perf_counter
 
 
 @dataclass
@@ -86,6 +92,7 @@ class EpisodeSetup:
     footsteps: FootstepPlanner  # ExplicitFootsteps, FreeSpaceFootsteps or AStarFootsteps
     unit: PlanningUnit
     step_optimizer: StepOptimizer | None
+    planning_budget: PlanningBudget  # what a walking step's search may spend
     sensors: Sensors
     stabilizer: Stabilizer
     monitor: CollisionMonitor
@@ -130,6 +137,7 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         step_time_max_s=scene.step_time_max_s,
         velocity_mps=scene.velocity_mps,
         control_period_s=CONTROL_PERIOD_S,
+        clock=options.clock,
     )
     controller = WholeBodyController(
         law, model, q0, CONTROL_PERIOD_S, options.servo_torque_feedforward
@@ -137,7 +145,10 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     step_optimizer = None
     if options.optimizer is not None:
         predict_law = ControlLaw(control, pin_model, collision=CollisionModel(pin_model, scene))
-        step_optimizer = StepOptimizer(predict_law, options.walking, masses, options.optimizer)
+        step_optimizer = StepOptimizer(
+            predict_law, options.walking, masses, options.optimizer, clock=options.clock
+        )
+    planning_budget = _planning_budget(scene, options, step_optimizer)
     sensors = Sensors(model, rng)
     stabilizer = Stabilizer(options.stabilizer_config, masses, enabled=options.stabilizer)
     monitor = CollisionMonitor(sm)
@@ -157,6 +168,7 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         footsteps=footsteps,
         unit=unit,
         step_optimizer=step_optimizer,
+        planning_budget=planning_budget,
         sensors=sensors,
         stabilizer=stabilizer,
         monitor=monitor,
@@ -186,6 +198,16 @@ def _sole_footholds(law: ControlLaw) -> dict[str, Foothold]:
     return feet
 
 
+def _planning_budget(scene: Scene, options: EpisodeOptions, step_optimizer) -> PlanningBudget:
+    """The walking steps' planning budget: the shortest step (or `--budget`) and the
+    optimiser's measured integration cost."""
+    shortest_step_s = scene.step_time_min_s
+    if options.optimizer is not None and options.optimizer.budget_s is not None:
+        shortest_step_s = options.optimizer.budget_s
+    costs = None if step_optimizer is None else step_optimizer.integration_costs
+    return PlanningBudget(options.clock, shortest_step_s, costs)
+
+
 def _footstep_planner(scene: Scene, options: EpisodeOptions):
     """The scene's explicit footsteps if it lists any; else A* among its obstacles (bounded
     by expansions only with a deterministic optimiser); else free-space footsteps."""
@@ -193,7 +215,8 @@ def _footstep_planner(scene: Scene, options: EpisodeOptions):
     if scene.footsteps:
         return ExplicitFootsteps(scene.footsteps, floor_z=0.0)
     if scene.obstacles:
-        return AStarFootsteps(scene.obstacles, config=AStarConfig(deterministic=deterministic))
+        config = AStarConfig(deterministic=deterministic)
+        return AStarFootsteps(scene.obstacles, config=config, clock=options.clock)
     return FreeSpaceFootsteps()
 
 

@@ -6,7 +6,8 @@ they are at that sim time (not extrapolated over the step), given to the footste
 and to the prediction's collision model. The planning unit plans the next steps and the
 pattern (eq. 9); unless switched off, the step optimiser predicts the first step with the
 full kinematic model and optimises its parameters (dz, dy, H) within the step's one budget
-(the A* and pattern already spent, the optimisation and the replans). When no feasible set
+(the A* and pattern already spent, the optimisation and the replans; how the search leaves
+room for what follows it: `sim.planning_budget`). When no feasible set
 is found, the planner is asked again (at most :data:`MAX_REPLANS` times) with the step
 excluded; an alternative is adopted only if its foot gets no farther from the goal
 (:data:`MIN_REPLAN_PROGRESS_M`). A step for which still no feasible set is found is not
@@ -21,7 +22,6 @@ footholds, prediction and numbers to the recording.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,18 +82,26 @@ def plan_step(
     swing_foot: str,
     goal: Pose2D,
     step_index: int,
+    standing: bool = False,
 ) -> tuple[object, StepPattern]:
     """Plan the next step from `state` (the planned state at the step boundary) towards
-    `goal`, swinging `swing_foot`; record it. Returns the planning unit's StepPlan (a stop
-    pattern when the plan has no step) and the pattern to execute."""
-    footsteps, data = setup.footsteps, setup.data
+    `goal`, swinging `swing_foot`; record it. `standing`: the robot stands (no step is
+    executing: the first plan, or the first after a stop; `sim.planning_budget`). Returns
+    the planning unit's StepPlan (a stop pattern when the plan has no step) and the pattern
+    to execute."""
+    footsteps, data, budget = setup.footsteps, setup.data, setup.planning_budget
     if setup.motion.active:
         # a snapshot at planning time, not extrapolated over the step
         footsteps.update_obstacles(setup.motion.snapshot(float(data.time)))
         if setup.step_optimizer is not None:
             setup.motion.move(data, float(data.time), (setup.step_optimizer.law.collision,))
-    t_planning = time.perf_counter()
-    plan = setup.unit.plan(state, swing_foot, goal)
+    t_planning = budget.clock()
+    limit = None
+    if not standing and footsteps.replan_search_s > 0:
+        # the reference prediction of the step must still fit after the search
+        predictions = 0 if setup.step_optimizer is None else 1
+        limit = budget.search_limit_s(t_planning, budget.shortest_step_s, predictions)
+    plan = _plan(setup, state, swing_foot, goal, limit)
     stats = footsteps.last_stats  # the search of the plan executed
     pattern = plan.pattern
     if not plan.is_stop:
@@ -104,12 +112,16 @@ def plan_step(
             "target": [f.x, f.y, f.z, f.yaw],
             "step_time_s": plan.params[0].step_time_s,
             "plan_time_s": plan.plan_time_s,
+            "standing": standing,
             "params_ref": plan.params[0].swing.as_dict(),
         }
         if setup.step_optimizer is not None:
+            # standing, no step is executing: the optimisation has the whole budget
+            start = budget.clock() if standing else t_planning
             chosen, pattern = _optimise_step(
-                setup, trace, plan, state, swing_foot, goal, step_index, record, t_planning
-            )
+                setup, trace, plan, state, swing_foot, goal, step_index, record, t_planning,
+                start,
+            )  # fmt: skip
             if chosen is not plan:
                 plan, stats = chosen, footsteps.last_stats
         _finish_record(setup, record, stats, pattern)
@@ -136,21 +148,27 @@ def _optimise_step(
     step_index: int,
     record: dict,
     t_planning: float,
+    start_s: float,
 ) -> tuple[object, StepPattern]:
     """Predict and optimise the step of `plan`, replanning while it stays infeasible (module
     docstring); completes `record` and adds the step's detail to `trace`. Returns the plan
-    executed (`plan` or an adopted alternative) and its optimised pattern."""
-    footsteps, unit, step_optimizer = setup.footsteps, setup.unit, setup.step_optimizer
-    controller = setup.controller
+    executed (`plan` or an adopted alternative) and its optimised pattern. `t_planning`:
+    when the step's planning began, `start_s`: when its budget did (`sim.planning_budget`)."""
+    footsteps, step_optimizer = setup.footsteps, setup.step_optimizer
+    controller, planning = setup.controller, setup.planning_budget
     foot = plan.params[0].foothold.foot
     # one budget for all of the step's planning: the A* and pattern already spent, this
-    # optimisation and the replans below
-    spent_s = time.perf_counter() - t_planning
-    step_budget = step_optimizer.budget(plan.params[0].step_time_s, spent_s)
+    # optimisation and the replans below; the finish (recording) is kept free
+    step_time_s = plan.params[0].step_time_s
+    step_budget = step_optimizer.budget(step_time_s, start_s, planning.finish.estimate_s())
+    searches = footsteps.replan_search_s > 0  # 0: bounded by a count, no time limit
 
     def replan(asked):
         footsteps.exclude((state.feet[other_foot(foot)], asked.params[0].foothold))
-        alternative = unit.plan(state, swing_foot, goal)
+        limit = None
+        if searches:  # the alternative's two predictions must still fit after its search
+            limit = planning.search_limit_s(start_s, step_optimizer.budget_s(step_time_s), 2)
+        alternative = _plan(setup, state, swing_foot, goal, limit)
         if alternative.is_stop or alternative.params[0].foothold.foot != foot:
             return None
         return alternative
@@ -168,7 +186,7 @@ def _optimise_step(
         replan,
         adopt,
         step_budget,
-        footsteps.replan_search_s,
+        footsteps.replan_search_s + planning.pattern.estimate_s(),
         MAX_REPLANS,
         enabled=setup.options.optimizer.optimize and footsteps.supports_exclusions,
     )
@@ -182,32 +200,46 @@ def _optimise_step(
         # original (best predicted) set is executed
         footsteps.clear_exclusions()
     record["replans"] = outcome.replans
+    t_optimised = planning.clock()
     opt = outcome.opt
-    r = opt.result
-    trace.step_details.append(_step_detail(step_index, plan, state, r, controller.q.copy()))
+    detail = _step_detail(step_index, plan, state, opt.result, controller.q.copy())
+    trace.step_details.append(detail)
     if setup.recorder is not None:
-        p = r.prediction_opt
-        setup.recorder.log_prediction(
-            opt.pattern.t_start_s,
-            step_index,
-            p.t_s,
-            p.com_m,
-            p.soles_m,
-            p.min_env_distance_m,
-            r.cost_history,
-        )
-    record.update(_optimisation_fields(opt, t_planning))
+        _log_prediction(setup.recorder, step_index, opt)
+    t_end = planning.clock()
+    planning.finish.add(t_end - t_optimised)
+    record.update(_optimisation_fields(opt, t_end - t_planning))
     return plan, opt.pattern
 
 
-def _optimisation_fields(opt, t_planning: float) -> dict:
+def _plan(setup: EpisodeSetup, state: PatternState, swing_foot: str, goal: Pose2D, limit):
+    """The planning unit's plan with the search limited to `limit` [s] (None: the
+    planner's own limits); its pattern's cost goes to the planning budget."""
+    plan = setup.unit.plan(state, swing_foot, goal, search_time_s=limit)
+    stats = setup.footsteps.last_stats
+    search_s = 0.0 if stats is None else stats.elapsed_s
+    setup.planning_budget.planned(plan.plan_time_s, search_s, limit)
+    return plan
+
+
+def _log_prediction(recorder, step_index: int, opt) -> None:
+    """The chosen set's prediction and the cost history in the recording."""
+    r = opt.result
+    p = r.prediction_opt
+    recorder.log_prediction(
+        opt.pattern.t_start_s, step_index, p.t_s, p.com_m, p.soles_m, p.min_env_distance_m,
+        r.cost_history,
+    )  # fmt: skip
+
+
+def _optimisation_fields(opt, plan_time_s: float) -> dict:
     """A step record's fields from its optimisation `opt` (`optimizer.step_optimizer.
-    OptimizedStep`); `t_planning`: `time.perf_counter()` when the step's planning began."""
+    OptimizedStep`); `plan_time_s`: the wall time of the step's planning [s]."""
     r = opt.result
     return {
         # all of the step's planning: A*, pattern, prediction, optimisation, and the
         # replans asked for it
-        "plan_time_s": time.perf_counter() - t_planning,
+        "plan_time_s": plan_time_s,
         "params_ref": opt.params_ref,
         "params_opt": opt.params_opt,
         "cost_ref": r.cost_ref,

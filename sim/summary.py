@@ -115,7 +115,18 @@ def _metrics(setup: EpisodeSetup, trace: EpisodeTrace, wall_s: float) -> dict:
         "min_clearance_m": {k: round(v, 4) for k, v in setup.monitor.min_clearance_m.items()},
         # the largest excursion of a MuJoCo joint past its margined range (<= 0: inside)
         "joint_limit_excess_deg": setup.joints.worst(),
+        "budget_overruns": _budget_overruns(setup, trace),
     }
+
+
+def _budget_overruns(setup: EpisodeSetup, trace: EpisodeTrace) -> int | None:
+    """Walking steps (not `standing`) whose planning took longer than their budget
+    (`sim.planning_budget`); None when the budgets count integrations (deterministic)."""
+    optimizer = setup.options.optimizer
+    if optimizer is not None and optimizer.deterministic:
+        return None
+    steps = trace.steps + trace.rejected_steps
+    return sum(1 for s in steps if not s["standing"] and s["plan_time_s"] > s["budget_s"])
 
 
 def write_outputs(setup: EpisodeSetup, trace: EpisodeTrace, summary: dict) -> dict[str, Path]:

@@ -39,7 +39,12 @@ def summary(**changes) -> dict:
         ],
         "sim_time_s": 5.0,
         "wall_time_s": 4.7,
-        "metrics": {"real_time_factor": 1.06, "tick_us_median": 238.3, "com_rms_error_m": 0.018},
+        "metrics": {
+            "real_time_factor": 1.06,
+            "tick_us_median": 238.3,
+            "budget_overruns": 0,
+            "com_rms_error_m": 0.018,
+        },
     }
     s.update(changes)
     return s
@@ -62,7 +67,7 @@ def test_wall_clock_fields_are_removed_everywhere():
     assert all("plan_time_s" not in st and "predict_time_s" not in st for st in s["steps"])
     assert s["metrics"] == {"com_rms_error_m": 0.018}
     assert s["sim_time_s"] == 5.0 and s["steps"][1]["params_opt"]["dz"] == 0.12
-    assert len(WALL_CLOCK_FIELDS) == 5
+    assert len(WALL_CLOCK_FIELDS) == 6
 
 
 def test_identical_apart_from_wall_clock_exit_0(tmp_path):
@@ -93,6 +98,21 @@ def test_changed_parameter_exit_1_names_the_key(tmp_path):
     lines = r.stdout.splitlines()
     assert lines[0] == "bar: 1 difference: steps[1].params_opt.dy: 0.01 != 0.011"
     assert lines[1] == "flat: identical"
+
+
+def test_ignored_fields_are_left_out_and_only_they(tmp_path):
+    added = summary()
+    for step in added["steps"]:
+        step["standing"] = False
+    write(tmp_path / "a", "bar", summary())
+    write(tmp_path / "b", "bar", added)
+    assert compare(tmp_path / "a", tmp_path / "b").returncode == 1
+    r = compare(tmp_path / "a", tmp_path / "b", "--ignore", "steps[].standing")
+    assert (r.returncode, r.stdout.strip()) == (0, "bar: identical")
+    added["steps"][1]["params_opt"]["dy"] = 0.011
+    write(tmp_path / "b", "bar", added)
+    r = compare(tmp_path / "a", tmp_path / "b", "--ignore", "steps[].standing")
+    assert r.returncode == 1 and "steps[1].params_opt.dy" in r.stdout
 
 
 def test_missing_key_extra_step_and_missing_scene_differ(tmp_path):

@@ -1,0 +1,72 @@
+"""What a walking step's planning may spend, so that it ends inside the step's budget.
+
+The planning of a step (footstep search, pattern, prediction, optimisation, replans) shares
+one budget: the step's time, or `--budget` (`StepOptimizer.budget_s`). The optimiser's
+wall-clock budget (`optimizer.budget`) never starts an integration that would not fit; what
+comes before it must leave room for the work that cannot be skipped. So the search of a
+walking step gets at most
+
+    budget - elapsed - (pattern + predictions x one integration + finish)
+
+where each cost is the conservative estimate of its :class:`~optimizer.budget.CostRecord`
+(the largest recent cost with a margin): the pattern (`PlanningUnit.plan` less its search),
+the predictions that must follow (the reference prediction of the step; two for a replan)
+and the finish (recording the step after its optimisation). The first search of a step does
+not know the step's time yet (it depends on the footholds found), so it is bounded with the
+scene's shortest step time.
+
+A search that runs out returns its best partial plan (or keeps the committed plan while it
+holds). When there is no time left to search at all, the plan has no step: the robot stops
+in a stable stance and the next plan is made standing. A step planned while the robot stands
+(the first plan, and the first after a stop) is not racing an executing step: its search has
+the A* planner's own first-plan limits (``first_plan_time_s``, ``first_plan_expansions``) and
+its optimisation the step's whole budget from the end of the search; the record marks it
+``standing``. When a call overruns anyway (a prediction slower than the margin allows), the
+step is still executed as optimised so far, and its record's ``plan_time_s`` exceeds its
+``budget_s``: the summary counts such steps in ``metrics.budget_overruns``.
+"""
+
+from __future__ import annotations
+
+from optimizer.budget import CostRecord
+
+
+class PlanningBudget:
+    """The measured costs of a step's planning and the time limits they leave (module
+    docstring).
+
+    Args:
+        clock: The planning's wall clock [s].
+        shortest_step_s: The shortest budget a step can have [s] (the scene's shortest step
+            time, or `--budget`).
+        integration_costs: The optimiser's record of one integration's cost, None without
+            an optimiser (no predictions follow the search).
+    """
+
+    def __init__(self, clock, shortest_step_s: float, integration_costs: CostRecord | None):
+        self.clock = clock
+        self.shortest_step_s = shortest_step_s
+        self.integration_costs = integration_costs
+        self.pattern = CostRecord()
+        self.finish = CostRecord()
+
+    def reserve_s(self, predictions: int) -> float:
+        """Time to keep for a pattern, `predictions` integrations and the finish [s]."""
+        per = 0.0 if self.integration_costs is None else self.integration_costs.estimate_s()
+        return self.pattern.estimate_s() + predictions * per + self.finish.estimate_s()
+
+    def search_limit_s(self, start_s: float, budget_s: float, predictions: int) -> float:
+        """Most wall time a search begun now may take [s], >= 0: what is left of `budget_s`
+        since `start_s` after :meth:`reserve_s`."""
+        left = budget_s - (self.clock() - start_s) - self.reserve_s(predictions)
+        return max(0.0, left)
+
+    def planned(self, plan_time_s: float, search_time_s: float, limit_s: float | None) -> None:
+        """A `PlanningUnit.plan` took `plan_time_s`, its search `search_time_s` [s] of its
+        `limit_s` (None: none given). What the search took beyond its limit (its last
+        expansion, its setup) counts as the pattern's, so that it is reserved too."""
+        granted = search_time_s if limit_s is None else min(search_time_s, limit_s)
+        self.pattern.add(max(0.0, plan_time_s - granted))
+
+
+__all__ = ["PlanningBudget"]
