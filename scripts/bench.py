@@ -10,7 +10,9 @@ measurement behind `optimizer.gradient.ANALYTIC_GRADIENT_COST`, what the budget 
 per analytic gradient (printed beside it). Medians over repeated calls. The paper's figures
 (C++ on a 4-core i7-4770S): T_int
 at most 50 ms without gradients, gradients 5 T_int, the whole planning within
-T_step = 0.7-1.2 s.
+T_step = 0.7-1.2 s. Then the A* planner's first plans and expansions and the real-time
+factors (`scripts/bench_speed.py`), and the controller tick beside mink's `solve_ik` on the
+same references (`scripts/bench_mink.py`; `mink_tick_us` is null without the `bench` extra).
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from scripts.arguments import positive_int
+from scripts.bench_mink import tick_comparison
+from scripts.bench_speed import first_plans, real_time_factors
 from scripts.exceptions import UsageError
 
 PAPER = {
@@ -151,6 +155,9 @@ def run_bench(
     s = result.summary
     plan_ms = [1e3 * st["plan_time_s"] for st in s["steps"]]
     t_int, t_grad, ratios, active = time_gradients(scene, over, repeats)
+    first_plan_ms, expansion_us = first_plans(log)
+    rtf = real_time_factors(log)
+    ticks = tick_comparison(log)
     return {
         "scene": scene.name,
         "step": over.index,
@@ -160,6 +167,11 @@ def run_bench(
         "analytic_gradient_cost": ANALYTIC_GRADIENT_COST,
         "plan_ms": {"median": float(np.median(plan_ms)), "max": float(np.max(plan_ms))},
         "tick_us": s["metrics"]["tick_us_median"],
+        "astar_expansion_us": expansion_us,
+        "first_plan_ms": first_plan_ms,
+        "rtf": rtf,
+        "mink_tick_us": ticks["mink_tick_us"],
+        "tick_comparison": ticks,
         "active_pairs": active,
         "machine": machine(),
         "paper": PAPER,
@@ -182,6 +194,17 @@ def print_bench(b: dict, log=print) -> None:
     log(f"{'planning per step [ms]':28s}{plan['median']:9.0f} median {plan['max']:.0f} max"
         f"   {PAPER['plan']}")  # fmt: skip
     log(f"{'controller tick [us]':28s}{b['tick_us']:18.1f}   1500 (cycle)")
+    log(f"{'A* expansion [us]':28s}{b['astar_expansion_us']:18.0f}   (median, first plans)")
+    for name, ms in b["first_plan_ms"].items():
+        log(f"{'first plan ' + name + ' [ms]':28s}{ms:18.0f}")
+    for key, value in b["rtf"].items():
+        log(f"{'real-time factor ' + key:28s}{value:18.2f}")
+    t = b["tick_comparison"]
+    mink = "not installed" if t["mink_tick_us"] is None else f"{t['mink_tick_us']:.1f} us"
+    log(f"{'tick ' + t['scene'] + ' [us]':28s}{t['tick_us']:18.1f}   mink solve_ik: {mink}")
+    if t["tick_active_pair_p95_us"] is not None:
+        log(f"{'  p95, an active pair [us]':28s}{t['tick_active_pair_p95_us']:18.1f}"
+            f"   ({t['ticks_with_active_pair']} of {t['ticks']} ticks)")  # fmt: skip
     m = b["machine"]
     log(f"machine: {m['processor']}, {m['cpus']} CPUs, {m['platform']}, Python {m['python']}")
 
