@@ -12,7 +12,8 @@ per analytic gradient (printed beside it). Medians over repeated calls. The pape
 at most 50 ms without gradients, gradients 5 T_int, the whole planning within
 T_step = 0.7-1.2 s. Then the A* planner's first plans and expansions and the real-time
 factors (`scripts/bench_speed.py`), and the controller tick beside mink's `solve_ik` on the
-same references (`scripts/bench_mink.py`; `mink_tick_us` is null without the `bench` extra).
+same references (`scripts/bench_mink.py`; `mink_tick_us` is null without the `bench` extra),
+and whether the descent converges inside the budget (`scripts/bench_budget_gain.py`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from scripts.arguments import positive_int
+from scripts.bench_budget_gain import budget_gain
 from scripts.bench_mink import tick_comparison
 from scripts.bench_speed import first_plans, real_time_factors
 from scripts.exceptions import UsageError
@@ -158,6 +160,7 @@ def run_bench(
     first_plan_ms, expansion_us = first_plans(log)
     rtf = real_time_factors(log)
     ticks = tick_comparison(log)
+    gain = budget_gain(log=log)
     return {
         "scene": scene.name,
         "step": over.index,
@@ -171,6 +174,7 @@ def run_bench(
         "first_plan_ms": first_plan_ms,
         "rtf": rtf,
         "mink_tick_us": ticks["mink_tick_us"],
+        "budget_gain_fraction": gain,
         "tick_comparison": ticks,
         "active_pairs": active,
         "machine": machine(),
@@ -202,6 +206,10 @@ def print_bench(b: dict, log=print) -> None:
     t = b["tick_comparison"]
     mink = "not installed" if t["mink_tick_us"] is None else f"{t['mink_tick_us']:.1f} us"
     log(f"{'tick ' + t['scene'] + ' [us]':28s}{t['tick_us']:18.1f}   mink solve_ik: {mink}")
+    g = b["budget_gain_fraction"]
+    log(f"{'budget gain fraction':28s}{str(g['min']):>18s}   min over {g['steps_counted']} of "
+        f"{g['steps']} steps (median {g['median']}; {g['factor']:g}x budget, beside "
+        f"{g['load']})")  # fmt: skip
     if t["tick_active_pair_p95_us"] is not None:
         log(f"{'  p95, an active pair [us]':28s}{t['tick_active_pair_p95_us']:18.1f}"
             f"   ({t['ticks_with_active_pair']} of {t['ticks']} ticks)")  # fmt: skip

@@ -3,12 +3,12 @@
 For every step of the courses (each run once, optimised with deterministic budgets, for the
 steps' states), the step's optimisation is run again from the same state (ideal model,
 pattern state, plan) with wall-clock budgets: the step's real one (its step time less what
-the planning unit took before the optimisation) and :data:`FACTOR` times that. Where the
-large budget lowers the cost V by at least :data:`MIN_GAIN` of the heuristic set's, the
-step's fraction is (V_ref - V_real) / (V_ref - V_large): how much of what more time would
-find the real budget finds. While it runs, a second episode (`lola run slalom`, real-time
-budgets) runs beside it in another process, as the two-episode load of item 6, unless
-``--no-load``.
+the planning unit took before the optimisation; a step planned standing has all of it) and
+:data:`FACTOR` times that. Where the large budget lowers the cost V by at least
+:data:`MIN_GAIN` of the heuristic set's, the step's fraction is
+(V_ref - V_real) / (V_ref - V_large): how much of what more time would find the real budget
+finds. While it runs, a second episode (`lola run slalom`, real-time budgets) runs beside it
+in another process, as the two-episode load of item 6, unless ``--no-load``.
 
 Run: ``python scripts/bench_budget_gain.py [--scenes NAME ...] [--no-load]``.
 """
@@ -96,9 +96,14 @@ def scene_fractions(name: str, log=print) -> list[dict]:
         )  # fmt: skip
         result = run_episode(scene, options)
     rows = []
+    standing = {st["index"]: st["standing"] for st in result.summary["steps"]}
     for d in result.step_details:
         plan = d.plan
-        budget_s = plan.params[0].step_time_s - plan.plan_time_s
+        # a step planned standing has its whole budget after the search (sim.planning_budget)
+        budget_s = plan.params[0].step_time_s
+        if not standing.get(d.index, False):
+            # (none left: only the step's reference prediction, as in the loop)
+            budget_s = max(budget_s - plan.plan_time_s, 1e-6)
         v_ref, v_real, ok_real = step_costs(scene, d, budget_s)
         _, v_large, ok_large = step_costs(scene, d, FACTOR * budget_s)
         row = {"scene": name, "step": d.index, "budget_s": budget_s, "v_ref": v_ref,

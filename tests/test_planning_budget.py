@@ -157,3 +157,4 @@ def test_no_walking_step_overruns_its_budget_when_every_phase_is_slower(tmp_path
     assert statistics.median(st["plan_time_s"] / st["budget_s"] for st in walking) > 0.5
     # the standing first plan has its own budget and is marked
     assert s["steps"][0]["standing"]
+
