@@ -84,10 +84,6 @@ class AStarConfig:
         committed_search_steps: See ``committed_search_expansions``; farther from the goal
             a 200-expansion search does not reach it, and the committed plan is kept
             without one.
-        search_on_expansions: Most expansions of the search that :meth:`AStarFootsteps.
-            search_on` asks for (the robot stands: its walking searches ran out without
-            progress) ...
-        search_on_time_s: ... and its most wall time [s] (ignored when ``deterministic``).
     """
 
     forward_m: tuple[float, ...] = (-0.1, 0.0, 0.1, 0.2, 0.3)
@@ -129,8 +125,6 @@ class AStarConfig:
     commit_tol_rad: float = 0.15
     committed_search_expansions: int = 200
     committed_search_steps: int = 6
-    search_on_expansions: int = 24000
-    search_on_time_s: float = 30.0
 
     def __post_init__(self) -> None:
         for name in ("forward_m", "width_offsets_m", "turns_rad"):
@@ -168,7 +162,6 @@ class AStarConfig:
             "first_plan_time_s",
             "commit_tol_m",
             "commit_tol_rad",
-            "search_on_time_s",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -178,7 +171,6 @@ class AStarConfig:
             "max_expansions",
             "first_plan_expansions",
             "unreachable_expansions",
-            "search_on_expansions",
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

@@ -169,7 +169,6 @@ class AStarFootsteps:
         self._excluded: list[Exclusion] = []
         self._committed: CommittedPlan | None = None
         self._planned = False  # has planned since construction or forget_plan()
-        self._search_on = False  # the next plan searches on (search_on())
         self._map_cache: tuple[tuple, ObstacleMap] | None = None
         self._cache: tuple[tuple, dict] | None = None
         self._free_space = FreeSpaceFootsteps(self.limits)
@@ -298,15 +297,6 @@ class AStarFootsteps:
         self._committed = None
         self._planned = False
 
-    def search_on(self) -> bool:
-        """Make the next plan a search from the robot's real stance with the larger bound
-        ``search_on_expansions`` / ``search_on_time_s`` (the robot stands: its walking
-        searches ran out without progress); the committed plan is dropped. True: this
-        planner searches."""
-        self._committed = None
-        self._search_on = True
-        return True
-
     def exclude(self, item: Foothold | tuple[Foothold, Foothold]) -> None:
         """Make later plans avoid a foothold, or a transition ``(stance, foothold)``.
 
@@ -366,10 +356,6 @@ class AStarFootsteps:
         first = not self._planned
         self._planned = True
         search = Search(self, stance, swing, goal, exclusions, t0, max_steps=max_steps, first=first)
-        if self._search_on:
-            self._search_on = False
-            search.expansion_budget = self.config.search_on_expansions
-            search.time_limit_s = self.config.search_on_time_s
         if time_limit_s is not None:
             search.time_limit_s = min(search.time_limit_s, time_limit_s)
         kept = None

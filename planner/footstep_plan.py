@@ -197,11 +197,6 @@ class FootstepPlanner(Protocol):
         """Drop a committed plan: the next plan starts afresh."""
         ...
 
-    def search_on(self) -> bool:
-        """Make the next plan search on from the robot's stance with a larger bound (its
-        walking searches ran out); False when the planner does not search."""
-        ...
-
     def step_taken(self) -> None:
         """The step to the last plan's ``footholds[0]`` was executed."""
         ...
@@ -234,10 +229,6 @@ class FixedFootstepsMixin:
 
     def forget_plan(self) -> None:
         """Nothing: no plan is committed."""
-
-    def search_on(self) -> bool:
-        """False: no search to go on with."""
-        return False
 
     def step_taken(self) -> None:
         """Nothing: the plans start from the current feet."""

@@ -9,17 +9,10 @@
   touches the floor;
 - `time_limit`: at the sim-time limit, :func:`default_time_limit_s` unless `--time-limit`
   says otherwise;
-- `unreachable` (no path to the goal: the search space exhausted or the goal cut off, or
-  steps without progress toward it on plans to the goal: `sim/progress.py`, reason
-  "no_progress") also waits for pending commands, as `goal` does; in a
+- `unreachable` (no path to the goal, or steps without progress toward it:
+  `sim/progress.py`, reason "no_progress") also waits for pending commands, as `goal` does; in a
   scene with moving obstacles a blocked way may open again, so the robot stands and plans
-  again until the time limit instead;
-- `search_limit` (as `unreachable`, but the footstep search ran out of its bound, also the
-  larger one of the search from the robot's stance, without exhausting the search space:
-  the goal may be reachable; `sim/progress.py`).
-
-The stop before the search from the stance (reason "search_on") ends nothing: the robot
-comes to rest and plans again.
+  again until the time limit instead.
 """
 
 from __future__ import annotations
@@ -32,7 +25,6 @@ import numpy as np
 from scenes import Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.commands import commands_in_time_order
-from sim.progress import SEARCH_LIMIT, SEARCH_ON
 
 FALL_HEIGHT_FRACTION = 0.6
 FALL_TILT_RAD = math.radians(45.0)
@@ -122,24 +114,13 @@ class EndConditions:
             return False
         if plan.footsteps.reached_goal:
             self.stop_reason = "goal"
-        elif plan.footsteps.reason == SEARCH_ON:
-            pass  # at rest: plan again, searching on from here
         elif not obstacles_moving:  # (else a moving obstacle may open the way again: stand
             # and plan again, up to the time limit)
-            self._stop(plan.footsteps.reason, ": the robot stopped in a stable stance")
-        return True
-
-    def _stop(self, reason: str, tail: str = "") -> None:
-        """`unreachable`, or `search_limit` when the search ran out; the message says which."""
-        if reason == SEARCH_LIMIT:
-            self.stop_reason = SEARCH_LIMIT
-            self.message = (
-                "goal not reached: the footstep search ran out of its bound, also searching "
-                f"on from the robot's stance, without exhausting the search space{tail}"
-            )
-        else:
             self.stop_reason = "unreachable"
-            self.message = f"goal unreachable ({reason}){tail}"
+            self.message = (
+                f"goal unreachable ({plan.footsteps.reason}): the robot stopped in a stable stance"
+            )
+        return True
 
     def after_stop(self, plan, commands_pending: bool, obstacles_moving: bool) -> None:
         """After a stop pattern ran out without an end: unreachable if the plan does not
@@ -147,8 +128,8 @@ class EndConditions:
         if (
             not plan.footsteps.reached_goal
             and self.stop_reason is None
-            and plan.footsteps.reason != SEARCH_ON
             and not commands_pending
             and not obstacles_moving
         ):
-            self._stop(plan.footsteps.reason)
+            self.stop_reason = "unreachable"
+            self.message = f"goal unreachable ({plan.footsteps.reason})"

@@ -37,7 +37,7 @@ from sim.commands import CommandQueue, commands_in_time_order
 from sim.end_conditions import EndConditions, default_time_limit_s
 from sim.episode_setup import EpisodeOptions, first_swing_foot, set_up_episode
 from sim.joint_monitor import JOINT_EXCESS_TOLERANCE_DEG
-from sim.progress import SEARCH_ON, ProgressMonitor
+from sim.progress import ProgressMonitor
 from sim.step_execution import run_ticks, touch_down
 from sim.step_planning import StepDetail, plan_step
 from sim.summary import EpisodeTrace, episode_summary, write_outputs
@@ -93,13 +93,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     while ends.stop_reason is None:
         goal = commands.apply_due(data.time, step_index, goal, setup.unit)
         if progress.stalled(state.feet, goal, motion.active) and not commands.pending:
-            # stepping without getting closer: stand and search on from the real stance,
-            # or, after that, stop safely (sim/progress.py)
-            if not progress.searched_on and setup.footsteps.search_on():
-                progress.searching_on()
-                plan = setup.unit.stop(state, SEARCH_ON)
-            else:
-                plan = setup.unit.stop(state, progress.stop_reason())
+            # stepping without getting closer: stop safely, the goal is unreachable
+            plan = setup.unit.stop(state, "no_progress")
             pattern = plan.pattern
         else:
             plan, pattern = plan_step(setup, trace, state, swing_foot, goal, step_index, standing)

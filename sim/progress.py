@@ -17,16 +17,6 @@ window is NO_PROGRESS_STEPS_FULL steps: a planner that keeps a plan to the goal 
 place (seen once: the A* planner's committed plan in front of a 0.10 m deep block) is
 stopped too. A new goal (a command) starts the count again; while an obstacle
 moves the way may open, so the robot keeps trying.
-
-A search that runs out is not an unreachable goal. The first stall stops the robot in a
-stable stance and asks the planner to search on from its real stance with a larger bound
-(`FootstepPlanner.search_on`: the A* planner's ``search_on_expansions``; the stop's reason
-:data:`SEARCH_ON`, which ends nothing), and the count starts again. Only a stall after that
-search, without progress since, stops the episode: `search_limit` when its plans were still
-partial (the search ran out, the search space was not exhausted), `unreachable`
-("no_progress") when they reached the goal but the robot made no way. A goal that the
-search shows unreachable (its open set emptied, or the conservative connectivity raster
-cuts it off) stops the robot at once (the plan's reason "unreachable").
 """
 
 from __future__ import annotations
@@ -46,11 +36,6 @@ PROGRESS_M = 0.05
 PARTIAL_REASONS = frozenset({"limit"})
 #: Weight of the heading error in the remaining distance [m/rad].
 YAW_WEIGHT_M_PER_RAD = 0.3
-#: The reason of the stop that precedes a search from the real stance (ends nothing).
-SEARCH_ON = "search_on"
-#: The stop reasons after a stall: partial plans (the search ran out) or plans to the goal.
-SEARCH_LIMIT = "search_limit"
-NO_PROGRESS = "no_progress"
 
 
 def remaining_m(feet: dict, goal: Pose2D) -> float:
@@ -73,7 +58,6 @@ class ProgressMonitor:
         self.steps_without = 0
         self.partial = False  # the last step came from a partial footstep plan
         self.full_without = 0  # steps without progress, of any plan
-        self.searched_on = False  # a search from the real stance since the last progress
 
     def planned(self, reason: str) -> None:
         """The footstep plan's reason of the step about to be walked."""
@@ -85,11 +69,9 @@ class ProgressMonitor:
         if goal != self.goal:
             self.goal, self.best_m = goal, math.inf
             self.steps_without = self.full_without = 0
-            self.searched_on = False
         left = remaining_m(feet, goal)
         if left < self.best_m - PROGRESS_M:
             self.best_m, self.steps_without, self.full_without = left, 0, 0
-            self.searched_on = False
         else:
             self.full_without += 1
             self.steps_without = self.steps_without + 1 if self.partial else 0
@@ -98,13 +80,3 @@ class ProgressMonitor:
             or self.full_without >= NO_PROGRESS_STEPS_FULL
         )
         return stalled and not obstacles_moving
-
-    def searching_on(self) -> None:
-        """The robot stands to search on from its stance: the count starts again."""
-        self.searched_on = True
-        self.steps_without = self.full_without = 0
-
-    def stop_reason(self) -> str:
-        """Why a stall after the search from the stance ends the episode (module
-        docstring)."""
-        return SEARCH_LIMIT if self.partial else NO_PROGRESS

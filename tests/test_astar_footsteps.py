@@ -33,7 +33,7 @@ from planner.footstep_plan import (
     step_is_reachable,
 )
 from planner.swing_parameters import NOMINAL_DZ_M, SwingParameters
-from scenes import Obstacle, Pose2D, load_scene, parse_scene, resolve_scene
+from scenes import Obstacle, Pose2D, parse_scene
 
 LIMITS = FootstepLimits()
 WIDTH = LIMITS.nominal_width_m
@@ -737,19 +737,3 @@ def test_an_elongated_obstacle_is_stepped_over_only_near_square() -> None:
             for i in range(len(angles))
         ]
         assert [int(v) for v in ok] == expected, obstacle.name
-
-
-def test_search_on_takes_the_larger_bound_once():
-    scene = load_scene(resolve_scene("slalom"))
-    config = AStarConfig(
-        deterministic=True, first_plan_expansions=30, max_expansions=30, search_on_expansions=6000
-    )
-    planner = AStarFootsteps(scene.obstacles, config=config)
-    start = Pose2D(0.0, 0.0, 0.0)
-    feet = (foothold_at(start, "right", WIDTH), foothold_at(start, "left", WIDTH))
-    assert planner.plan(*feet, scene.goal, 40).reason == "limit"  # the bound ran out
-    assert planner.search_on()
-    plan = planner.plan(*feet, scene.goal, 40)
-    assert plan.reason == "goal" and planner.last_stats.expansions > 30
-    planner.forget_plan()
-    assert planner.plan(*feet, scene.goal, 40).reason == "limit"  # once only

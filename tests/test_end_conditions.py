@@ -11,7 +11,6 @@ import numpy as np
 from scenes import parse_scene
 from sim.commands import CommandQueue
 from sim.end_conditions import FALL_TILT_RAD, STILL_TIME_S, EndConditions
-from sim.progress import SEARCH_LIMIT, SEARCH_ON
 
 TORSO = 1
 Z0 = 1.0
@@ -114,24 +113,3 @@ def test_commands_apply_in_time_order_and_name_their_first_step():
         {"time_s": 1.0, "applied_at_s": 1.2, "step_index": 2},
         {"time_s": 4.0, "applied_at_s": 5.0, "step_index": None},  # no step after it
     ]
-
-
-def test_the_stop_before_searching_on_ends_nothing_and_a_search_limit_is_not_unreachable():
-    def stop(reason):
-        return SimpleNamespace(
-            is_stop=True, footsteps=SimpleNamespace(reached_goal=False, reason=reason)
-        )
-
-    ends = _ends()
-    ends.after_tick(_data(1.0), stop(SEARCH_ON), False, False)
-    assert ends.after_tick(_data(1.0 + STILL_TIME_S), stop(SEARCH_ON), False, False)
-    assert ends.stop_reason is None  # at rest: plan again
-    ends.after_stop(stop(SEARCH_ON), False, False)
-    assert ends.stop_reason is None
-    ends.after_tick(_data(2.0), stop(SEARCH_LIMIT), False, False)
-    assert ends.after_tick(_data(2.0 + STILL_TIME_S), stop(SEARCH_LIMIT), False, False)
-    assert ends.stop_reason == "search_limit"
-    assert "ran out" in ends.message and "unreachable" not in ends.message
-    ends = _ends()
-    ends.after_stop(stop("unreachable"), False, False)
-    assert ends.stop_reason == "unreachable" and ends.message == "goal unreachable (unreachable)"
