@@ -39,13 +39,21 @@ class CostRecord:
                                  f"{window}, {margin}")  # fmt: skip
         self.margin = margin
         self._seconds: deque[float] = deque(maxlen=window)
+        self._largest_s = 0.0
 
     def add(self, seconds: float) -> None:
         self._seconds.append(float(seconds))
+        self._largest_s = max(self._largest_s, float(seconds))
 
     def estimate_s(self) -> float:
         """``margin`` x the largest recent cost [s]; 0 before the first."""
         return self.margin * max(self._seconds) if self._seconds else 0.0
+
+    def worst_s(self) -> float:
+        """``margin`` x the largest cost ever added [s] (what must be reserved for work that
+        cannot be skipped: a step-over's prediction costs several times a flat step's, and
+        the recent window may hold only flat ones); 0 before the first."""
+        return self.margin * self._largest_s
 
 
 class WallClockBudget:

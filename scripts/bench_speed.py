@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from scripts.exceptions import UsageError
+
 #: The generated courses timed: (difficulty, index) of `lola generate --seed GENERATED_SEED`.
 GENERATED = (("medium", 0), ("hard", 0), ("hard", 1))
 GENERATED_SEED = 2026
@@ -58,14 +60,14 @@ def first_plan(scene) -> tuple[float, list[float], str]:
     assert not planner.config.stop_at_horizon
     plan = planner.plan(stance, swing, scene.goal, 10_000)
     wall_s = time.perf_counter() - t0
-    # reads: the plan's start, one time check before each expansion, the plan's end; an
-    # expansion lasts from its check to the next read
+    # reads: the plan's start, one time check before each expansion, (when the time limit
+    # ends the search) the check that fails, the plan's end; an expansion lasts from its
+    # check to the next read
     expansions = planner.last_stats.expansions
-    assert len(clock.reads) == expansions + 2, (
-        f"{scene.name}: {len(clock.reads)} clock reads for {expansions} expansions; the A* "
-        "search's time check has moved"
-    )
-    return wall_s, np.diff(clock.reads[1:]).tolist(), plan.reason
+    if len(clock.reads) not in (expansions + 2, expansions + 3):
+        raise UsageError(f"{scene.name}: {len(clock.reads)} clock reads for {expansions} "
+                         "expansions; the A* search's time check has moved")  # fmt: skip
+    return wall_s, np.diff(clock.reads[1 : expansions + 2]).tolist(), plan.reason
 
 
 def generated_scenes() -> list:

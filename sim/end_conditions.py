@@ -13,6 +13,10 @@
   `sim/progress.py`, reason "no_progress") also waits for pending commands, as `goal` does; in a
   scene with moving obstacles a blocked way may open again, so the robot stands and plans
   again until the time limit instead.
+
+The stop made when a walking step's budget left no time to find a step (reason
+`sim.planning_budget.NO_TIME_TO_SEARCH`) ends nothing: the robot comes to rest and plans
+again, standing.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import numpy as np
 from scenes import Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.commands import commands_in_time_order
+from sim.planning_budget import NO_TIME_TO_SEARCH
 
 FALL_HEIGHT_FRACTION = 0.6
 FALL_TILT_RAD = math.radians(45.0)
@@ -114,6 +119,8 @@ class EndConditions:
             return False
         if plan.footsteps.reached_goal:
             self.stop_reason = "goal"
+        elif plan.footsteps.reason == NO_TIME_TO_SEARCH:
+            pass  # at rest: plan again, standing
         elif not obstacles_moving:  # (else a moving obstacle may open the way again: stand
             # and plan again, up to the time limit)
             self.stop_reason = "unreachable"
@@ -128,6 +135,7 @@ class EndConditions:
         if (
             not plan.footsteps.reached_goal
             and self.stop_reason is None
+            and plan.footsteps.reason != NO_TIME_TO_SEARCH
             and not commands_pending
             and not obstacles_moving
         ):

@@ -9,17 +9,20 @@ walking step gets at most
     budget - elapsed - (pattern + predictions x one integration + finish)
 
 where each cost is the conservative estimate of its :class:`~optimizer.budget.CostRecord`
-(the largest recent cost with a margin): the pattern (`PlanningUnit.plan` less its search),
-the predictions that must follow (the reference prediction of the step; two for a replan)
-and the finish (recording the step after its optimisation). The first search of a step does
-not know the step's time yet (it depends on the footholds found), so it is bounded with the
+(the largest cost so far with a margin, `CostRecord.worst_s`): the pattern
+(`PlanningUnit.plan` less its search, and what a search took beyond its limit), the
+predictions that must follow (the reference prediction of the step; two for a replan) and
+the finish (recording the step after its optimisation). The first search of a step does not
+know the step's time yet (it depends on the footholds found), so it is bounded with the
 scene's shortest step time.
 
 A search that runs out returns its best partial plan (or keeps the committed plan while it
-holds). When there is no time left to search at all, the plan has no step: the robot stops
-in a stable stance and the next plan is made standing. A step planned while the robot stands
-(the first plan, and the first after a stop) is not racing an executing step: its search has
-the A* planner's own first-plan limits (``first_plan_time_s``, ``first_plan_expansions``) and
+holds). When the time left is too short for any step to be found, the robot stops in a
+stable stance (the stop's reason :data:`NO_TIME_TO_SEARCH`, which ends nothing) and the next
+plan is made standing. A step planned while the robot stands (the first plan, and the first
+after a stop) is not racing an executing step: its search has the A* planner's own limits
+(the first plan ``first_plan_time_s`` and ``first_plan_expansions``; later ones
+``max_time_s``, and the first plan's expansions once the committed plan no longer holds) and
 its optimisation the step's whole budget from the end of the search; the record marks it
 ``standing``. When a call overruns anyway (a prediction slower than the margin allows), the
 step is still executed as optimised so far, and its record's ``plan_time_s`` exceeds its
@@ -29,6 +32,9 @@ step is still executed as optimised so far, and its record's ``plan_time_s`` exc
 from __future__ import annotations
 
 from optimizer.budget import CostRecord
+
+#: The reason of the stop made when a walking step's budget left no time to find a step.
+NO_TIME_TO_SEARCH = "no_time_to_search"
 
 
 class PlanningBudget:
@@ -52,8 +58,8 @@ class PlanningBudget:
 
     def reserve_s(self, predictions: int) -> float:
         """Time to keep for a pattern, `predictions` integrations and the finish [s]."""
-        per = 0.0 if self.integration_costs is None else self.integration_costs.estimate_s()
-        return self.pattern.estimate_s() + predictions * per + self.finish.estimate_s()
+        per = 0.0 if self.integration_costs is None else self.integration_costs.worst_s()
+        return self.pattern.worst_s() + predictions * per + self.finish.worst_s()
 
     def search_limit_s(self, start_s: float, budget_s: float, predictions: int) -> float:
         """Most wall time a search begun now may take [s], >= 0: what is left of `budget_s`
@@ -69,4 +75,4 @@ class PlanningBudget:
         self.pattern.add(max(0.0, plan_time_s - granted))
 
 
-__all__ = ["PlanningBudget"]
+__all__ = ["NO_TIME_TO_SEARCH", "PlanningBudget"]

@@ -31,6 +31,7 @@ from planner.footstep_plan import Foothold, other_foot
 from planner.walking_pattern import PatternState, StepPattern
 from scenes import Pose2D
 from sim.episode_setup import EpisodeSetup
+from sim.planning_budget import NO_TIME_TO_SEARCH
 from sim.recording_steps import step_scalars, step_text
 from sim.summary import EpisodeTrace
 
@@ -102,6 +103,9 @@ def plan_step(
         predictions = 0 if setup.step_optimizer is None else 1
         limit = budget.search_limit_s(t_planning, budget.shortest_step_s, predictions)
     plan = _plan(setup, state, swing_foot, goal, limit)
+    if limit is not None and plan.is_stop and plan.footsteps.reason == "limit":
+        # the budget left too little time to find a step: stop, and plan again standing
+        plan = setup.unit.stop(state, NO_TIME_TO_SEARCH)
     stats = footsteps.last_stats  # the search of the plan executed
     pattern = plan.pattern
     if not plan.is_stop:
@@ -160,7 +164,7 @@ def _optimise_step(
     # one budget for all of the step's planning: the A* and pattern already spent, this
     # optimisation and the replans below; the finish (recording) is kept free
     step_time_s = plan.params[0].step_time_s
-    step_budget = step_optimizer.budget(step_time_s, start_s, planning.finish.estimate_s())
+    step_budget = step_optimizer.budget(step_time_s, start_s, planning.finish.worst_s())
     searches = footsteps.replan_search_s > 0  # 0: bounded by a count, no time limit
 
     def replan(asked):
@@ -186,7 +190,7 @@ def _optimise_step(
         replan,
         adopt,
         step_budget,
-        footsteps.replan_search_s + planning.pattern.estimate_s(),
+        footsteps.replan_search_s + planning.pattern.worst_s(),
         MAX_REPLANS,
         enabled=setup.options.optimizer.optimize and footsteps.supports_exclusions,
     )

@@ -11,6 +11,7 @@ import numpy as np
 from scenes import parse_scene
 from sim.commands import CommandQueue
 from sim.end_conditions import FALL_TILT_RAD, STILL_TIME_S, EndConditions
+from sim.planning_budget import NO_TIME_TO_SEARCH
 
 TORSO = 1
 Z0 = 1.0
@@ -113,3 +114,17 @@ def test_commands_apply_in_time_order_and_name_their_first_step():
         {"time_s": 1.0, "applied_at_s": 1.2, "step_index": 2},
         {"time_s": 4.0, "applied_at_s": 5.0, "step_index": None},  # no step after it
     ]
+
+
+def test_the_stop_for_want_of_time_to_search_ends_nothing():
+    stop = SimpleNamespace(
+        is_stop=True, footsteps=SimpleNamespace(reached_goal=False, reason=NO_TIME_TO_SEARCH)
+    )
+    ends = _ends()
+    ends.after_tick(_data(1.0), stop, False, False)
+    assert ends.after_tick(_data(1.0 + STILL_TIME_S), stop, False, False)
+    assert ends.stop_reason is None  # at rest: plan again, standing
+    ends.after_stop(stop, False, False)
+    assert ends.stop_reason is None
+    ends.after_stop(_plan(is_stop=True), False, False)  # any other stop short of the goal
+    assert ends.stop_reason == "unreachable"

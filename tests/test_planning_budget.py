@@ -16,7 +16,9 @@ from planner.footstep_plan import foothold_at
 from scenes import Pose2D, load_scene, parse_scene, resolve_scene
 from sim.episode import EpisodeOptions, run_episode
 from sim.episode_setup import set_up_episode
-from sim.planning_budget import PlanningBudget
+from sim.planning_budget import NO_TIME_TO_SEARCH, PlanningBudget
+from sim.step_planning import plan_step
+from sim.summary import EpisodeTrace
 
 WIDTH = 0.19
 #: How many times slower every phase of the planning seems in the episode test: the
@@ -87,7 +89,25 @@ def test_the_search_limit_keeps_room_for_the_pattern_predictions_and_finish():
     assert budget.search_limit_s(0.0, 0.7, 1) == 0.0  # never negative
     # what a search took beyond its limit is reserved as the pattern's
     budget.planned(plan_time_s=0.5, search_time_s=0.45, limit_s=0.3)
-    assert budget.pattern.estimate_s() == pytest.approx(margin * 0.2)
+    assert budget.pattern.worst_s() == pytest.approx(margin * 0.2)
+    # a costly prediction (a step over) stays reserved after many cheap ones
+    costs.add(0.2)
+    for _ in range(100):
+        costs.add(0.01)
+    clock.t = 0.0
+    assert budget.reserve_s(1) == pytest.approx(margin * (0.2 + 0.2 + 0.01))
+
+
+def test_a_walking_step_without_time_to_search_stops_and_does_not_end_the_episode(tmp_path):
+    options = EpisodeOptions(out_dir=tmp_path, progress=False, record=False)
+    setup = set_up_episode(course(tmp_path), options)
+    setup.planning_budget.shortest_step_s = 1e-6  # no time left for any search
+    trace = EpisodeTrace()
+    plan, _ = plan_step(setup, trace, setup.initial_state, "left", setup.scene.goal, 1)
+    assert plan.is_stop and plan.footsteps.reason == NO_TIME_TO_SEARCH
+    # standing, the search has its own limits and finds the step
+    plan, _ = plan_step(setup, trace, setup.initial_state, "left", setup.scene.goal, 1, True)
+    assert not plan.is_stop
 
 
 def test_the_wall_clock_budget_plans_with_the_slowest_cost_of_the_step():
