@@ -198,21 +198,23 @@ def print_bench(b: dict, log=print) -> None:
     log(f"{'planning per step [ms]':28s}{plan['median']:9.0f} median {plan['max']:.0f} max"
         f"   {PAPER['plan']}")  # fmt: skip
     log(f"{'controller tick [us]':28s}{b['tick_us']:18.1f}   1500 (cycle)")
-    log(f"{'A* expansion [us]':28s}{b['astar_expansion_us']:18.0f}   (median, first plans)")
+    w = 36  # the labels of the planner's and the tick's figures
+    log(f"{'A* expansion [us]':{w}s}{b['astar_expansion_us']:10.0f}   median over the first plans")
     for name, ms in b["first_plan_ms"].items():
-        log(f"{'first plan ' + name + ' [ms]':28s}{ms:18.0f}")
+        log(f"{'first plan ' + name + ' [ms]':{w}s}{ms:10.0f}")
     for key, value in b["rtf"].items():
-        log(f"{'real-time factor ' + key:28s}{value:18.2f}")
+        log(f"{'real-time factor ' + key.rsplit('_', 1)[0]:{w}s}{value:10.2f}   rtf.{key}")
     t = b["tick_comparison"]
     mink = "not installed" if t["mink_tick_us"] is None else f"{t['mink_tick_us']:.1f} us"
-    log(f"{'tick ' + t['scene'] + ' [us]':28s}{t['tick_us']:18.1f}   mink solve_ik: {mink}")
-    g = b["budget_gain_fraction"]
-    log(f"{'budget gain fraction':28s}{str(g['min']):>18s}   min over {g['steps_counted']} of "
-        f"{g['steps']} steps (median {g['median']}; {g['factor']:g}x budget, beside "
-        f"{g['load']})")  # fmt: skip
+    log(f"{'tick ' + t['scene'] + ' [us]':{w}s}{t['tick_us']:10.1f}   mink solve_ik: {mink}")
     if t["tick_active_pair_p95_us"] is not None:
-        log(f"{'  p95, an active pair [us]':28s}{t['tick_active_pair_p95_us']:18.1f}"
+        log(f"{'  p95, an active pair [us]':{w}s}{t['tick_active_pair_p95_us']:10.1f}"
             f"   ({t['ticks_with_active_pair']} of {t['ticks']} ticks)")  # fmt: skip
+    g = b["budget_gain_fraction"]
+    shown = "-" if g["min"] is None else f"{g['min']:.3f}"
+    log(f"{'budget gain fraction (min)':{w}s}{shown:>10s}   over {g['steps_counted']} of "
+        f"{g['steps']} steps, median {g['median']}; {g['factor']:g}x budget, beside "
+        f"{g['load']}")  # fmt: skip
     m = b["machine"]
     log(f"machine: {m['processor']}, {m['cpus']} CPUs, {m['platform']}, Python {m['python']}")
 
