@@ -49,6 +49,10 @@ from scenes import Pose2D
 
 SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
+#: How far beyond the search region the connectivity test lets foot centres go [m]: the
+#: sole centre lies a few cm from the foothold's origin and a swing's path may bow out
+#: (dy at most 0.12 m); generous, so that the test stays conservative.
+REGION_MARGIN_M = 0.3
 
 
 @dataclass(slots=True)
@@ -507,7 +511,13 @@ class Search:
         feet = (self.stance, self.swing)
         xs, ys, yaws = (np.array([getattr(f, a) for f in feet]) for a in ("x", "y", "yaw"))
         starts = np.stack(sole_centres(xs, ys, yaws), axis=1)  # (2, 2): per foot (x, y)
-        reachable = self.map.connected(starts, (self.goal.x, self.goal.y), GOAL_TOL_M + 0.15)
+        # the search expands no foothold outside its region: the foot centres stay within it,
+        # grown by what a sole centre and a swing may stray beyond the footholds
+        r, m = self.region, REGION_MARGIN_M
+        within = (r[0] - m, r[1] - m, r[2] + m, r[3] + m)
+        reachable = self.map.connected(
+            starts, (self.goal.x, self.goal.y), GOAL_TOL_M + 0.15, within=within
+        )
         if not reachable:
             budget = min(budget, cfg.unreachable_expansions)
         return budget, reachable

@@ -98,6 +98,9 @@ GRID_ALIGN_M = 0.1
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
 
 
+#: The 8-neighbourhood of the connectivity labels.
+_EIGHT = np.ones((3, 3), dtype=int)
+
 class ObstacleMap:
     """Obstacles preprocessed for batched foothold and swing checks.
 
@@ -207,6 +210,7 @@ class ObstacleMap:
         else:
             self._swept_distance = np.full((nx, ny), np.inf)
         self._labels: np.ndarray | None = None  # connectivity labels, on first use
+        self._box_labels: tuple | None = None  # (cell box, labels) of the last box asked
 
     def _cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         nx, ny = self.shape_cells
@@ -265,15 +269,22 @@ class ObstacleMap:
         return ~inside | free.take(index)
 
     def connected(
-        self, starts_xy: np.ndarray, goal_xy: tuple[float, float], radius_m: float
+        self,
+        starts_xy: np.ndarray,
+        goal_xy: tuple[float, float],
+        radius_m: float,
+        within: tuple[float, float, float, float] | None = None,
     ) -> bool:
         """Whether a foot centre could get from ``starts_xy`` (n, 2) to within ``radius_m``
-        [m] of ``goal_xy``. Conservative: False only when every cell near the goal is cut
-        off from the starts by cells that a sole (half width 0.06 m) can never touch."""
-        if self._labels is None:
-            self._labels = ndimage.label(~self._wall, structure=np.ones((3, 3), dtype=int))[0]
-        labels = self._labels
+        [m] of ``goal_xy``, staying inside the box ``within`` (x0, y0, x1, y1) [m] if given
+        (a search that expands nothing outside it: the foot centres may not leave it
+        either). Conservative: False only when every cell near the goal is cut off from the
+        starts by cells that a sole (half width 0.06 m) can never touch, or by the box."""
+        labels, (i0, j0) = self._connectivity_labels(within)
         ix, iy, _ = self._cells(starts_xy[:, 0], starts_xy[:, 1])
+        ix, iy = ix - i0, iy - j0
+        if np.any((ix < 0) | (iy < 0) | (ix >= labels.shape[0]) | (iy >= labels.shape[1])):
+            return True  # a start outside the box: let the search decide
         start_labels = {int(v) for v in labels[ix, iy] if v > 0}
         if not start_labels:
             return True  # a start inside the raster of a wall: let the search decide
@@ -282,12 +293,36 @@ class ObstacleMap:
         gx, gy, inside = self._cells(np.array([goal_xy[0]]), np.array([goal_xy[1]]))
         if not inside[0]:
             return True
-        x0, x1 = max(int(gx[0]) - r, 0), min(int(gx[0]) + r + 1, self.shape_cells[0])
-        y0, y1 = max(int(gy[0]) - r, 0), min(int(gy[0]) + r + 1, self.shape_cells[1])
-        ii, jj = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1), indexing="ij")
+        gx, gy = int(gx[0]) - i0, int(gy[0]) - j0
+        x0, x1 = max(gx - r, 0), min(gx + r + 1, labels.shape[0])
+        y0, y1 = max(gy - r, 0), min(gy + r + 1, labels.shape[1])
+        if x0 >= x1 or y0 >= y1:
+            return True  # the goal outside the box: let the search decide
+        ii, jj = np.meshgrid(
+            np.arange(x0 + i0, x1 + i0), np.arange(y0 + j0, y1 + j0), indexing="ij"
+        )
         centres = self.origin + (np.stack([ii, jj], -1) + 0.5) * h
         near = np.hypot(centres[..., 0] - goal_xy[0], centres[..., 1] - goal_xy[1]) <= radius_m + h
         return bool(np.isin(labels[x0:x1, y0:y1][near], list(start_labels)).any())
+
+    def _connectivity_labels(self, within) -> tuple[np.ndarray, tuple[int, int]]:
+        """(labels of the free cells' 8-connected components, the first cell's index) over
+        the whole raster, or over the cells whose centres lie in the box ``within``; the
+        last box's are kept."""
+        if within is None:
+            if self._labels is None:
+                self._labels = ndimage.label(~self._wall, structure=_EIGHT)[0]
+            return self._labels, (0, 0)
+        h, (nx, ny) = self.cell_m, self.shape_cells
+        i0 = min(max(int(math.ceil((within[0] - self._ox) / h - 0.5)), 0), nx)
+        j0 = min(max(int(math.ceil((within[1] - self._oy) / h - 0.5)), 0), ny)
+        i1 = min(max(int(math.floor((within[2] - self._ox) / h - 0.5)) + 1, i0), nx)
+        j1 = min(max(int(math.floor((within[3] - self._oy) / h - 0.5)) + 1, j0), ny)
+        key = (i0, j0, i1, j1)
+        if self._box_labels is None or self._box_labels[0] != key:
+            sub = ~self._wall[i0:i1, j0:j1]
+            self._box_labels = (key, ndimage.label(sub, structure=_EIGHT)[0])
+        return self._box_labels[1], (i0, j0)
 
     def geodesic(self, goal_xy: tuple[float, float], cell_m: float = 0.05) -> np.ndarray:
         """Shortest 16-connected path length [m] from every cell of a coarse raster (cells of
