@@ -26,6 +26,7 @@ from planner.astar_swing import (
     swing_hits,
     upper_body_clear,
 )
+from planner.connectivity import REGION_MARGIN_M
 from planner.foothold_validity import (
     FOOT_GAP_M,
     SOLE_CENTRE_FORWARD_M,
@@ -49,10 +50,6 @@ from scenes import Pose2D
 
 SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
-#: How far beyond the search region the connectivity test lets foot centres go [m]: the
-#: sole centre lies a few cm from the foothold's origin and a swing's path may bow out
-#: (dy at most 0.12 m); generous, so that the test stays conservative.
-REGION_MARGIN_M = 0.3
 
 
 @dataclass(slots=True)
@@ -511,13 +508,10 @@ class Search:
         feet = (self.stance, self.swing)
         xs, ys, yaws = (np.array([getattr(f, a) for f in feet]) for a in ("x", "y", "yaw"))
         starts = np.stack(sole_centres(xs, ys, yaws), axis=1)  # (2, 2): per foot (x, y)
-        # the search expands no foothold outside its region: the foot centres stay within it,
-        # grown by what a sole centre and a swing may stray beyond the footholds
+        # no foothold outside the region is expanded: the foot centres stay within it (+ m)
         r, m = self.region, REGION_MARGIN_M
-        within = (r[0] - m, r[1] - m, r[2] + m, r[3] + m)
-        reachable = self.map.connected(
-            starts, (self.goal.x, self.goal.y), GOAL_TOL_M + 0.15, within=within
-        )
+        goal, within = (self.goal.x, self.goal.y), (r[0] - m, r[1] - m, r[2] + m, r[3] + m)
+        reachable = self.map.connected(starts, goal, GOAL_TOL_M + 0.15, within)
         if not reachable:
             budget = min(budget, cfg.unreachable_expansions)
         return budget, reachable

@@ -42,6 +42,7 @@ import numpy as np
 from scipy import ndimage, sparse
 from scipy.sparse import csgraph
 
+from planner.connectivity import WallConnectivity
 from planner.exceptions import PlanningError
 from planner.sole_geometry import (
     SOLE_CENTRE_FORWARD_M,
@@ -98,8 +99,6 @@ GRID_ALIGN_M = 0.1
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
 
 
-#: The 8-neighbourhood of the connectivity labels.
-_EIGHT = np.ones((3, 3), dtype=int)
 
 class ObstacleMap:
     """Obstacles preprocessed for batched foothold and swing checks.
@@ -209,8 +208,7 @@ class ObstacleMap:
             self._swept_distance = ndimage.distance_transform_edt(~swept, sampling=h)
         else:
             self._swept_distance = np.full((nx, ny), np.inf)
-        self._labels: np.ndarray | None = None  # connectivity labels, on first use
-        self._box_labels: tuple | None = None  # (cell box, labels) of the last box asked
+        self._connectivity: WallConnectivity | None = None  # on first use
 
     def _cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         nx, ny = self.shape_cells
@@ -276,53 +274,12 @@ class ObstacleMap:
         within: tuple[float, float, float, float] | None = None,
     ) -> bool:
         """Whether a foot centre could get from ``starts_xy`` (n, 2) to within ``radius_m``
-        [m] of ``goal_xy``, staying inside the box ``within`` (x0, y0, x1, y1) [m] if given
-        (a search that expands nothing outside it: the foot centres may not leave it
-        either). Conservative: False only when every cell near the goal is cut off from the
-        starts by cells that a sole (half width 0.06 m) can never touch, or by the box."""
-        labels, (i0, j0) = self._connectivity_labels(within)
-        ix, iy, _ = self._cells(starts_xy[:, 0], starts_xy[:, 1])
-        ix, iy = ix - i0, iy - j0
-        if np.any((ix < 0) | (iy < 0) | (ix >= labels.shape[0]) | (iy >= labels.shape[1])):
-            return True  # a start outside the box: let the search decide
-        start_labels = {int(v) for v in labels[ix, iy] if v > 0}
-        if not start_labels:
-            return True  # a start inside the raster of a wall: let the search decide
-        h = self.cell_m
-        r = int(math.ceil(radius_m / h)) + 1
-        gx, gy, inside = self._cells(np.array([goal_xy[0]]), np.array([goal_xy[1]]))
-        if not inside[0]:
-            return True
-        gx, gy = int(gx[0]) - i0, int(gy[0]) - j0
-        x0, x1 = max(gx - r, 0), min(gx + r + 1, labels.shape[0])
-        y0, y1 = max(gy - r, 0), min(gy + r + 1, labels.shape[1])
-        if x0 >= x1 or y0 >= y1:
-            return True  # the goal outside the box: let the search decide
-        ii, jj = np.meshgrid(
-            np.arange(x0 + i0, x1 + i0), np.arange(y0 + j0, y1 + j0), indexing="ij"
-        )
-        centres = self.origin + (np.stack([ii, jj], -1) + 0.5) * h
-        near = np.hypot(centres[..., 0] - goal_xy[0], centres[..., 1] - goal_xy[1]) <= radius_m + h
-        return bool(np.isin(labels[x0:x1, y0:y1][near], list(start_labels)).any())
-
-    def _connectivity_labels(self, within) -> tuple[np.ndarray, tuple[int, int]]:
-        """(labels of the free cells' 8-connected components, the first cell's index) over
-        the whole raster, or over the cells whose centres lie in the box ``within``; the
-        last box's are kept."""
-        if within is None:
-            if self._labels is None:
-                self._labels = ndimage.label(~self._wall, structure=_EIGHT)[0]
-            return self._labels, (0, 0)
-        h, (nx, ny) = self.cell_m, self.shape_cells
-        i0 = min(max(int(math.ceil((within[0] - self._ox) / h - 0.5)), 0), nx)
-        j0 = min(max(int(math.ceil((within[1] - self._oy) / h - 0.5)), 0), ny)
-        i1 = min(max(int(math.floor((within[2] - self._ox) / h - 0.5)) + 1, i0), nx)
-        j1 = min(max(int(math.floor((within[3] - self._oy) / h - 0.5)) + 1, j0), ny)
-        key = (i0, j0, i1, j1)
-        if self._box_labels is None or self._box_labels[0] != key:
-            sub = ~self._wall[i0:i1, j0:j1]
-            self._box_labels = (key, ndimage.label(sub, structure=_EIGHT)[0])
-        return self._box_labels[1], (i0, j0)
+        [m] of ``goal_xy``, inside the box ``within`` if given
+        (:meth:`planner.connectivity.WallConnectivity.connected`, over the cells that a sole
+        can never touch)."""
+        if self._connectivity is None:
+            self._connectivity = WallConnectivity(self._wall, self.origin, self.cell_m)
+        return self._connectivity.connected(starts_xy, goal_xy, radius_m, within)
 
     def geodesic(self, goal_xy: tuple[float, float], cell_m: float = 0.05) -> np.ndarray:
         """Shortest 16-connected path length [m] from every cell of a coarse raster (cells of

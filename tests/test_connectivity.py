@@ -9,7 +9,8 @@ import pytest
 
 from planner.astar_config import AStarConfig
 from planner.astar_footsteps import AStarFootsteps
-from planner.astar_search import REGION_MARGIN_M, Search
+from planner.astar_search import Search
+from planner.connectivity import REGION_MARGIN_M
 from planner.footstep_plan import FootstepLimits, foothold_at
 from planner.sole_geometry import sole_centres
 from scenes import load_scene, resolve_scene
