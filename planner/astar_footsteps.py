@@ -51,7 +51,7 @@ Search:
   ``committed_search_expansions``); ``deterministic=True`` applies only the expansion
   limits. When they run out the plan is the path to the expanded state closest to
   the goal by the heuristic (reason "limit"). When the open set empties, or a conservative
-  2-D connectivity test (:meth:`~planner.foothold_validity.ObstacleMap.connected`, over the
+  2-D connectivity test (:meth:`~planner.connectivity.WallConnectivity.connected`, over the
   search region grown by :data:`~planner.connectivity.REGION_MARGIN_M`: the search expands
   nothing outside it) shows that no foot can reach the goal, the reason is "unreachable" with
   the best partial plan (at

@@ -511,7 +511,7 @@ class Search:
         # no foothold outside the region is expanded: the foot centres stay within it (+ m)
         r, m = self.region, REGION_MARGIN_M
         goal, within = (self.goal.x, self.goal.y), (r[0] - m, r[1] - m, r[2] + m, r[3] + m)
-        reachable = self.map.connected(starts, goal, GOAL_TOL_M + 0.15, within)
+        reachable = self.map.connectivity.connected(starts, goal, GOAL_TOL_M + 0.15, within)
         if not reachable:
             budget = min(budget, cfg.unreachable_expansions)
         return budget, reachable

@@ -19,7 +19,7 @@ step, so the obstacles are preprocessed once into :class:`ObstacleMap`:
 * A 2-D distance field (``scipy.ndimage.distance_transform_edt`` on a conservative raster
   of the obstacles, :data:`DEFAULT_CELL_M` cells) gives the clearance of a foothold for the
   planner's cost, and a raster of where a foot centre can never be gives a quick
-  connectivity test (:meth:`ObstacleMap.connected`).
+  connectivity test (:attr:`ObstacleMap.connectivity`).
 
 Foothold: the sole with :data:`~planner.step_over.SOLE_MARGIN_M` around it lies on free
 floor when no obstacle whose z-extent starts below :data:`FOOTHOLD_COLUMN_HEIGHT_M` (the
@@ -97,7 +97,6 @@ GEODESIC_STRETCH = 1.028
 #: the geodesic heuristic alike).
 GRID_ALIGN_M = 0.1
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
-
 
 
 class ObstacleMap:
@@ -266,20 +265,13 @@ class ObstacleMap:
         free = self._flat("body", self._body_distance, -UPPER_BODY_RADIUS_M)
         return ~inside | free.take(index)
 
-    def connected(
-        self,
-        starts_xy: np.ndarray,
-        goal_xy: tuple[float, float],
-        radius_m: float,
-        within: tuple[float, float, float, float] | None = None,
-    ) -> bool:
-        """Whether a foot centre could get from ``starts_xy`` (n, 2) to within ``radius_m``
-        [m] of ``goal_xy``, inside the box ``within`` if given
-        (:meth:`planner.connectivity.WallConnectivity.connected`, over the cells that a sole
-        can never touch)."""
+    @property
+    def connectivity(self) -> WallConnectivity:
+        """The connectivity test over the cells that a sole can never touch
+        (:class:`planner.connectivity.WallConnectivity`), built on first use."""
         if self._connectivity is None:
             self._connectivity = WallConnectivity(self._wall, self.origin, self.cell_m)
-        return self._connectivity.connected(starts_xy, goal_xy, radius_m, within)
+        return self._connectivity
 
     def geodesic(self, goal_xy: tuple[float, float], cell_m: float = 0.05) -> np.ndarray:
         """Shortest 16-connected path length [m] from every cell of a coarse raster (cells of

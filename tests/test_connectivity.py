@@ -1,4 +1,4 @@
-"""The A* planner's connectivity test (ObstacleMap.connected) looks only where the search
+"""The A* planner's connectivity test (ObstacleMap.connectivity) looks only where the search
 may go: it cuts the goal off where the search region is crossed, and never shuts in a
 stance that lies on a route the search itself found."""
 
@@ -37,8 +37,8 @@ def test_a_bar_across_the_search_region_cuts_the_goal_off():
     r, m = search.region, REGION_MARGIN_M
     within = (r[0] - m, r[1] - m, r[2] + m, r[3] + m)
     # the 10 m bar's ends leave a way round on the raster, outside the region
-    assert search.map.connected(starts(stance, swing), goal, 0.3)
-    assert not search.map.connected(starts(stance, swing), goal, 0.3, within=within)
+    assert search.map.connectivity.connected(starts(stance, swing), goal, 0.3)
+    assert not search.map.connectivity.connected(starts(stance, swing), goal, 0.3, within=within)
     plan = planner.plan(stance, swing, scene.goal, 40)
     assert plan.reason == "unreachable" and planner.last_stats.expansions <= 200
 
@@ -57,4 +57,5 @@ def test_no_stance_on_a_found_route_is_shut_in(name):
         search = Search(planner, f, other, scene.goal, [], 0.0)
         r, m = search.region, REGION_MARGIN_M
         within = (r[0] - m, r[1] - m, r[2] + m, r[3] + m)
-        assert search.map.connected(starts(f, other), (scene.goal.x, scene.goal.y), 0.3, within)
+        goal = (scene.goal.x, scene.goal.y)
+        assert search.map.connectivity.connected(starts(f, other), goal, 0.3, within)
