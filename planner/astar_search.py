@@ -31,9 +31,9 @@ from planner.foothold_validity import (
     FOOT_GAP_M,
     SOLE_CENTRE_FORWARD_M,
     SWING_FOOT_GAP_M,
+    UPPER_BODY_RADIUS_M,
     sole_centres,
     soles_apart,
-    soles_apart_centred,
 )
 from planner.footstep_plan import (
     Foothold,
@@ -148,6 +148,7 @@ class Search:
         self.map = planner.obstacle_map(self.region)
         self.cache = planner.expansion_cache(self.map, goal)
         self.escaping = False  # the root's expansion with the escape rule (upper_body_clear)
+        self._nominal_z = planner.swing_samples.vertical * NOMINAL_DZ_M  # nominal swing's soles
         self.expansions = 0
         self.generated = 0
 
@@ -273,78 +274,44 @@ class Search:
     def _placeable(self, x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c) -> tuple:
         """Indices of the candidates (k,) whose upper body clears the tall obstacles, whose
         sole lies apart from the stance sole and on free floor, and whose nominal swing
-        keeps apart from the stance sole; with those swings' samples (the rows of
-        ``clear``) for the obstacle test."""
-        # Each check is per candidate, so the cheap ones run first and the exact ones only
-        # on the candidates still left (the same result as testing all).
-        scx = cx + SOLE_CENTRE_FORWARD_M * cos_c  # sole centres (sole_centres)
-        scy = cy + SOLE_CENTRE_FORWARD_M * sin_c
-        # the upper body (over the point between the stance foot and the new foothold) clear
-        # of tall obstacles, the sole apart from the stance foot ...
-        escape = (lift.x, lift.y) if self.escaping else None
-        keep = upper_body_clear(self.map, x, y, cx, cy, escape)
-        keep &= soles_apart_centred(scx, scy, cyaw, (x, y, yaw), FOOT_GAP_M)
-        idx = np.flatnonzero(keep)
-        # ... and on free floor
-        if len(idx):
-            free = self.map.footholds_free_trig(cx[idx], cy[idx], cyaw[idx], cos_c[idx], sin_c[idx])
-            idx = idx[free]
-        # ... and apart from the stance foot on the way there (the nominal swing's samples,
-        # also those of the obstacle test below)
-        lx, ly, lyaw = lift.x, lift.y, lift.yaw
-        line = self.p.swing_samples.line[None, :]
-        ex, ey = cx[idx] - lx, cy[idx] - ly
-        dyaw = (cyaw[idx] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
-        sx = (lx + line * ex[:, None]).ravel()
-        sy = (ly + line * ey[:, None]).ravel()
-        syaw = (lyaw + line * dyaw[:, None]).ravel()
-        cos_s, sin_s = np.cos(syaw), np.sin(syaw)
-        if len(idx):
-            apart = soles_apart_centred(
-                sx + SOLE_CENTRE_FORWARD_M * cos_s,
-                sy + SOLE_CENTRE_FORWARD_M * sin_s,
-                syaw,
-                (x, y, yaw),
-                SWING_FOOT_GAP_M,
+        keeps apart from the stance sole; with the obstacles each of those nominal swings
+        meets, (q, n_shapes) bool (:meth:`~planner.foothold_validity.ObstacleMap.placeable_steps`,
+        the checks of :func:`~planner.astar_swing.upper_body_clear`,
+        :func:`~planner.foothold_validity.soles_apart`, ``footholds_free``,
+        :func:`~planner.astar_swing.swing_clears_stance` and ``swing_collisions``)."""
+        need = UPPER_BODY_RADIUS_M
+        if self.escaping:  # any step that brings the upper body no closer (upper_body_clear)
+            m0x, m0y = 0.5 * (x + lift.x), 0.5 * (y + lift.y)
+            now = self.map.upper_body_distance(
+                np.array([m0x, 0.5 * (m0x + x)]), np.array([m0y, 0.5 * (m0y + y)])
             )
-            clear = apart.reshape(len(idx), -1).all(axis=1)
-        else:
-            clear = np.zeros(0, dtype=bool)
-        return idx, clear, scx, scy, (ex, ey, dyaw, sx, sy, syaw, cos_s, sin_s)
+            need = min(UPPER_BODY_RADIUS_M, float(now.min()))
+        return self.map.placeable_steps(
+            (x, y, yaw), cx, cy, cyaw, cos_c, sin_c, (lift.x, lift.y, lift.yaw),
+            self.p.swing_samples.line, self._nominal_z, (FOOT_GAP_M, SWING_FOOT_GAP_M), need,
+        )  # fmt: skip
 
-    def _swings(self, lift, only_over, clear, swept) -> tuple:
-        """(valid, dz, dy, over_cost) (k,) of the k placeable candidates (``clear`` of the
-        swept samples): the nominal swing must miss every obstacle, or a raised one over
-        the low obstacles it meets; longer steps are valid only as steps over."""
+    def _swings(self, lift, only_over, cx, cy, cyaw, hits) -> tuple:
+        """(valid, dz, dy, over_cost, raised) (k,) of the k placeable candidates at (cx, cy,
+        cyaw) whose nominal swings meet ``hits`` (k, n_shapes): the nominal swing must miss
+        every obstacle, or a raised one over the low obstacles it meets; longer steps are
+        valid only as steps over."""
         p, cfg = self.p, self.cfg
-        ex, ey, dyaw, sx, sy, syaw, cos_s, sin_s = swept
-        k = int(clear.sum())
-        n_line = p.swing_samples.line.size
+        k = len(cx)
         dz = np.full(k, NOMINAL_DZ_M)
         dy = np.zeros(k)
-        # Nominal swing from the lift-off to each foothold (dz nominal, dy = 0).
-        ex, ey, dyaw = ex[clear], ey[clear], dyaw[clear]
-        rows = np.repeat(clear, n_line)
-        hits = self.map.swing_collisions_trig(
-            sx[rows],
-            sy[rows],
-            syaw[rows],
-            np.tile(p.swing_samples.vertical * NOMINAL_DZ_M, k),
-            cos_s[rows],
-            sin_s[rows],
-        )
-        hits = hits.reshape(k, n_line, -1).any(axis=1)  # (k, n_shapes)
         hit_any = hits.any(axis=1)
         valid = ~(only_over & ~hit_any)  # longer steps only over an obstacle
         over_cost = np.zeros(k)
         if hit_any.any():
             lx, ly, lyaw = lift.x, lift.y, lift.yaw
             j = np.flatnonzero(hit_any & valid)
-            ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex[j], ey[j], hits[j])
+            ex, ey = cx[j] - lx, cy[j] - ly
+            dyaw = (cyaw[j] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
+            ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex, ey, hits[j])
             if ok.any():
                 # The raised swing must clear everything (also what it now passes).
-                jj = j[ok]
-                moves = (ex[jj], ey[jj], dyaw[jj], dz_j[ok], dy_j[ok])
+                moves = (ex[ok], ey[ok], dyaw[ok], dz_j[ok], dy_j[ok])
                 again = swing_hits(self.map, p.swing_samples, lx, ly, lyaw, *moves).any(axis=1)
                 ok[np.flatnonzero(ok)[again]] = False
             valid[j[~ok]] = False
@@ -364,16 +331,17 @@ class Search:
         cy = y + s * fwd + c * lat
         cyaw = yaw + turn
         cos_c, sin_c = np.cos(cyaw), np.sin(cyaw)
-        idx, clear, scx, scy, swept = self._placeable(x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c)
-        idx = idx[clear]
-        fwd, lat, turn, cx, cy, cyaw, only_over, scx, scy = (
-            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over, scx, scy)
+        idx, hits = self._placeable(x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c)
+        fwd, lat, turn, cx, cy, cyaw, only_over = (
+            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
         )
         k = len(idx)
         if k == 0:
             dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
             return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
-        valid, dz, dy, over_cost, raised = self._swings(lift, only_over, clear, swept)
+        scx = cx + SOLE_CENTRE_FORWARD_M * cos_c[idx]  # sole centres (sole_centres)
+        scy = cy + SOLE_CENTRE_FORWARD_M * sin_c[idx]
+        valid, dz, dy, over_cost, raised = self._swings(lift, only_over, cx, cy, cyaw, hits)
         valid = shortest_step_overs(valid, only_over, fwd)
         if raised is not None:
             short = fwd[raised] <= lim.max_step_length_m + 1e-9

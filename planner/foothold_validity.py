@@ -44,6 +44,7 @@ from scipy.sparse import csgraph
 
 from planner.connectivity import WallConnectivity
 from planner.exceptions import PlanningError
+from planner.footprint_kernels import pack_shapes, placeable_steps, sole_collisions
 from planner.sole_geometry import (
     SOLE_CENTRE_FORWARD_M,
     SOLE_CIRCUMRADIUS_M,
@@ -52,9 +53,7 @@ from planner.sole_geometry import (
     ObstacleShape,
     obstacle_shape,
     points_shape_distance,
-    points_shape_distance_xy,
     rectangles_shape_distance,
-    rectangles_shape_distance_edges,
     shape_edges,
     sole_centres,
     sole_polygon,
@@ -97,6 +96,8 @@ GEODESIC_STRETCH = 1.028
 #: the geodesic heuristic alike).
 GRID_ALIGN_M = 0.1
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
+_NO_RASTER = np.zeros(0, dtype=bool)  # sole_collisions' "no raster"
+_NO_COLUMN = np.zeros(0)  # sole_collisions' "no z-extent"
 
 
 class ObstacleMap:
@@ -154,6 +155,9 @@ class ObstacleMap:
         self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
         self._every = np.ones(n, dtype=bool)
         self._edges = tuple(shape_edges(s) for s in self.shapes)
+        self._packed = pack_shapes(self.shapes, self._edges)
+        nx, ny = self.shape_cells
+        self._raster = np.array([self._ox, self._oy, self.cell_m, nx, ny], dtype=float)
         # the last geodesic raster (goal key, distances, cell) and its headings (ux, uy)
         self._geodesic_cache: tuple | None = None
         self._heading_cache: tuple | None = None
@@ -463,50 +467,54 @@ class ObstacleMap:
         diagonal) from every candidate are free without an exact test; None: test all.
         ``cos_sin``: cos and sin of ``yaw`` when already known."""
         n = len(x)
-        out = np.zeros((n, len(self.shapes)), dtype=bool)
         if n == 0 or not candidates.any():
-            return out
+            return np.zeros((n, len(self.shapes)), dtype=bool)
         c, s = cos_sin if cos_sin is not None else (np.cos(yaw), np.sin(yaw))
-        cx = x + SOLE_CENTRE_FORWARD_M * c
-        cy = y + SOLE_CENTRE_FORWARD_M * s
-        reach = SOLE_CIRCUMRADIUS_M + margin
-        rows = None
-        if field is not None:
-            index, inside = self._cell_index(cx, cy)
-            threshold = reach + math.sqrt(2.0) * self.cell_m
-            near_any = inside & self._flat(f"near{id(field)}", field, threshold).take(index)
-            if not near_any.all():
-                rows = np.flatnonzero(near_any)
-                if len(rows) == 0:
-                    return out
-                c, s, cx, cy = c[rows], s[rows], cx[rows], cy[rows]
-                if z_low is not None:
-                    z_low, z_high = z_low[rows], z_high[rows]
-        box = self._bbox  # (m, 4)
-        near = (cx[:, None] + reach > box[None, :, 0]) & (cx[:, None] - reach < box[None, :, 2])
-        near &= (cy[:, None] + reach > box[None, :, 1]) & (cy[:, None] - reach < box[None, :, 3])
-        near &= candidates[None, :]
-        if z_low is not None:
-            tol = fp.TOLERANCE_M
-            near &= (self._z[None, :, 1] > z_low[:, None] + tol) & (
-                self._z[None, :, 0] < z_high[:, None] - tol
-            )
-        for j in np.flatnonzero(near.any(axis=0)):
-            shape, edges = self.shapes[j], self._edges[j]
-            idx = np.flatnonzero(near[:, j])
-            # The sole lies inside its circumcircle and contains the circle of its half
-            # width: the centre's distance settles most cases without the exact test.
-            d_centre = points_shape_distance_xy(cx[idx], cy[idx], shape, edges)
-            hit = d_centre < SOLE_HALF_WIDTH_M + margin
-            unsure = ~hit & (d_centre < SOLE_CIRCUMRADIUS_M + margin)
-            if unsure.any():
-                k = idx[unsure]
-                d = rectangles_shape_distance_edges(
-                    cx[k], cy[k], c[k], s[k], SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, shape, edges
-                )
-                hit[unsure] = d < shape.radius + margin
-            out[idx if rows is None else rows[idx], j] = hit
-        return out
+        if field is None:
+            near = _NO_RASTER
+        else:
+            threshold = SOLE_CIRCUMRADIUS_M + margin + math.sqrt(2.0) * self.cell_m
+            near = self._flat(f"near{id(field)}", field, threshold)
+        use_z = z_low is not None
+        if not use_z:
+            z_low = z_high = _NO_COLUMN
+        return sole_collisions(
+            x, y, c, s, margin, z_low, z_high, use_z, fp.TOLERANCE_M, candidates, near,
+            self._raster, self._packed,
+        )  # fmt: skip
+
+    def placeable_steps(self, stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, gaps, need):
+        """The candidate steps (k,) from the stance sole frame ``stance`` (x, y, yaw) to the
+        sole frames (cx, cy, cyaw) (cos/sin of cyaw given) that can be placed, and the
+        obstacles that their nominal swings from ``lift`` (x, y, yaw) meet: (indices (q,),
+        hits (q, n_shapes) bool), by :func:`planner.footprint_kernels.placeable_steps`.
+
+        Placed: the upper body over the point between the feet (and halfway from there
+        to the stance foot) at least ``need`` [m] from what reaches above
+        `UPPER_BODY_LOW_M`; the sole ``gaps[0]`` [m] from the stance sole and on free floor
+        (:meth:`footholds_free`); the nominal swing's soles at the fractions ``line`` (n,)
+        of the step ``gaps[1]`` from the stance sole. Hits: :meth:`swing_collisions` of
+        those soles at heights ``z_line`` (n,) [m]."""
+        x, y, yaw = stance
+        near = "near{}"
+        foot_reach = SOLE_CIRCUMRADIUS_M + self.sole_margin_m + math.sqrt(2.0) * self.cell_m
+        swing_reach = SOLE_CIRCUMRADIUS_M + self.swing_margin_m + math.sqrt(2.0) * self.cell_m
+        maps = (
+            self._blocks_foothold,
+            self._flat(near.format(id(self._distance)), self._distance, foot_reach),
+            self._flat(near.format(id(self._swept_distance)), self._swept_distance, swing_reach),
+            self._flat("body_distance", self._body_distance),
+            self._raster,
+        )
+        checks = np.array(
+            [gaps[0], gaps[1], self.sole_margin_m, self.swing_margin_m, need,
+             LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M],
+        )  # fmt: skip
+        trig = np.array([x, y, yaw, math.cos(yaw), math.sin(yaw)])
+        return placeable_steps(
+            trig, cx, cy, cyaw, cos_c, sin_c, np.array(lift, dtype=float), line, z_line, checks,
+            maps, self._packed,
+        )  # fmt: skip
 
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:
         """(n, n_shapes) bool: which obstacles block each foothold (sole plus margin)."""
@@ -561,6 +569,7 @@ __all__ = [
     "LOWER_LEG_HEIGHT_M",
     "SWING_MARGIN_M",
     "SOLE_CENTRE_FORWARD_M",
+    "SOLE_HALF_LENGTH_M",
     "ObstacleMap",
     "ObstacleShape",
     "obstacle_shape",

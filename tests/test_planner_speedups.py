@@ -15,12 +15,12 @@ from planner.astar_search import Search
 from planner.foothold_validity import (
     ObstacleMap,
     points_shape_distance,
-    points_shape_distance_xy,
     shape_edges,
     sole_centres,
     soles_apart,
 )
 from planner.footstep_plan import FootstepLimits, foothold_at
+from planner.sole_geometry import points_shape_distance_xy
 from scenes import load_scene
 
 SCENES = pathlib.Path(__file__).resolve().parents[1] / "scenes"
