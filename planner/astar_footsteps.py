@@ -112,10 +112,11 @@ from planner.astar_config import (
     PLAN_GOAL_TOL_RAD,
     AStarConfig,
 )
+from planner.astar_cost_kernel import pack_weights
 from planner.astar_search import Node, Search, Step, search_region
 from planner.astar_swing import SwingSamples, step_foothold
 from planner.exceptions import PlanningError
-from planner.foothold_validity import ObstacleMap
+from planner.foothold_validity import GEODESIC_STRETCH, ObstacleMap
 from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import (
     Foothold,
@@ -225,6 +226,24 @@ class AStarFootsteps:
             beyond > 1e-9, cfg.step_over_cost + cfg.step_over_length_weight * beyond, 0.0
         )
         return cost + over + 0.0 * np.asarray(turn)
+
+    def cost_weights(self, goal: Pose2D, side: float) -> np.ndarray:
+        """The costs' and heuristics' constants for :func:`planner.astar_cost_kernel.child_costs`
+        of steps of the foot on ``side`` (+1 left, -1 right) toward ``goal``."""
+        cfg, lim = self.config, self.limits
+        return pack_weights(
+            step_cost=cfg.step_cost, comfort_step_m=cfg.comfort_step_m,
+            long_step_weight=cfg.long_step_weight, backward_weight=cfg.backward_weight,
+            width_weight=cfg.width_weight, nominal_width_m=lim.nominal_width_m,
+            max_step_length_m=lim.max_step_length_m, step_over_cost=cfg.step_over_cost,
+            step_over_length_weight=cfg.step_over_length_weight, turn_weight=cfg.turn_weight,
+            clearance_weight=cfg.clearance_weight, clearance_distance_m=cfg.clearance_distance_m,
+            heading_weight=cfg.heading_weight, goal_blend_m=cfg.goal_blend_m,
+            heuristic_rate=self._c_min, side=side, goal_x=goal.x, goal_y=goal.y,
+            goal_yaw=goal.yaw, grid_heuristic=float(cfg.grid_heuristic),
+            geodesic_stretch=GEODESIC_STRETCH, geodesic_cell_m=GEODESIC_CELL_M,
+            goal_tol_m=GOAL_TOL_M, goal_tol_rad=GOAL_TOL_RAD,
+        )  # fmt: skip
 
     def _heuristic_rate(self) -> float:
         """Smallest base cost per m of closed-stance midpoint advance over all steps."""

@@ -17,6 +17,7 @@ import numpy as np
 
 from planner.astar_commitment import not_excluded
 from planner.astar_config import GEODESIC_CELL_M, GOAL_TOL_M, PLAN_GOAL_TOL_M, PLAN_GOAL_TOL_RAD
+from planner.astar_cost_kernel import child_costs
 from planner.astar_swing import (
     is_raised,
     raise_swings,
@@ -149,6 +150,7 @@ class Search:
         self.cache = planner.expansion_cache(self.map, goal)
         self.escaping = False  # the root's expansion with the escape rule (upper_body_clear)
         self._nominal_z = planner.swing_samples.vertical * NOMINAL_DZ_M  # nominal swing's soles
+        self._weights = (planner.cost_weights(goal, -1.0), planner.cost_weights(goal, 1.0))
         self.expansions = 0
         self.generated = 0
 
@@ -322,7 +324,7 @@ class Search:
 
     def _expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
         """:meth:`children_arrays` before the search area and exclusions (uncached)."""
-        p, cfg, lim = self.p, self.cfg, self.p.limits
+        cfg, lim = self.cfg, self.p.limits
         new_foot = other_foot(foot)
         side = 1.0 if new_foot == "left" else -1.0
         c, s = math.cos(yaw), math.sin(yaw)
@@ -350,13 +352,12 @@ class Search:
         fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy = (
             v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy)
         )
-        clearance = self.map.clearance(scx, scy)
-        cost = p.base_cost(fwd, side * lat, turn) + cfg.turn_weight * np.abs(turn) + over_cost
-        cost = cost + cfg.clearance_weight * np.maximum(
-            0.0, 1.0 - clearance / cfg.clearance_distance_m
-        )
-        trig = (sin_c[idx][sel], cos_c[idx][sel])
-        cost, h_children = self._heading_and_heuristic(cost, cx, cy, cyaw, side, trig)
+        cos_f, sin_f = cos_c[idx][sel], sin_c[idx][sel]
+        rasters = self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M)
+        cost, h_children = child_costs(
+            fwd, lat, turn, cx, cy, cyaw, sin_f, cos_f, scx, scy, over_cost,
+            self._weights[side > 0], rasters,
+        )  # fmt: skip
         closes = (
             (np.abs(fwd) < SIDE_BY_SIDE_TOL)
             & (np.abs(side * lat - lim.nominal_width_m) < SIDE_BY_SIDE_TOL)
@@ -365,32 +366,6 @@ class Search:
         if closes.any():
             self._closing(foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes)
         return cx, cy, cyaw, cost, dz, dy, closes, h_children
-
-    def _heading_and_heuristic(self, cost, cx, cy, cyaw, side, trig) -> tuple:
-        """The cost with the heading term, and the children's heuristics: both at the
-        midpoints of the closed stances beside the new footholds (the reference heading's
-        and :meth:`AStarFootsteps.heuristics` for the new foot), one raster lookup for
-        both. ``trig`` is (sin, cos) of the children's yaws."""
-        cfg, goal = self.cfg, self.goal
-        hmap = self.map if cfg.grid_heuristic else None
-        half_new = 0.5 * side * self.p.limits.nominal_width_m
-        sin_f, cos_f = trig
-        mx, my = cx + half_new * sin_f, cy - half_new * cos_f
-        d_goal = np.hypot(mx - goal.x, my - goal.y)
-        geo = None
-        if cfg.heading_weight > 0.0:
-            ref, geo = self.map.path_headings_and_geodesic(
-                (goal.x, goal.y), mx, my, GEODESIC_CELL_M, hmap is not None
-            )
-            if cfg.goal_blend_m > 0.0:
-                blend = np.minimum(1.0, np.maximum(0.0, 1.0 - d_goal / cfg.goal_blend_m))
-                ref = ref + blend * ((goal.yaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
-            deviation = np.abs((cyaw - ref + math.pi) % (2.0 * math.pi) - math.pi)
-            cost = cost + cfg.heading_weight * deviation
-        elif hmap is not None:
-            geo = hmap.geodesic_at((goal.x, goal.y), mx, my, GEODESIC_CELL_M)
-        h_children = self.p.heuristics_mid(cyaw, d_goal, geo if hmap is not None else None, goal)
-        return cost, h_children
 
     def _closing(self, foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes) -> None:
         """Of the side-by-side candidates ``closes`` (changed in place), those that close at

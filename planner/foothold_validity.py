@@ -39,12 +39,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import ndimage, sparse
-from scipy.sparse import csgraph
+from scipy import ndimage
 
 from planner.connectivity import WallConnectivity
 from planner.exceptions import PlanningError
 from planner.footprint_kernels import pack_shapes, placeable_steps, sole_collisions
+from planner.geodesic import (
+    FOOTHOLD_COLUMN_HEIGHT_M,
+    GEODESIC_STRETCH,
+    UPPER_BODY_LOW_M,
+    UPPER_BODY_RADIUS_M,
+    geodesic_raster,
+)
 from planner.sole_geometry import (
     SOLE_CENTRE_FORWARD_M,
     SOLE_CIRCUMRADIUS_M,
@@ -67,7 +73,6 @@ from planner.step_over import (
 from scenes import Obstacle
 from scenes import footprint as fp
 
-FOOTHOLD_COLUMN_HEIGHT_M = 0.505  # ankle 0.085 m + shank 0.42 m above the sole [m]
 LOWER_LEG_HEIGHT_M = 0.505  # top of the swept lower-leg column above the sole [m]
 SWING_MARGIN_M = 0.01  # margin of the swept sole [m]
 # The feet themselves: a foothold's sole keeps this gap to the stance sole, and the swept
@@ -78,20 +83,6 @@ SWING_MARGIN_M = 0.01  # margin of the swept sole [m]
 FOOT_GAP_M = 0.04
 SWING_FOOT_GAP_M = 0.04
 DEFAULT_CELL_M = 0.02  # distance field resolution [m]
-# The point between the feet stays about this far from a wall it walks along: half the
-# nominal width 0.095 m + half a sole 0.06 m + the sole margin 0.02 m + 0.025 m for the swing.
-MIDPOINT_CLEARANCE_M = 0.2
-# Upper body: the arms hang 0.23 m + 0.045 m (forearm capsule) to each side of the body
-# axis, which stands over the point between the feet, and swing (angular momentum
-# compensation) and sway with the walk: with 10 cm for that, the point keeps this far from
-# anything that reaches up to the thighs and arms (an obstacle whose top is above
-# UPPER_BODY_LOW_M, the knees' height while walking). 0.3 m let the forearms clip posts in
-# MuJoCo; with 0.6 m instead of the knee height a thigh hit the 0.6 m box of
-# paper_experiment.
-UPPER_BODY_RADIUS_M = 0.38
-UPPER_BODY_LOW_M = 0.45
-# The 16-connected geodesic is at most this much longer than the straight distance.
-GEODESIC_STRETCH = 1.028
 #: Raster origins lie on multiples of this [m] (of the 2 cm cells and of the 5 cm cells of
 #: the geodesic heuristic alike).
 GRID_ALIGN_M = 0.1
@@ -279,9 +270,8 @@ class ObstacleMap:
 
     def geodesic(self, goal_xy: tuple[float, float], cell_m: float = 0.05) -> np.ndarray:
         """Shortest 16-connected path length [m] from every cell of a coarse raster (cells of
-        ``cell_m``, same origin) to the goal's cell, avoiding cells whose centre is closer
-        than :data:`MIDPOINT_CLEARANCE_M` to an obstacle that neither a foothold nor a swing
-        can pass; inf where cut off. Paths are at most :data:`GEODESIC_STRETCH` times the
+        ``cell_m``, same origin) to the goal's cell (:func:`planner.geodesic.geodesic_raster`);
+        inf where cut off. Paths are at most :data:`GEODESIC_STRETCH` times the
         straight distance in free space. Cached per goal. Returns the (nx, ny) array; look
         it up with :meth:`geodesic_at`."""
         gx, gy = goal_xy[0], goal_xy[1]
@@ -293,64 +283,9 @@ class ObstacleMap:
         if cached is not None and cached[0] == key:
             self._geodesic_last = (gx, gy, cell_m, cached[1])
             return cached[1]
-        nx = int(math.ceil(self.shape_cells[0] * self.cell_m / cell_m))
-        ny = int(math.ceil(self.shape_cells[1] * self.cell_m / cell_m))
-        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-        centres = self.origin + (np.stack([ii.ravel(), jj.ravel()], 1) + 0.5) * cell_m
-        blocked = np.zeros(nx * ny, dtype=bool)
-        for shape in self.shapes:
-            if shape.z_low >= FOOTHOLD_COLUMN_HEIGHT_M or shape.z_high <= MAX_SWING_SOLE_HEIGHT_M:
-                continue
-            # the upper body's corridor around what reaches the arms (see upper_body_free)
-            reach = MIDPOINT_CLEARANCE_M
-            if shape.z_high > UPPER_BODY_LOW_M:
-                reach = max(reach, UPPER_BODY_RADIUS_M)
-            x0, y0, x1, y1 = shape.bbox
-            near = (
-                (centres[:, 0] > x0 - reach)
-                & (centres[:, 0] < x1 + reach)
-                & (centres[:, 1] > y0 - reach)
-                & (centres[:, 1] < y1 + reach)
-            )
-            idx = np.flatnonzero(near)
-            if len(idx):
-                blocked[idx] |= points_shape_distance(centres[idx], shape) < reach
-        blocked = blocked.reshape(nx, ny)
-        index = np.arange(nx * ny).reshape(nx, ny)
-        rows, cols, weights = [], [], []
-        # Moves (di, dj) and the cells they pass through besides their ends.
-        moves = {
-            (1, 0): (),
-            (0, 1): (),
-            (1, 1): (),
-            (1, -1): (),
-            (1, 2): ((0, 1), (1, 1)),
-            (2, 1): ((1, 0), (1, 1)),
-            (2, -1): ((1, 0), (1, -1)),
-            (1, -2): ((0, -1), (1, -1)),
-        }
-        for (di, dj), via in moves.items():
-            j0, j1 = max(0, -dj), ny - max(0, dj)  # source columns with the target inside
-
-            def window(oi: int, oj: int, di=di, j0=j0, j1=j1) -> np.ndarray:
-                return blocked[oi : nx - di + oi, j0 + oj : j1 + oj]
-
-            bad = window(0, 0) | window(di, dj)
-            for oi, oj in via:
-                bad = bad | window(oi, oj)
-            a = index[0 : nx - di, j0:j1][~bad]
-            b = index[di:nx, j0 + dj : j1 + dj][~bad]
-            rows.append(a)
-            cols.append(b)
-            weights.append(np.full(len(a), math.hypot(di, dj) * cell_m))
-        graph = sparse.coo_matrix(
-            (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(nx * ny, nx * ny),
-        ).tocsr()
-        gi = int(np.clip((goal_xy[0] - self.origin[0]) // cell_m, 0, nx - 1))
-        gj = int(np.clip((goal_xy[1] - self.origin[1]) // cell_m, 0, ny - 1))
-        dist = csgraph.dijkstra(graph, directed=False, indices=int(index[gi, gj]))
-        dist = dist.reshape(nx, ny)
+        dist = geodesic_raster(
+            self.shapes, self.origin, self.shape_cells, self.cell_m, goal_xy, cell_m
+        )
         self._geodesic_cache = (key, dist, cell_m)
         self._heading_cache = None
         self._geodesic_last = (gx, gy, cell_m, dist)
@@ -420,6 +355,27 @@ class ObstacleMap:
         vx = (1.0 - detour) * dx / d + detour * self._flat("heading_x", ux).take(index)
         vy = (1.0 - detour) * dy / d + detour * self._flat("heading_y", uy).take(index)
         return np.arctan2(vy, vx), np.where(inside, geo, np.inf) if with_geodesic else None
+
+    def cost_rasters(self, goal_xy, cell_m: float) -> tuple:
+        """The rasters that price a step (:func:`planner.astar_cost_kernel.child_costs`):
+        (clearance (flat), its raster (x0, y0, cell, nx, ny), :meth:`geodesic` to the goal,
+        its heading x and y (flat), their raster)."""
+        dist = self.geodesic(goal_xy, cell_m)
+        ux, uy = self._headings(dist, cell_m)
+        key = ("cost_rasters", goal_xy[0], goal_xy[1], cell_m)
+        cached = self._flat_cache.get(key)
+        if cached is None or cached[0] is not dist:
+            geo_raster = np.array([self._ox, self._oy, cell_m, *dist.shape], dtype=float)
+            rasters = (
+                self._flat("distance", self._distance),
+                self._raster,
+                self._flat("geodesic", dist),
+                self._flat("heading_x", ux),
+                self._flat("heading_y", uy),
+                geo_raster,
+            )
+            cached = self._flat_cache[key] = (dist, rasters)
+        return cached[1]
 
     def path_heading_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:
         """:meth:`path_headings` at one point (the same arithmetic on floats)."""
