@@ -370,7 +370,9 @@ class Search:
     def _closing(self, foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes) -> None:
         """Of the side-by-side candidates ``closes`` (changed in place), those that close at
         the goal; their ``cost`` (in place) gains the goal offset term."""
-        cfg = self.cfg
+        cfg, goal = self.cfg, self.goal
+        # goal_reached's distance test first, on all at once (the same arithmetic)
+        closes &= np.hypot(0.5 * (x + cx) - goal.x, 0.5 * (y + cy) - goal.y) <= PLAN_GOAL_TOL_M
         for i in np.flatnonzero(closes):
             here = Foothold(foot, x, y, 0.0, yaw)
             there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))

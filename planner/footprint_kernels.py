@@ -284,6 +284,7 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
     keep = np.empty(k, dtype=np.int64)
     hits = np.zeros((k, blocks.shape[0]), dtype=np.bool_)
     free = np.zeros(blocks.shape[0], dtype=np.bool_)
+    sx, sy, c_t, s_t = np.empty(n_line), np.empty(n_line), np.empty(n_line), np.empty(n_line)
     two_pi = 2.0 * math.pi
     q = 0
     for i in range(k):
@@ -304,20 +305,19 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
         dyaw = (cyaw[i] - lyaw + math.pi) % two_pi - math.pi
         clear = True
         for t in range(n_line):
-            sx, sy, yaw_t = lx + line[t] * ex, ly + line[t] * ey, lyaw + line[t] * dyaw
-            c_t, s_t = math.cos(yaw_t), math.sin(yaw_t)
-            fx, fy = sx + SOLE_CENTRE_FORWARD_M * c_t, sy + SOLE_CENTRE_FORWARD_M * s_t
+            sx[t], sy[t], yaw_t = lx + line[t] * ex, ly + line[t] * ey, lyaw + line[t] * dyaw
+            c_t[t], s_t[t] = math.cos(yaw_t), math.sin(yaw_t)
+            fx = sx[t] + SOLE_CENTRE_FORWARD_M * c_t[t]
+            fy = sy[t] + SOLE_CENTRE_FORWARD_M * s_t[t]
             if not _apart(fx, fy, yaw_t, scx, scy, cs, ss, syaw, swing_gap):
                 clear = False
                 break
         if not clear:
             continue
         for t in range(n_line):
-            sx, sy, yaw_t = lx + line[t] * ex, ly + line[t] * ey, lyaw + line[t] * dyaw
-            c_t, s_t = math.cos(yaw_t), math.sin(yaw_t)
             z = z_line[t]
-            _sole_hits(sx, sy, c_t, s_t, swing_margin, z, z + leg_height, True, tol, every,
-                       near_swing, raster, p, hits[q])  # fmt: skip
+            _sole_hits(sx[t], sy[t], c_t[t], s_t[t], swing_margin, z, z + leg_height, True, tol,
+                       every, near_swing, raster, p, hits[q])  # fmt: skip
         keep[q] = i
         q += 1
     return keep[:q], hits[:q]
