@@ -14,9 +14,15 @@
   scene with moving obstacles a blocked way may open again, so the robot stands and plans
   again until the time limit instead.
 
-The stop made when a walking step's budget left no time to find a step (reason
-`sim.planning_budget.NO_TIME_TO_SEARCH`) ends nothing: the robot comes to rest and plans
-again, standing.
+- `search_limit`: the search from the robot's real stance, standing, ran out of its bound
+  (the first plan's `first_plan_expansions` or `first_plan_time_s`) without reaching the
+  goal: the goal was not shown unreachable (`unreachable` is reported only when the search
+  exhausted its region, or the conservative connectivity test cut the goal off). Like
+  `unreachable`, it waits for pending commands and keeps trying while obstacles move.
+
+The stops made when a walking step's search ran out (reasons
+`sim.planning_budget.SEARCH_ON`: no time left to find a step, or the search ran out of its
+bound) end nothing: the robot comes to rest and searches on, standing.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ import numpy as np
 from scenes import Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.commands import commands_in_time_order
-from sim.planning_budget import NO_TIME_TO_SEARCH
+from sim.planning_budget import SEARCH_ON
 
 FALL_HEIGHT_FRACTION = 0.6
 FALL_TILT_RAD = math.radians(45.0)
@@ -119,14 +125,11 @@ class EndConditions:
             return False
         if plan.footsteps.reached_goal:
             self.stop_reason = "goal"
-        elif plan.footsteps.reason == NO_TIME_TO_SEARCH:
+        elif plan.footsteps.reason in SEARCH_ON:
             pass  # at rest: plan again, standing
         elif not obstacles_moving:  # (else a moving obstacle may open the way again: stand
             # and plan again, up to the time limit)
-            self.stop_reason = "unreachable"
-            self.message = (
-                f"goal unreachable ({plan.footsteps.reason}): the robot stopped in a stable stance"
-            )
+            self._not_reached(plan.footsteps.reason, ": the robot stopped in a stable stance")
         return True
 
     def after_stop(self, plan, commands_pending: bool, obstacles_moving: bool) -> None:
@@ -135,9 +138,21 @@ class EndConditions:
         if (
             not plan.footsteps.reached_goal
             and self.stop_reason is None
-            and plan.footsteps.reason != NO_TIME_TO_SEARCH
+            and plan.footsteps.reason not in SEARCH_ON
             and not commands_pending
             and not obstacles_moving
         ):
+            self._not_reached(plan.footsteps.reason, "")
+
+    def _not_reached(self, reason: str, where: str) -> None:
+        """End `search_limit` when the standing search ran out (footstep reason "limit"),
+        else `unreachable`; the message names the reason."""
+        if reason == "limit":
+            self.stop_reason = "search_limit"
+            self.message = (
+                "goal not reached: the search from the robot's stance ran out of its bound "
+                f"(reason limit), the goal was not shown unreachable{where}"
+            )
+        else:
             self.stop_reason = "unreachable"
-            self.message = f"goal unreachable ({plan.footsteps.reason})"
+            self.message = f"goal unreachable ({reason}){where}"

@@ -16,17 +16,20 @@ the finish (recording the step after its optimisation). The first search of a st
 know the step's time yet (it depends on the footholds found), so it is bounded with the
 scene's shortest step time.
 
-A search that runs out returns its best partial plan (or keeps the committed plan while it
-holds). When the time left is too short for any step to be found, the robot stops in a
-stable stance (the stop's reason :data:`NO_TIME_TO_SEARCH`, which ends nothing) and the next
-plan is made standing. A step planned while the robot stands (the first plan, and the first
-after a stop) is not racing an executing step: its search has the A* planner's own limits
-(the first plan ``first_plan_time_s`` and ``first_plan_expansions``; later ones
-``max_time_s``, and the first plan's expansions once the committed plan no longer holds) and
-its optimisation the step's whole budget from the end of the search; the record marks it
-``standing``. When a call overruns anyway (a prediction slower than the margin allows), the
-step is still executed as optimised so far, and its record's ``plan_time_s`` exceeds its
-``budget_s``: the summary counts such steps in ``metrics.budget_overruns``.
+A search that runs out keeps the committed plan while it holds; else the robot does not walk
+its partial plan: it stops in a stable stance (the stop's reason :data:`NO_TIME_TO_SEARCH`
+when the time left was too short to find any step, :data:`SEARCH_RAN_OUT` otherwise; both
+end nothing) and searches on, standing, from its real stance with the first plan's bound.
+A standing search that runs out ends the episode ``search_limit`` (`sim.end_conditions`):
+the goal was not shown unreachable. A step planned while the robot stands (the first plan,
+and the first after a stop) is not racing an executing step: its search has the A*
+planner's own limits (the first plan ``first_plan_time_s`` and ``first_plan_expansions``,
+also after a stop for :data:`SEARCH_ON`; later ones ``max_time_s``, and the first plan's
+expansions once the committed plan no longer holds) and its optimisation the step's whole
+budget from the end of the search; the record marks it ``standing``. When a call overruns
+anyway (a prediction slower than the margin allows), the step is still executed as
+optimised so far, and its record's ``plan_time_s`` exceeds its ``budget_s``: the summary
+counts such steps in ``metrics.budget_overruns``.
 """
 
 from __future__ import annotations
@@ -35,6 +38,13 @@ from optimizer.budget import CostRecord
 
 #: The reason of the stop made when a walking step's budget left no time to find a step.
 NO_TIME_TO_SEARCH = "no_time_to_search"
+#: The reason of the stop made when a walking step's search ran out of its bound (time or
+#: expansions) without reaching the goal while the committed plan no longer holds: the
+#: robot does not walk a partial plan, it stops and searches on standing, from its real
+#: stance, with the first plan's bound. Ends nothing.
+SEARCH_RAN_OUT = "search_ran_out"
+#: Stop reasons that end nothing: the robot comes to rest and plans again, standing.
+SEARCH_ON = frozenset({NO_TIME_TO_SEARCH, SEARCH_RAN_OUT})
 
 
 class PlanningBudget:
@@ -75,4 +85,4 @@ class PlanningBudget:
         self.pattern.add(max(0.0, plan_time_s - granted))
 
 
-__all__ = ["NO_TIME_TO_SEARCH", "PlanningBudget"]
+__all__ = ["NO_TIME_TO_SEARCH", "SEARCH_ON", "SEARCH_RAN_OUT", "PlanningBudget"]

@@ -31,7 +31,7 @@ from planner.footstep_plan import Foothold, other_foot
 from planner.walking_pattern import PatternState, StepPattern
 from scenes import Pose2D
 from sim.episode_setup import EpisodeSetup
-from sim.planning_budget import NO_TIME_TO_SEARCH
+from sim.planning_budget import NO_TIME_TO_SEARCH, SEARCH_RAN_OUT
 from sim.recording_steps import step_scalars, step_text
 from sim.summary import EpisodeTrace
 
@@ -103,9 +103,8 @@ def plan_step(
         predictions = 0 if setup.step_optimizer is None else 1
         limit = budget.search_limit_s(t_planning, budget.shortest_step_s, predictions)
     plan = _plan(setup, state, swing_foot, goal, limit)
-    if limit is not None and plan.is_stop and plan.footsteps.reason == "limit":
-        # the budget left too little time to find a step: stop, and plan again standing
-        plan = setup.unit.stop(state, NO_TIME_TO_SEARCH)
+    if plan.footsteps.reason == "limit":
+        plan = _ran_out(setup, state, plan, standing, limit)
     stats = footsteps.last_stats  # the search of the plan executed
     pattern = plan.pattern
     if not plan.is_stop:
@@ -214,6 +213,19 @@ def _optimise_step(
     planning.finish.add(t_end - t_optimised)
     record.update(_optimisation_fields(opt, t_end - t_planning))
     return plan, opt.pattern
+
+
+def _ran_out(setup: EpisodeSetup, state: PatternState, plan, standing: bool, limit):
+    """The plan when the search ran out without reaching the goal (and the committed plan
+    no longer held): never its partial plan. Walking: stop and search on standing from the
+    real stance with the first plan's bound (`NO_TIME_TO_SEARCH` when the budget left no
+    time to find any step, else `SEARCH_RAN_OUT`). Standing: the stop that ends the episode
+    `search_limit` (the footstep reason "limit", `sim.end_conditions`)."""
+    if standing:
+        return setup.unit.stop(state, "limit")
+    setup.footsteps.forget_plan()  # the next (standing) search has the first plan's bound
+    short = limit is not None and plan.is_stop
+    return setup.unit.stop(state, NO_TIME_TO_SEARCH if short else SEARCH_RAN_OUT)
 
 
 def _plan(setup: EpisodeSetup, state: PatternState, swing_foot: str, goal: Pose2D, limit):

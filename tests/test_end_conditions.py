@@ -128,3 +128,27 @@ def test_the_stop_for_want_of_time_to_search_ends_nothing():
     assert ends.stop_reason is None
     ends.after_stop(_plan(is_stop=True), False, False)  # any other stop short of the goal
     assert ends.stop_reason == "unreachable"
+
+
+def test_a_standing_search_that_ran_out_ends_search_limit_not_unreachable():
+    from sim.planning_budget import SEARCH_RAN_OUT
+
+    ran_out = SimpleNamespace(
+        is_stop=True, footsteps=SimpleNamespace(reached_goal=False, reason=SEARCH_RAN_OUT)
+    )
+    ends = _ends()
+    ends.after_tick(_data(1.0), ran_out, False, False)
+    assert ends.after_tick(_data(1.0 + STILL_TIME_S), ran_out, False, False)
+    assert ends.stop_reason is None  # the walking search ran out: search on, standing
+    limit = SimpleNamespace(
+        is_stop=True, footsteps=SimpleNamespace(reached_goal=False, reason="limit")
+    )
+    ends.after_stop(limit, False, True)  # obstacles move: the way may open
+    assert ends.stop_reason is None
+    ends.after_stop(limit, False, False)
+    assert ends.stop_reason == "search_limit"
+    assert "not shown unreachable" in ends.message
+    ends = _ends()
+    ends.after_tick(_data(1.0), limit, False, False)
+    assert ends.after_tick(_data(1.0 + STILL_TIME_S), limit, False, False)
+    assert ends.stop_reason == "search_limit"

@@ -178,3 +178,31 @@ def test_no_walking_step_overruns_its_budget_when_every_phase_is_slower(tmp_path
     # the standing first plan has its own budget and is marked
     assert s["steps"][0]["standing"]
 
+
+def test_a_search_that_runs_out_is_not_walked_and_standing_it_ends_search_limit(tmp_path):
+    """Walking, a search that runs out (here: one expansion) stops the robot to search on
+    standing with the first plan's bound; a standing search that runs out is the stop that
+    ends the episode `search_limit`, not `unreachable`."""
+    from dataclasses import replace
+
+    from sim.planning_budget import SEARCH_RAN_OUT
+
+    options = EpisodeOptions(out_dir=tmp_path, progress=False, record=False, optimizer=None)
+    setup = set_up_episode(course(tmp_path), options)
+    planner = setup.footsteps
+    planner.config = replace(planner.config, max_expansions=1, first_plan_expansions=1)
+    trace = EpisodeTrace()
+    goal = setup.scene.goal
+    plan, _ = plan_step(setup, trace, setup.initial_state, "left", goal, 1)
+    assert plan.is_stop and plan.footsteps.reason == SEARCH_RAN_OUT
+    assert planner.last_stats.reason == "limit" and planner.last_stats.expansions == 1
+    # standing, the search has the first plan's bound (max_expansions is still 1)
+    planner.config = replace(planner.config, first_plan_expansions=6000)
+    plan, _ = plan_step(setup, trace, setup.initial_state, "left", goal, 1, True)
+    assert not plan.is_stop and planner.last_stats.reason in ("goal", "horizon")
+    assert planner.last_stats.expansions > 1
+    # a standing search that runs out of that bound: the stop that ends search_limit
+    planner.forget_plan()
+    planner.config = replace(planner.config, first_plan_expansions=1)
+    plan, _ = plan_step(setup, trace, setup.initial_state, "left", goal, 1, True)
+    assert plan.is_stop and plan.footsteps.reason == "limit"
