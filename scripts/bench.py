@@ -212,8 +212,9 @@ def print_bench(b: dict, log=print) -> None:
             f"   ({t['ticks_with_active_pair']} of {t['ticks']} ticks)")  # fmt: skip
     g = b["budget_gain_fraction"]
     shown = "-" if g["min"] is None else f"{g['min']:.3f}"
+    median = "-" if g["median"] is None else f"{g['median']:.3f}"
     log(f"{'budget gain fraction (min)':{w}s}{shown:>10s}   over {g['steps_counted']} of "
-        f"{g['steps']} steps, median {g['median']}; {g['factor']:g}x budget, beside "
+        f"{g['steps']} steps, median {median}; {g['factor']:g}x budget, beside "
         f"{g['load']}")  # fmt: skip
     m = b["machine"]
     log(f"machine: {m['processor']}, {m['cpus']} CPUs, {m['platform']}, Python {m['python']}")
