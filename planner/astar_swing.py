@@ -27,7 +27,8 @@ from planner.foothold_validity import (
     soles_apart,
 )
 from planner.footstep_plan import Foothold
-from planner.step_over import SOLE_MARGIN_M, design_step_over_batch, swing_samples
+from planner.step_over import SOLE_MARGIN_M, swing_samples
+from planner.step_over_kernel import raised_swings
 from planner.swing_parameters import SwingParameters, is_raised
 from robot.model import SOLE_HALF_WIDTH_M
 
@@ -137,7 +138,8 @@ def strip_interval(
     ``half_width_m`` of the swing's line: (start, end) (k,) [m]. Only that part is what the
     foot passes over: the whole footprint's projection made a 10 m bar crossed 2 degrees
     off square 0.35 m deep. A direction whose strip misses the footprint gets the whole
-    projection (the caller's swing samples said it hits)."""
+    projection (the caller's swing samples said it hits). The readable formulation of what
+    :func:`raise_swings` computes compiled (a test holds the two equal)."""
     vx, vy = vertices[None, :, 0] - lx, vertices[None, :, 1] - ly  # (1, m)
     ux, uy = np.asarray(ux, float)[:, None], np.asarray(uy, float)[:, None]
     du = ux * vx + uy * vy  # (k, m) along the swing
@@ -179,28 +181,14 @@ def raise_swings(
     obstacle_map: ObstacleMap, lx: float, ly: float, ex, ey, hits
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Raised swings (ok, dz [m], dy [m]), each (k,), over the obstacles ``hits``
-    (k, n_shapes) of the straight steps from (lx, ly) by (ex, ey) (k,)."""
-    length = np.hypot(ex, ey)
-    ux, uy = ex / np.maximum(length, 1e-9), ey / np.maximum(length, 1e-9)
-    used = np.flatnonzero(hits.any(axis=0))
-    k = len(ex)
-    start = np.zeros((k, len(used)))
-    end = np.zeros((k, len(used)))
-    top = np.zeros((k, len(used)))
-    square_on = np.ones(k, dtype=bool)  # False: crosses an elongated obstacle obliquely
-    for col, j in enumerate(used):
-        shape = obstacle_map.shapes[j]
-        start[:, col], end[:, col] = strip_interval(
-            shape.vertices, shape.radius, lx, ly, ux, uy, STRIP_HALF_WIDTH_M
-        )
-        top[:, col] = shape.z_high
-        if shape.elongation >= ELONGATED_RATIO:
-            nx, ny = shape.crossing_normal
-            square = np.abs(ux * nx + uy * ny) >= COS_MAX_CROSSING
-            square_on &= square | ~hits[:, j]
-    ok, dz, dy = design_step_over_batch(length, start, end, top, hits[:, used])
-    ok &= (length > 1e-6) & square_on
-    return ok, dz, dy
+    (k, n_shapes) of the straight steps from (lx, ly) by (ex, ey) (k,): each obstacle's
+    extent along the foot's strip (:func:`strip_interval`), square crossings of elongated
+    ones, and :func:`planner.step_over.design_step_over_batch`'s dz and dy, in one compiled
+    loop (:func:`planner.step_over_kernel.raised_swings`, the same arithmetic)."""
+    return raised_swings(
+        lx, ly, np.asarray(ex, dtype=float), np.asarray(ey, dtype=float), hits,
+        obstacle_map.packed_shapes, ELONGATED_RATIO, STRIP_HALF_WIDTH_M, COS_MAX_CROSSING,
+    )  # fmt: skip
 
 
 def shortest_step_overs(valid: np.ndarray, only_over: np.ndarray, fwd: np.ndarray) -> np.ndarray:

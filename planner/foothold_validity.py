@@ -43,7 +43,7 @@ from scipy import ndimage
 
 from planner.connectivity import WallConnectivity
 from planner.exceptions import PlanningError
-from planner.footprint_kernels import pack_shapes, placeable_steps, sole_collisions
+from planner.footprint_kernels import PackedShapes, pack_shapes, placeable_steps, sole_collisions
 from planner.geodesic import (
     FOOTHOLD_COLUMN_HEIGHT_M,
     GEODESIC_STRETCH,
@@ -259,6 +259,12 @@ class ObstacleMap:
         index, inside = self._cell_index(x, y)
         free = self._flat("body", self._body_distance, -UPPER_BODY_RADIUS_M)
         return ~inside | free.take(index)
+
+    @property
+    def packed_shapes(self) -> PackedShapes:
+        """The shapes in the padded arrays of the compiled checks
+        (:class:`planner.footprint_kernels.PackedShapes`)."""
+        return self._packed
 
     @property
     def connectivity(self) -> WallConnectivity:

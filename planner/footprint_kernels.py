@@ -23,7 +23,8 @@ test compares both on random soles (``tests/test_footprint_kernels.py``).
 Shapes are packed once per map into padded arrays (:class:`PackedShapes`): ``verts``
 (m, K, 2) with ``n_verts`` (m,), ``normals`` and ``extent`` (m, N, 2) with ``n_normals``,
 the edges' start ``edge_a``, direction ``edge_ab`` (m, E, 2) and squared length
-``edge_denom`` (m, E) with ``n_edges``, ``radius`` (m,), ``bbox`` (m, 4), ``z`` (m, 2).
+``edge_denom`` (m, E) with ``n_edges``, ``radius`` (m,), ``bbox`` (m, 4), ``z`` (m, 2), and
+the footprints' ``elongation`` (m,) and ``crossing`` normal (m, 2).
 Positions are world [m].
 """
 
@@ -59,6 +60,8 @@ class PackedShapes(NamedTuple):
     radius: np.ndarray
     bbox: np.ndarray
     z: np.ndarray
+    elongation: np.ndarray
+    crossing: np.ndarray
 
 
 def pack_shapes(shapes, edges) -> PackedShapes:
@@ -82,6 +85,8 @@ def pack_shapes(shapes, edges) -> PackedShapes:
         np.array([s.radius for s in shapes], dtype=float).reshape(m),
         np.array([s.bbox for s in shapes], dtype=float).reshape(m, 4),
         np.array([(s.z_low, s.z_high) for s in shapes], dtype=float).reshape(m, 2),
+        np.array([s.elongation for s in shapes], dtype=float).reshape(m),
+        np.array([s.crossing_normal for s in shapes], dtype=float).reshape(m, 2),
     )  # fmt: skip
 
 

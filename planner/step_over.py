@@ -117,6 +117,10 @@ _DY_CANDIDATES = tuple(
     sorted(np.round(np.arange(-12, 13) * 0.025, 6).tolist(), key=lambda v: (abs(v), v))
 )
 
+#: The dy candidates [m] in the design's order (public for the compiled design,
+#: `planner.step_over_kernel`).
+DY_CANDIDATES_M = _DY_CANDIDATES
+
 _PROFILE_SAMPLES = 101
 _LEG_JOINTS = ("hip_flexion", "knee", "ankle_flexion")
 
@@ -491,7 +495,9 @@ def design_step_over_batch(
     top_m: np.ndarray,
     hit: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`design_step_over` for many steps at once.
+    """:func:`design_step_over` for many steps at once. The readable formulation: the
+    planner's search runs the compiled :func:`planner.step_over_kernel.raised_swings`,
+    which a test holds equal to this to the bit.
 
     Args:
         swing_length_m: (k,) horizontal swing lengths [m].
