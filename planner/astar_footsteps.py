@@ -126,6 +126,7 @@ from planner.footstep_plan import (
     other_foot,
     step_is_reachable,
 )
+from planner.kernel_warm_up import warm_kernels
 from scenes import Obstacle, Pose2D
 
 CACHE_SIZE = 20000  # expansions kept for the next plans
@@ -177,6 +178,7 @@ class AStarFootsteps:
         self._free_space = FreeSpaceFootsteps(self.limits)
         self._build_actions()
         self.swing_samples = SwingSamples.at(self.config.swing_samples)
+        warm_kernels(AStarFootsteps)  # compiled before any search's clock runs
 
     # ----------------------------------------------------------------------------------
     # Setup

@@ -353,7 +353,8 @@ class Search:
             v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy)
         )
         cos_f, sin_f = cos_c[idx][sel], sin_c[idx][sel]
-        rasters = self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M)
+        geodesic = cfg.heading_weight > 0.0 or cfg.grid_heuristic
+        rasters = self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M, geodesic)
         cost, h_children = child_costs(
             fwd, lat, turn, cx, cy, cyaw, sin_f, cos_f, scx, scy, over_cost,
             self._weights[side > 0], rasters,
@@ -371,8 +372,10 @@ class Search:
         """Of the side-by-side candidates ``closes`` (changed in place), those that close at
         the goal; their ``cost`` (in place) gains the goal offset term."""
         cfg, goal = self.cfg, self.goal
-        # goal_reached's distance test first, on all at once (the same arithmetic)
-        closes &= np.hypot(0.5 * (x + cx) - goal.x, 0.5 * (y + cy) - goal.y) <= PLAN_GOAL_TOL_M
+        # goal_reached's distance test first, on all at once (with 1 nm to spare: np.hypot
+        # and goal_reached's math.hypot may differ in the last bit; the loop decides)
+        near = np.hypot(0.5 * (x + cx) - goal.x, 0.5 * (y + cy) - goal.y)
+        closes &= near <= PLAN_GOAL_TOL_M + 1e-9
         for i in np.flatnonzero(closes):
             here = Foothold(foot, x, y, 0.0, yaw)
             there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))

@@ -28,7 +28,7 @@ from planner.foothold_validity import (
 )
 from planner.footstep_plan import Foothold
 from planner.step_over import SOLE_MARGIN_M, swing_samples
-from planner.step_over_kernel import raised_swings
+from planner.step_over_kernel import design_arrays, raised_swings
 from planner.swing_parameters import SwingParameters, is_raised
 from robot.model import SOLE_HALF_WIDTH_M
 
@@ -175,6 +175,7 @@ MAX_CROSSING_ANGLE_RAD = math.radians(20.0)
 #: only those have one way across; a post or a square block is crossed from any side.
 ELONGATED_RATIO = 2.0
 COS_MAX_CROSSING = math.cos(MAX_CROSSING_ANGLE_RAD)
+_DESIGN = design_arrays()  # the compiled design's profiles and constants
 
 
 def raise_swings(
@@ -186,8 +187,9 @@ def raise_swings(
     ones, and :func:`planner.step_over.design_step_over_batch`'s dz and dy, in one compiled
     loop (:func:`planner.step_over_kernel.raised_swings`, the same arithmetic)."""
     return raised_swings(
-        lx, ly, np.asarray(ex, dtype=float), np.asarray(ey, dtype=float), hits,
+        float(lx), float(ly), np.asarray(ex, dtype=float), np.asarray(ey, dtype=float), hits,
         obstacle_map.packed_shapes, ELONGATED_RATIO, STRIP_HALF_WIDTH_M, COS_MAX_CROSSING,
+        _DESIGN,
     )  # fmt: skip
 
 

@@ -154,6 +154,7 @@ class ObstacleMap:
         self._heading_cache: tuple | None = None
         self._flat_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._geodesic_last: tuple | None = None
+        self._cost_rasters: tuple | None = None  # (geodesic, cost_rasters) of the last goal
         self._build_grids()
 
     # ----------------------------------------------------------------------------------
@@ -362,15 +363,20 @@ class ObstacleMap:
         vy = (1.0 - detour) * dy / d + detour * self._flat("heading_y", uy).take(index)
         return np.arctan2(vy, vx), np.where(inside, geo, np.inf) if with_geodesic else None
 
-    def cost_rasters(self, goal_xy, cell_m: float) -> tuple:
+    def cost_rasters(self, goal_xy, cell_m: float, geodesic: bool = True) -> tuple:
         """The rasters that price a step (:func:`planner.astar_cost_kernel.child_costs`):
         (clearance (flat), its raster (x0, y0, cell, nx, ny), :meth:`geodesic` to the goal,
-        its heading x and y (flat), their raster)."""
+        its heading x and y (flat), their raster); without ``geodesic`` (no heading term, no
+        grid heuristic) the last three are placeholders. The last one is kept."""
+        if not geodesic:
+            empty = np.zeros(1)
+            placeholder = np.array([self._ox, self._oy, cell_m, 1.0, 1.0])
+            distance = self._flat("distance", self._distance)
+            return distance, self._raster, empty, empty, empty, placeholder
         dist = self.geodesic(goal_xy, cell_m)
-        ux, uy = self._headings(dist, cell_m)
-        key = ("cost_rasters", goal_xy[0], goal_xy[1], cell_m)
-        cached = self._flat_cache.get(key)
+        cached = self._cost_rasters
         if cached is None or cached[0] is not dist:
+            ux, uy = self._headings(dist, cell_m)
             geo_raster = np.array([self._ox, self._oy, cell_m, *dist.shape], dtype=float)
             rasters = (
                 self._flat("distance", self._distance),
@@ -380,7 +386,7 @@ class ObstacleMap:
                 self._flat("heading_y", uy),
                 geo_raster,
             )
-            cached = self._flat_cache[key] = (dist, rasters)
+            cached = self._cost_rasters = (dist, rasters)
         return cached[1]
 
     def path_heading_at(self, goal_xy, x: float, y: float, cell_m: float = 0.05) -> float:

@@ -5,7 +5,9 @@ whether the swept foot meets an obstacle: a few hundred sole rectangles against 
 shapes per expansion. In numpy that is some forty small array operations per call, and
 their call overhead, not the arithmetic, was a third of an expansion. Here the same test
 runs as one loop per sole and shape, compiled by numba (a wheel, no compiler at install
-time; the planner's other checks are raster lookups and stay in numpy).
+time). The children's costs (:mod:`planner.astar_cost_kernel`) and the raised swings'
+design (:mod:`planner.step_over_kernel`) are compiled the same way; all of them when the
+first planner is made (:mod:`planner.kernel_warm_up`).
 
 :func:`sole_collisions` is :meth:`ObstacleMap._collisions`'s test, row by row:
 
@@ -24,7 +26,10 @@ Shapes are packed once per map into padded arrays (:class:`PackedShapes`): ``ver
 (m, K, 2) with ``n_verts`` (m,), ``normals`` and ``extent`` (m, N, 2) with ``n_normals``,
 the edges' start ``edge_a``, direction ``edge_ab`` (m, E, 2) and squared length
 ``edge_denom`` (m, E) with ``n_edges``, ``radius`` (m,), ``bbox`` (m, 4), ``z`` (m, 2), and
-the footprints' ``elongation`` (m,) and ``crossing`` normal (m, 2).
+the footprints' ``elongation`` (m,) and ``crossing`` normal (m, 2); and ``sole`` (4,), the
+sole rectangle (centre ahead of the sole frame, circumradius, half length, half width [m]).
+Every constant a kernel uses comes in through its arguments: numba's cache would keep a
+module constant (the sole's size from the MJCF, say) compiled in after it changed.
 Positions are world [m].
 """
 
@@ -62,6 +67,7 @@ class PackedShapes(NamedTuple):
     z: np.ndarray
     elongation: np.ndarray
     crossing: np.ndarray
+    sole: np.ndarray
 
 
 def pack_shapes(shapes, edges) -> PackedShapes:
@@ -87,6 +93,8 @@ def pack_shapes(shapes, edges) -> PackedShapes:
         np.array([(s.z_low, s.z_high) for s in shapes], dtype=float).reshape(m, 2),
         np.array([s.elongation for s in shapes], dtype=float).reshape(m),
         np.array([s.crossing_normal for s in shapes], dtype=float).reshape(m, 2),
+        np.array([SOLE_CENTRE_FORWARD_M, SOLE_CIRCUMRADIUS_M, SOLE_HALF_LENGTH_M,
+                  SOLE_HALF_WIDTH_M]),
     )  # fmt: skip
 
 
@@ -178,15 +186,16 @@ def _sole_hits(x, y, c, s, margin, z_low, z_high, use_z, tol, candidates, near, 
     within ``margin`` of candidate shape j (and the column z_low..z_high meets it, with
     ``use_z``); the raster ``near`` first (see :func:`sole_collisions`). Returns whether
     any was set."""
-    cx = x + SOLE_CENTRE_FORWARD_M * c
-    cy = y + SOLE_CENTRE_FORWARD_M * s
+    forward, circumradius, half_length, half_width = p.sole[0], p.sole[1], p.sole[2], p.sole[3]
+    cx = x + forward * c
+    cy = y + forward * s
     if near.shape[0] > 0:
         ny = int(raster[4])
         ix = int(math.floor((cx - raster[0]) / raster[2]))
         iy = int(math.floor((cy - raster[1]) / raster[2]))
         if ix < 0 or iy < 0 or ix >= int(raster[3]) or iy >= ny or not near[ix * ny + iy]:
             return False
-    reach = SOLE_CIRCUMRADIUS_M + margin
+    reach = circumradius + margin
     bbox, z = p.bbox, p.z
     found = False
     for j in range(candidates.shape[0]):
@@ -199,10 +208,10 @@ def _sole_hits(x, y, c, s, margin, z_low, z_high, use_z, tol, candidates, near, 
         if use_z and not (z[j, 1] > z_low + tol and z[j, 0] < z_high - tol):
             continue
         d_centre = _point_distance(cx, cy, j, p)
-        if d_centre < SOLE_HALF_WIDTH_M + margin:
+        if d_centre < half_width + margin:
             hit = True
         elif d_centre < reach:
-            d = _rectangle_distance(cx, cy, c, s, SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M, j, p)
+            d = _rectangle_distance(cx, cy, c, s, half_length, half_width, j, p)
             hit = d < p.radius[j] + margin
         else:
             hit = False
@@ -243,16 +252,17 @@ def _raster_value(x, y, grid, raster, outside):
 
 
 @njit(cache=True, nogil=True)
-def _apart(cx, cy, yaw, scx, scy, cs, ss, syaw, gap):
+def _apart(cx, cy, yaw, scx, scy, cs, ss, syaw, gap, sole):
     """:func:`planner.sole_geometry.soles_apart_centred` of one sole (centre (cx, cy),
-    yaw) and the stance sole (centre (scx, scy), cos/sin (cs, ss) of its yaw ``syaw``)."""
+    yaw) and the stance sole (centre (scx, scy), cos/sin (cs, ss) of its yaw ``syaw``);
+    ``sole`` as :attr:`PackedShapes.sole`."""
     dx, dy = cx - scx, cy - scy
     px = cs * dx + ss * dy
     py = -ss * dx + cs * dy
     rel = yaw - syaw
     cos_rel, sin_rel = math.cos(rel), math.sin(rel)
     c, s = abs(cos_rel), abs(sin_rel)
-    a, b = SOLE_HALF_LENGTH_M, SOLE_HALF_WIDTH_M
+    a, b = sole[2], sole[3]
     big_a, big_b = a + gap, b + gap
     if abs(px) >= big_a + a * c + b * s or abs(py) >= big_b + a * s + b * c:
         return True
@@ -283,8 +293,9 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
     need, leg_height, tol = checks[4], checks[5], checks[6]
     blocks, near_foot, near_swing, body, raster = maps
     every = np.ones(blocks.shape[0], dtype=np.bool_)
-    scx = x + SOLE_CENTRE_FORWARD_M * cs
-    scy = y + SOLE_CENTRE_FORWARD_M * ss
+    sole, forward = p.sole, p.sole[0]
+    scx = x + forward * cs
+    scy = y + forward * ss
     k, n_line = cx.shape[0], line.shape[0]
     keep = np.empty(k, dtype=np.int64)
     hits = np.zeros((k, blocks.shape[0]), dtype=np.bool_)
@@ -298,9 +309,9 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
             continue
         if _raster_value(0.5 * (mx + x), 0.5 * (my + y), body, raster, math.inf) < need:
             continue
-        fx = cx[i] + SOLE_CENTRE_FORWARD_M * cos_c[i]
-        fy = cy[i] + SOLE_CENTRE_FORWARD_M * sin_c[i]
-        if not _apart(fx, fy, cyaw[i], scx, scy, cs, ss, syaw, foot_gap):
+        fx = cx[i] + forward * cos_c[i]
+        fy = cy[i] + forward * sin_c[i]
+        if not _apart(fx, fy, cyaw[i], scx, scy, cs, ss, syaw, foot_gap, sole):
             continue
         if _sole_hits(cx[i], cy[i], cos_c[i], sin_c[i], sole_margin, 0.0, 0.0, False, tol,
                       blocks, near_foot, raster, p, free):  # fmt: skip
@@ -312,9 +323,9 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
         for t in range(n_line):
             sx[t], sy[t], yaw_t = lx + line[t] * ex, ly + line[t] * ey, lyaw + line[t] * dyaw
             c_t[t], s_t[t] = math.cos(yaw_t), math.sin(yaw_t)
-            fx = sx[t] + SOLE_CENTRE_FORWARD_M * c_t[t]
-            fy = sy[t] + SOLE_CENTRE_FORWARD_M * s_t[t]
-            if not _apart(fx, fy, yaw_t, scx, scy, cs, ss, syaw, swing_gap):
+            fx = sx[t] + forward * c_t[t]
+            fy = sy[t] + forward * s_t[t]
+            if not _apart(fx, fy, yaw_t, scx, scy, cs, ss, syaw, swing_gap, sole):
                 clear = False
                 break
         if not clear:

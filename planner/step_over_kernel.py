@@ -39,7 +39,30 @@ from planner.step_over import (
 )
 from planner.swing_parameters import NOMINAL_DZ_M
 
-_DYS = np.asarray(DY_CANDIDATES_M, dtype=float)
+#: The design's profiles and dy candidates, and its constants (:data:`DESIGN_NAMES`), passed
+#: to the kernel as arguments: numba's cache would keep module constants compiled in after
+#: they changed (the sole from the MJCF, the swing spline's profile).
+DESIGN_NAMES = (
+    "backward_dy_cost", "max_sagittal_ratio", "max_step_over_depth_m", "max_step_over_height_m",
+    "max_swing_sole_height_m", "sole_back_m", "sole_front_m", "sole_margin_m",
+    "step_over_clearance_m", "step_over_margin_m", "vertical_peak", "nominal_dz_m",
+)  # fmt: skip
+
+
+def design_arrays() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(line, vertical, sagittal profiles (P,), dy candidates (C,), constants) of the design."""
+    constants = np.array([
+        BACKWARD_DY_COST, MAX_SAGITTAL_RATIO, MAX_STEP_OVER_DEPTH_M, MAX_STEP_OVER_HEIGHT_M,
+        MAX_SWING_SOLE_HEIGHT_M, SOLE_BACK_M, SOLE_FRONT_M, SOLE_MARGIN_M,
+        STEP_OVER_CLEARANCE_M, STEP_OVER_MARGIN_M, VERTICAL_PEAK, NOMINAL_DZ_M,
+    ])  # fmt: skip
+    return (
+        np.ascontiguousarray(LINE_PROFILE, dtype=float),
+        np.ascontiguousarray(VERTICAL_PROFILE, dtype=float),
+        np.ascontiguousarray(SAGITTAL_PROFILE, dtype=float),
+        np.asarray(DY_CANDIDATES_M, dtype=float),
+        constants,
+    )
 
 
 @njit(cache=True, nogil=True)
@@ -76,18 +99,23 @@ def _strip(verts, nv, radius, lx, ly, ux, uy, half_width):
 
 
 @njit(cache=True, nogil=True)
-def raised_swings(lx, ly, ex, ey, hits, shapes, elongated_ratio, strip_half_width, cos_max):
+def raised_swings(lx, ly, ex, ey, hits, shapes, elongated_ratio, strip_half_width, cos_max,
+                  design):  # fmt: skip
     """(ok, dz [m], dy [m]) (k,) of the raised swings from (lx, ly) by (ex, ey) (k,) over the
     obstacles ``hits`` (k, m) bool (:func:`planner.astar_swing.raise_swings`): a footprint
     at least ``elongated_ratio`` long is crossed within the angle whose cosine is
     ``cos_max`` of its crossing normal; the strip along the swing is ``strip_half_width``
-    [m] to each side."""
+    [m] to each side; ``design`` is :func:`design_arrays`."""
+    line, vertical, sagittal, dys, cst = design
+    backward_dy_cost, max_sagittal_ratio, max_depth, max_height = cst[0], cst[1], cst[2], cst[3]
+    max_swing_sole, sole_back, sole_front, sole_margin = cst[4], cst[5], cst[6], cst[7]
+    clearance, margin, vertical_peak, nominal_dz = cst[8], cst[9], cst[10], cst[11]
     k, m = hits.shape
     ok = np.zeros(k, dtype=np.bool_)
-    dz_out = np.full(k, NOMINAL_DZ_M)
+    dz_out = np.full(k, nominal_dz)
     dy_out = np.zeros(k)
     start, end = np.empty(m), np.empty(m)
-    n_dy, n_p = _DYS.shape[0], LINE_PROFILE.shape[0]
+    n_dy, n_p = dys.shape[0], line.shape[0]
     for r in range(k):
         length = math.hypot(ex[r], ey[r])
         ux = ex[r] / max(length, 1e-9)
@@ -100,37 +128,36 @@ def raised_swings(lx, ly, ex, ey, hits, shapes, elongated_ratio, strip_half_widt
             start[j], end[j] = _strip(shapes.verts[j], shapes.n_verts[j], shapes.radius[j], lx,
                                       ly, ux, uy, strip_half_width)  # fmt: skip
             top = shapes.z[j, 1]
-            if top > MAX_STEP_OVER_HEIGHT_M or end[j] - start[j] > MAX_STEP_OVER_DEPTH_M:
+            if top > max_height or end[j] - start[j] > max_depth:
                 bad = True
             if shapes.elongation[j] >= elongated_ratio:
                 nx, ny = shapes.crossing[j, 0], shapes.crossing[j, 1]
                 if not abs(ux * nx + uy * ny) >= cos_max:
                     square_on = False
-        best_score, best_dz, best_dy = math.inf, math.inf, _DYS[0]
+        best_score, best_dz, best_dy = math.inf, math.inf, dys[0]
         for c in range(n_dy):
-            dy_c = _DYS[c]
-            dz_c = NOMINAL_DZ_M
+            dy_c = dys[c]
+            dz_c = nominal_dz
             for j in range(m):
                 if not hits[r, j]:
                     continue
                 vert = math.inf
                 for p in range(n_p):
-                    s = LINE_PROFILE[p] * length + SAGITTAL_PROFILE[p] * dy_c
-                    if s + SOLE_FRONT_M + SOLE_MARGIN_M > start[j] and (
-                        s - SOLE_BACK_M - SOLE_MARGIN_M < end[j]
+                    s = line[p] * length + sagittal[p] * dy_c
+                    if s + sole_front + sole_margin > start[j] and (
+                        s - sole_back - sole_margin < end[j]
                     ):
-                        vert = min(vert, VERTICAL_PROFILE[p])
+                        vert = min(vert, vertical[p])
                 if math.isfinite(vert):
                     top = shapes.z[j, 1]
-                    need = max((top + STEP_OVER_MARGIN_M) / max(vert, 1e-12),
-                               top + STEP_OVER_CLEARANCE_M)  # fmt: skip
+                    need = max((top + margin) / max(vert, 1e-12), top + clearance)
                     if vert <= 1e-6:
                         need = math.inf
                     dz_c = max(dz_c, need)
-            allowed = abs(dy_c) <= MAX_SAGITTAL_RATIO * length + 1e-12
-            if not (dz_c * VERTICAL_PEAK <= MAX_SWING_SOLE_HEIGHT_M and allowed):
+            allowed = abs(dy_c) <= max_sagittal_ratio * length + 1e-12
+            if not (dz_c * vertical_peak <= max_swing_sole and allowed):
                 dz_c = math.inf
-            score = dz_c + BACKWARD_DY_COST * max(-dy_c, 0.0)
+            score = dz_c + backward_dy_cost * max(-dy_c, 0.0)
             if score < best_score:  # np.argmin: the first of the smallest
                 best_score, best_dz, best_dy = score, dz_c, dy_c
         if math.isfinite(best_dz) and not bad and any_hit:  # the design's ok
@@ -139,4 +166,4 @@ def raised_swings(lx, ly, ex, ey, hits, shapes, elongated_ratio, strip_half_widt
     return ok, dz_out, dy_out
 
 
-__all__ = ["raised_swings"]
+__all__ = ["DESIGN_NAMES", "design_arrays", "raised_swings"]

@@ -6,9 +6,9 @@ real-time factors (issue 14's `astar_expansion_us`, `first_plan_ms`, `rtf`).
   `paper_experiment` and on :data:`GENERATED` courses of `lola generate` (made in memory,
   seed :data:`GENERATED_SEED`). The A* reads its clock once per expansion (its time check),
   so a clock that notes every read gives each expansion's wall time without touching the
-  search: `astar_expansion_us` is their median over all of these plans. One untimed plan
-  comes first: numba compiles the planner's kernels on first use (about 10 s, then cached
-  under `planner/__pycache__`), which a timed plan must not include.
+  search: `astar_expansion_us` is their median over all of these plans. The planner's
+  numba kernels compile (or load from their cache) when the first planner is made, before
+  any timed plan (`planner.kernel_warm_up`).
 - Real-time factors: `metrics.real_time_factor` of `lola run SCENE --no-optimize
   --deterministic --quiet` (the recording on) for `flat` and `paper_experiment`.
 """
@@ -91,7 +91,6 @@ def first_plans(log=print) -> tuple[dict, float]:
     from scenes import load_scene, resolve_scene
 
     scenes = [load_scene(resolve_scene("paper_experiment")), *generated_scenes()]
-    first_plan(scenes[0])  # untimed: the planner's kernels compile (or load) on first use
     plans, expansions = {}, []
     for scene in scenes:
         wall_s, each, reason = first_plan(scene)

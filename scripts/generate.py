@@ -269,6 +269,12 @@ def first_swing_foot(start, goal) -> str:
 def route_steps(scene, max_steps: int = MAX_ROUTE_STEPS) -> int | None:
     """Steps of the deterministic A* planner's first plan to the goal, as an episode's
     first planning makes it (module docstring); None when it finds none."""
+    return route_check(scene, max_steps)[0]
+
+
+def route_check(scene, max_steps: int = MAX_ROUTE_STEPS) -> tuple[int | None, str]:
+    """(:func:`route_steps`, the plan's reason): "unreachable" when the search proved the
+    goal cut off, "limit" when it ran out of its bound first."""
     from planner.astar_footsteps import AStarConfig, AStarFootsteps
 
     planner = AStarFootsteps(scene.obstacles, config=AStarConfig(deterministic=True))
@@ -277,7 +283,7 @@ def route_steps(scene, max_steps: int = MAX_ROUTE_STEPS) -> int | None:
     swing = first_swing_foot(scene.start, scene.goal)
     stance = "right" if swing == "left" else "left"
     plan = planner.plan(feet[stance], feet[swing], scene.goal, max_steps)
-    return len(plan.footholds) if plan.reached_goal else None
+    return (len(plan.footholds) if plan.reached_goal else None), plan.reason
 
 
 def keep_out_rectangles(scene) -> list[np.ndarray]:
@@ -307,7 +313,7 @@ def generate_scene_text(difficulty: str, seed: int, index: int) -> tuple[str, in
     if difficulty not in DIFFICULTIES:
         raise UsageError(f"unknown difficulty {difficulty!r}; valid: {list(DIFFICULTIES)}")
     name = scene_name(difficulty, seed, index)
-    text, steps = "", None
+    unreachable = None  # (data, attempt, reason) of the last failed route check kept
     for attempt in range(MAX_ATTEMPTS):
         rng = np.random.default_rng([seed, index, attempt])
         goal, obstacles = _draw_course(difficulty, rng)
@@ -325,12 +331,17 @@ def generate_scene_text(difficulty: str, seed: int, index: int) -> tuple[str, in
         scene = parse_scene(tomllib.loads(text), source=f"{name}.toml", folder=Path("."))
         if not _clear_of_start_and_goal(scene):
             continue
-        steps = route_steps(scene)
+        steps, reason = route_check(scene)
         if steps is not None:
             return text, attempt, steps
-    # every attempt failed: keep the last one, marked
+        if unreachable is None or unreachable[2] != "unreachable" or reason == "unreachable":
+            unreachable = (data, attempt, reason)
+    # every attempt failed: keep the last one that the search proved unreachable (one whose
+    # search only ran out would end `search_limit`, not `unreachable`), else the last, marked
+    if unreachable is not None:
+        data, attempt, _ = unreachable
     data["goal"] = {**data["goal"], "expect": "unreachable"}
-    return scene_toml(data, header), MAX_ATTEMPTS - 1, None
+    return scene_toml(data, header), attempt, None
 
 
 def generate(

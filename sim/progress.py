@@ -1,22 +1,21 @@
 """Progress toward the goal: a robot that steps without getting closer stops.
 
-A footstep planner that finds no way past an obstacle within its search budget (a bar too
-high to step over, across the whole way) returns its best partial plan, and the robot
-would shuffle in front of the obstacle until the time limit. The episode watches the
-distance left to the goal after every step,
+The episode watches the distance left to the goal after every step,
 
     remaining = |p_mid - p_goal| + YAW_WEIGHT_M_PER_RAD |yaw_mid - yaw_goal|
 
 (p_mid, yaw_mid: the middle of the two feet; the yaw term counts turning on the spot as
 progress). When NO_PROGRESS_STEPS steps in a row, each planned from a partial footstep plan
-(the planner's best plan toward the goal after its search ran out, reason "limit"), have not
-brought it PROGRESS_M below the best so far, the robot stops in a stable stance and the
-episode ends `unreachable` (reason "no_progress"). Steps of plans that reach the goal may
-take the feet away from it for a while (a detour around an obstacle), so for them the
-window is NO_PROGRESS_STEPS_FULL steps: a planner that keeps a plan to the goal but steps in
-place (seen once: the A* planner's committed plan in front of a 0.10 m deep block) is
-stopped too. A new goal (a command) starts the count again; while an obstacle
-moves the way may open, so the robot keeps trying.
+(reason "limit": the search ran out before the goal), have not brought it PROGRESS_M below
+the best so far, the robot stops in a stable stance and the episode ends `unreachable`
+(reason "no_progress"). Since a search that runs out is no longer walked (the robot stops
+and searches on standing, `sim.step_planning`), a partial plan reaches the robot only as an
+optimiser's replan, for one step. Steps of plans that reach the goal may take the feet away
+from it for a while (a detour around an obstacle), so for them the window is
+NO_PROGRESS_STEPS_FULL steps: a planner that keeps a plan to the goal but steps in place
+(seen once: the A* planner's committed plan in front of a 0.10 m deep block) is stopped
+too. A new goal (a command) starts the count again; while an obstacle moves the way may
+open, so the robot keeps trying.
 """
 
 from __future__ import annotations

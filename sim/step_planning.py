@@ -220,10 +220,15 @@ def _ran_out(setup: EpisodeSetup, state: PatternState, plan, standing: bool, lim
     no longer held): never its partial plan. Walking: stop and search on standing from the
     real stance with the first plan's bound (`NO_TIME_TO_SEARCH` when the budget left no
     time to find any step, else `SEARCH_RAN_OUT`). Standing: the stop that ends the episode
-    `search_limit` (the footstep reason "limit", `sim.end_conditions`)."""
+    `search_limit` (the footstep reason "limit", `sim.end_conditions`), or, while obstacles
+    move, after which the robot stands and searches again with the same bound. (An
+    optimiser's replan, a question for one step with the infeasible transition excluded,
+    may still be a partial plan: only its first step is walked, `replan` below.)"""
+    # the next (standing) search has the first plan's bound; the committed plan did not
+    # hold (the search would have kept it), a new search finds it again if it holds later
+    setup.footsteps.forget_plan()
     if standing:
         return setup.unit.stop(state, "limit")
-    setup.footsteps.forget_plan()  # the next (standing) search has the first plan's bound
     short = limit is not None and plan.is_stop
     return setup.unit.stop(state, NO_TIME_TO_SEARCH if short else SEARCH_RAN_OUT)
 

@@ -3,7 +3,10 @@ planner's numpy formulation: AStarFootsteps.base_cost, the clearance field, the 
 heading of ObstacleMap.path_headings_and_geodesic and AStarFootsteps.heuristics_mid. The
 search's plans depend on these numbers, so equality, not closeness, is asserted. Random
 children (fixed seeds) on scenes with and without a detour, both feet, and the
-configurations that switch terms off."""
+configurations that switch terms off. (numba calls the C library's sin, cos, atan2 and
+hypot, which numpy's float64 functions also use on this project's x86_64 machines without
+AVX-512; where numpy has its own SIMD routines the two may differ in the last bit, and
+this test says so.)"""
 
 from __future__ import annotations
 
@@ -80,7 +83,8 @@ def test_kernel_costs_equal_numpy_to_the_bit(scene: str, config: dict) -> None:
             planner, m, sc.goal, side, fwd, lat, turn, x, y, cyaw, over_cost
         )
         w = planner.cost_weights(sc.goal, side)
-        rasters = m.cost_rasters((sc.goal.x, sc.goal.y), GEODESIC_CELL_M)
+        geodesic = cfg.heading_weight > 0.0 or cfg.grid_heuristic
+        rasters = m.cost_rasters((sc.goal.x, sc.goal.y), GEODESIC_CELL_M, geodesic)
         cost, h = child_costs(
             fwd, lat, turn, x, y, cyaw, np.sin(cyaw), np.cos(cyaw), scx, scy, over_cost, w, rasters
         )

@@ -28,7 +28,8 @@ def _soles(m: ObstacleMap, seed: int) -> tuple[np.ndarray, ...]:
     """Random sole frames (x, y, yaw) and swing heights z, each (N_SOLES,): uniform over the
     obstacles' bounding box grown by 0.3 m."""
     rng = np.random.default_rng(seed)
-    lo, hi = m._packed.bbox[:, :2].min(axis=0) - 0.3, m._packed.bbox[:, 2:].max(axis=0) + 0.3
+    bbox = m.packed_shapes.bbox
+    lo, hi = bbox[:, :2].min(axis=0) - 0.3, bbox[:, 2:].max(axis=0) + 0.3
     x = rng.uniform(lo[0], hi[0], N_SOLES)
     y = rng.uniform(lo[1], hi[1], N_SOLES)
     yaw = rng.uniform(-np.pi, np.pi, N_SOLES)
@@ -73,7 +74,7 @@ def test_kernel_handles_points_segments_and_no_obstacles() -> None:
     """Every shape kind (a post: a point with a radius; a capsule: a segment; boxes and a
     mesh: polygons) is among the scenes above; here also a map with no obstacle."""
     m = ObstacleMap(load_scene(SCENES / "clutter.toml").obstacles)
-    kinds = {int(k) for k in m._packed.n_verts}
+    kinds = {int(k) for k in m.packed_shapes.n_verts}
     assert {1, 2}.issubset(kinds) and max(kinds) > 2, kinds
     empty = ObstacleMap((), region=(-1.0, -1.0, 1.0, 1.0))
     assert empty.foothold_collisions([0.0, 0.3], [0.0, 0.1], [0.0, 1.0]).shape == (2, 0)
@@ -96,7 +97,8 @@ def test_placeable_steps_equal_the_numpy_checks(scene: str, escaping: bool) -> N
     m = ObstacleMap(obstacles)
     samples = planner.swing_samples
     rng = np.random.default_rng(11 + escaping)
-    lo, hi = m._packed.bbox[:, :2].min(axis=0) - 0.5, m._packed.bbox[:, 2:].max(axis=0) + 0.5
+    bbox = m.packed_shapes.bbox
+    lo, hi = bbox[:, :2].min(axis=0) - 0.5, bbox[:, 2:].max(axis=0) + 0.5
     acts = planner.actions
     placed = 0
     for _ in range(60):
