@@ -1,18 +1,22 @@
-"""The controller tick of two commits, measured in the same run on this machine.
+"""The controller tick, or the A* expansion, of two commits, measured in the same run here.
 
-Runs the same short episode (default: `flat`, 6 s of sim time, ``--no-optimize
---deterministic``) with each commit's own code, checked out into temporary git worktrees
-(`scripts.worktrees`), alternating A and B `--repeats` times after one warm-up pair that is
-not counted, and prints each pair's `metrics.tick_us_median` (the median wall time of the
-episode's controller ticks: the control law's solve and Euler step and the servo targets;
-which commit runs first alternates from pair to pair), the median of each commit over the
-repeats and their ratio B / A. The tick's median varies by up to 30 % between episodes on a
-2-core virtual machine, more than between the commits it is meant to compare: alternate,
-repeat, and use an otherwise idle machine.
+`--measure tick` (default) runs the same short episode (default: `flat`, 6 s of sim time,
+``--no-optimize --deterministic``) with each commit's own code, checked out into temporary
+git worktrees (`scripts.worktrees`), alternating A and B `--repeats` times after one
+warm-up pair that is not counted, and prints each pair's `metrics.tick_us_median` (the
+median wall time of the episode's controller ticks: the control law's solve and Euler step
+and the servo targets; which commit runs first alternates from pair to pair), the median of
+each commit over the repeats and their ratio B / A. `--measure astar` does the same with
+`lola bench`'s `astar_expansion_us` (the median A* expansion over the first plans of
+`paper_experiment` and three generated courses, `scripts.bench_speed.first_plans`; the
+pair's line also gives each commit's first plans [ms]); `--scene` and `--sim-time` apply
+to the tick only. The tick's median varies by up to 30 % between episodes on a 2-core
+virtual machine, more than between the commits it is meant to compare: alternate, repeat,
+and use an otherwise idle machine.
 
-Run: ``python scripts/bench_tick.py --against COMMIT [--commit COMMIT] [--scene NAME]
-[--repeats N] [--sim-time S]``. Issue 13's limit on the tick: ``--against f6558cc`` (the
-last commit before it).
+Run: ``python scripts/bench_tick.py --against COMMIT [--commit COMMIT] [--measure
+tick|astar] [--scene NAME] [--repeats N] [--sim-time S]``. Issue 13's limit on the tick:
+``--against f6558cc`` (the last commit before it).
 """
 
 from __future__ import annotations
@@ -54,10 +58,35 @@ def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> tup
     return float(tick), float(result.get("sim_time_s", float("nan")))
 
 
+#: What the first plans' subprocess prints: one JSON line (the bench's figures).
+_FIRST_PLANS = (
+    "import json; from scripts.bench_speed import first_plans; "
+    "plans, us = first_plans(log=lambda *a: None); "
+    "print(json.dumps({'expansion_us': us, 'plans': plans}))"
+)
+
+
+def astar_expansion_us(tree: Path) -> tuple[float, list[float]]:
+    """`astar_expansion_us` [us] and the first plans [ms] of the commit checked out in
+    `tree` (`scripts.bench_speed.first_plans`, in its own process)."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    command = [sys.executable, "-c", _FIRST_PLANS]
+    r = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
+    last = (r.stdout.strip().splitlines() or ["no output"])[-1]
+    if r.returncode != 0:
+        err = (r.stderr.strip().splitlines() or ["no output"])[-1]
+        raise UsageError(f"the first plans at {tree.name} failed (exit {r.returncode}): {err}")
+    result = json.loads(last)
+    return float(result["expansion_us"]), [float(v) for v in result["plans"].values()]
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="bench_tick", description=__doc__.splitlines()[0])
     parser.add_argument("--against", required=True, metavar="COMMIT", help="commit A")
     parser.add_argument("--commit", default="HEAD", help="commit B (default HEAD)")
+    parser.add_argument(
+        "--measure", choices=("tick", "astar"), default="tick", help="what (default tick)"
+    )
     parser.add_argument("--scene", default="flat", help="scene name (default flat)")
     parser.add_argument(
         "--repeats", type=positive_int, default=7, help="episodes per commit (default 7)"
@@ -70,27 +99,38 @@ def _parser() -> argparse.ArgumentParser:
 
 def _main(args: argparse.Namespace) -> int:
     shas = [commit_sha(args.against), commit_sha(args.commit)]
-    ticks: list[list[float]] = [[], []]
+    values: list[list[float]] = [[], []]
+    unit = "us"
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
-    print(f"scene {args.scene}, {args.sim_time:g} sim s, --no-optimize --deterministic")
-    print(f"A {shas[0][:8]}  B {shas[1][:8]}: tick medians [us] per pair")
+    if args.measure == "tick":
+        print(f"scene {args.scene}, {args.sim_time:g} sim s, --no-optimize --deterministic")
+        print(f"A {shas[0][:8]}  B {shas[1][:8]}: tick medians [us] per pair")
+    else:
+        print("first plans of paper_experiment and three generated courses (lola bench)")
+        print(f"A {shas[0][:8]}  B {shas[1][:8]}: median A* expansion [us] per pair")
     with checked_out(shas, prefix="bench_tick_") as trees, tempfile.TemporaryDirectory() as tmp:
         for r in range(-1, args.repeats):  # r = -1: the warm-up pair
             order = (0, 1) if r % 2 == 0 else (1, 0)  # who runs first alternates
-            pair, sim_s = [0.0, 0.0], [0.0, 0.0]
+            pair, extra = [0.0, 0.0], ["", ""]
             for k in order:
-                out = Path(tmp) / f"{k}_{r}"
-                pair[k], sim_s[k] = episode_tick_us(trees[k], args.scene, args.sim_time, out)
+                if args.measure == "tick":
+                    out = Path(tmp) / f"{k}_{r}"
+                    pair[k], sim_s = episode_tick_us(trees[k], args.scene, args.sim_time, out)
+                    extra[k] = f"{sim_s:.2f}"
+                else:
+                    pair[k], plans = astar_expansion_us(trees[k])
+                    extra[k] = ", ".join(f"{v:.0f}" for v in plans)
             if r >= 0:
                 for k in (0, 1):
-                    ticks[k].append(pair[k])
-                print(
-                    f"  {r + 1:2d}  A {pair[0]:7.1f}  B {pair[1]:7.1f}  "
-                    f"(sim {sim_s[0]:.2f} / {sim_s[1]:.2f} s)",
-                    flush=True,
-                )
-    a, b = statistics.median(ticks[0]), statistics.median(ticks[1])
-    print(f"median over {args.repeats}: A {a:.1f} us, B {b:.1f} us, ratio B / A {b / a:.3f}")
+                    values[k].append(pair[k])
+                shown = f"sim {extra[0]} / {extra[1]} s" if args.measure == "tick" else (
+                    f"first plans A {extra[0]} ms, B {extra[1]} ms"
+                )  # fmt: skip
+                print(f"  {r + 1:2d}  A {pair[0]:7.1f}  B {pair[1]:7.1f}  ({shown})", flush=True)
+    a, b = statistics.median(values[0]), statistics.median(values[1])
+    print(
+        f"median over {args.repeats}: A {a:.1f} {unit}, B {b:.1f} {unit}, ratio B / A {b / a:.3f}"
+    )
     return 0
 
 

@@ -25,6 +25,7 @@ def bench(*args: str) -> subprocess.CompletedProcess:
         (["--against", "HEAD", "--repeats", "0"], "positive"),
         (["--against", "HEAD", "--sim-time", "-1"], "positive"),
         (["--against", "HEAD", "--repeats", "1", "--scene", "no_such_scene"], "neither an"),
+        (["--against", "HEAD", "--measure", "speed"], "invalid choice"),
         ([], "--against"),
     ],
 )
@@ -52,3 +53,16 @@ def test_two_commits_alternate_and_give_medians_and_their_ratio():
         ["git", "worktree", "list"], cwd=ROOT, capture_output=True, text=True
     ).stdout
     assert "bench_tick_" not in worktrees
+
+
+def test_measure_astar_gives_the_median_expansion_of_two_commits():
+    r = bench("--against", "HEAD", "--commit", "HEAD", "--measure", "astar", "--repeats", "1")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "median A* expansion [us] per pair" in r.stdout
+    pattern = r"^\s+1\s+A\s+([\d.]+)\s+B\s+([\d.]+)\s+"
+    pattern += r"\(first plans A ([\d, ]+) ms, B ([\d, ]+) ms\)$"
+    pair = re.search(pattern, r.stdout, re.M)
+    assert pair, r.stdout
+    assert all(0.0 < float(pair.group(k)) < 1e5 for k in (1, 2))
+    assert all(len(pair.group(k).split(", ")) == 4 for k in (3, 4))  # four first plans
+    assert re.search(r"median over 1: A [\d.]+ us, B [\d.]+ us, ratio B / A [\d.]+", r.stdout)
