@@ -223,7 +223,7 @@ def _ran_out(setup: EpisodeSetup, state: PatternState, plan, standing: bool, lim
     `search_limit` (the footstep reason "limit", `sim.end_conditions`), or, while obstacles
     move, after which the robot stands and searches again with the same bound. (An
     optimiser's replan, a question for one step with the infeasible transition excluded,
-    may still be a partial plan: only its first step is walked, `replan` below.)"""
+    may still be a partial plan: only its first step is walked, `_optimise_step`.)"""
     # the next (standing) search has the first plan's bound; the committed plan did not
     # hold (the search would have kept it), a new search finds it again if it holds later
     setup.footsteps.forget_plan()
