@@ -55,14 +55,32 @@ def test_two_commits_alternate_and_give_medians_and_their_ratio():
     assert "bench_tick_" not in worktrees
 
 
-def test_measure_astar_gives_the_median_expansion_of_two_commits():
-    r = bench("--against", "HEAD", "--commit", "HEAD", "--measure", "astar", "--repeats", "1")
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "median A* expansion [us] per pair" in r.stdout
-    pattern = r"^\s+1\s+A\s+([\d.]+)\s+B\s+([\d.]+)\s+"
-    pattern += r"\(first plans A ([\d, ]+) ms, B ([\d, ]+) ms\)$"
-    pair = re.search(pattern, r.stdout, re.M)
-    assert pair, r.stdout
-    assert all(0.0 < float(pair.group(k)) < 1e5 for k in (1, 2))
-    assert all(len(pair.group(k).split(", ")) == 4 for k in (3, 4))  # four first plans
-    assert re.search(r"median over 1: A [\d.]+ us, B [\d.]+ us, ratio B / A [\d.]+", r.stdout)
+def test_measure_astar_gives_the_median_expansion_of_two_commits(monkeypatch, capsys):
+    """--measure astar alternates the first plans' median expansion (stand-ins here for the
+    two worktrees; the real measurement is the next test)."""
+    import contextlib
+
+    from scripts import bench_tick
+
+    @contextlib.contextmanager
+    def trees(shas, prefix):
+        yield [Path("tree_a"), Path("tree_b")]
+
+    figures = {"tree_a": (800.0, [900.0, 3000.0, 700.0, 1300.0]), "tree_b": (400.0, [300.0] * 4)}
+    monkeypatch.setattr(bench_tick, "checked_out", trees)
+    monkeypatch.setattr(bench_tick, "commit_sha", lambda name: name * 8)
+    monkeypatch.setattr(bench_tick, "astar_expansion_us", lambda tree: figures[tree.name])
+    monkeypatch.setattr(bench_tick, "episode_tick_us", lambda *a: pytest.fail("the tick ran"))
+    args = ["--against", "a", "--commit", "b", "--measure", "astar", "--repeats", "2"]
+    assert bench_tick.main(args) == 0
+    out = capsys.readouterr().out
+    assert "median A* expansion [us] per pair" in out
+    assert "   1  A   800.0  B   400.0  (first plans A 900, 3000, 700, 1300 ms, B 300" in out
+    assert "median over 2: A 800.0 us, B 400.0 us, ratio B / A 0.500" in out
+
+
+def test_the_first_plans_of_a_checkout():
+    from scripts.bench_tick import astar_expansion_us
+
+    us, plans = astar_expansion_us(ROOT)
+    assert 0.0 < us < 1e5 and len(plans) == 4 and all(p > 0.0 for p in plans)
