@@ -87,6 +87,7 @@ def profile_astar(top: int) -> str:
         result = planner.plan(stance, swing, scene.goal, 10)
         return planner.last_stats, result
 
+    AStarFootsteps(())  # the kernels compile or load first, untimed (planner.kernel_warm_up)
     t0 = time.perf_counter()
     stats, result = plan()
     wall_s = time.perf_counter() - t0
