@@ -26,13 +26,13 @@ from planner.astar_swing import (
     swing_clears_stance,
     swing_hits,
     upper_body_clear,
+    upper_body_need,
 )
 from planner.connectivity import REGION_MARGIN_M
 from planner.foothold_validity import (
     FOOT_GAP_M,
     SOLE_CENTRE_FORWARD_M,
     SWING_FOOT_GAP_M,
-    UPPER_BODY_RADIUS_M,
     sole_centres,
     soles_apart,
 )
@@ -281,13 +281,7 @@ class Search:
         the checks of :func:`~planner.astar_swing.upper_body_clear`,
         :func:`~planner.foothold_validity.soles_apart`, ``footholds_free``,
         :func:`~planner.astar_swing.swing_clears_stance` and ``swing_collisions``)."""
-        need = UPPER_BODY_RADIUS_M
-        if self.escaping:  # any step that brings the upper body no closer (upper_body_clear)
-            m0x, m0y = 0.5 * (x + lift.x), 0.5 * (y + lift.y)
-            now = self.map.upper_body_distance(
-                np.array([m0x, 0.5 * (m0x + x)]), np.array([m0y, 0.5 * (m0y + y)])
-            )
-            need = min(UPPER_BODY_RADIUS_M, float(now.min()))
+        need = upper_body_need(self.map, x, y, (lift.x, lift.y) if self.escaping else None)
         return self.map.placeable_steps(
             (x, y, yaw), cx, cy, cyaw, cos_c, sin_c, (lift.x, lift.y, lift.yaw),
             self.p.swing_samples.line, self._nominal_z, (FOOT_GAP_M, SWING_FOOT_GAP_M), need,

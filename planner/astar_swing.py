@@ -77,13 +77,22 @@ def upper_body_clear(
     if lift is None:
         ok = obstacle_map.upper_body_free(px, py)
         return ok[:k] & ok[k:]
+    need = upper_body_need(obstacle_map, x, y, lift)
+    dist = obstacle_map.upper_body_distance(px, py)
+    return (dist[:k] >= need) & (dist[k:] >= need)
+
+
+def upper_body_need(obstacle_map: ObstacleMap, x: float, y: float, lift) -> float:
+    """The distance [m] from tall obstacles that a step from the stance foot at (x, y) must
+    keep the upper body at: `UPPER_BODY_RADIUS_M`, or with the swing foot's lift-off
+    ``lift`` (x, y) (the escape of :func:`upper_body_clear`) no less than it has now."""
+    if lift is None:
+        return UPPER_BODY_RADIUS_M
     m0x, m0y = 0.5 * (x + lift[0]), 0.5 * (y + lift[1])
     now = obstacle_map.upper_body_distance(
         np.array([m0x, 0.5 * (m0x + x)]), np.array([m0y, 0.5 * (m0y + y)])
     )
-    need = min(UPPER_BODY_RADIUS_M, float(now.min()))
-    dist = obstacle_map.upper_body_distance(px, py)
-    return (dist[:k] >= need) & (dist[k:] >= need)
+    return min(UPPER_BODY_RADIUS_M, float(now.min()))
 
 
 def swing_clears_stance(
@@ -216,4 +225,5 @@ __all__ = [
     "swing_clears_stance",
     "swing_hits",
     "upper_body_clear",
+    "upper_body_need",
 ]

@@ -120,10 +120,11 @@ class ObstacleMap:
         self.swing_margin_m = float(swing_margin_m)
         self.cell_m = float(cell_m)
         n = len(self.shapes)
-        self._bbox = np.array([s.bbox for s in self.shapes]).reshape(n, 4)
-        self._z = np.array([(s.z_low, s.z_high) for s in self.shapes]).reshape(n, 2)
-        self._blocks_foothold = self._z[:, 0] < FOOTHOLD_COLUMN_HEIGHT_M
-        boxes = [self._bbox[:, :2].min(axis=0), self._bbox[:, 2:].max(axis=0)] if n else []
+        self._edges = tuple(shape_edges(s) for s in self.shapes)
+        self._packed = pack_shapes(self.shapes, self._edges)
+        bbox = self._packed.bbox  # (n, 4)
+        self._blocks_foothold = self._packed.z[:, 0] < FOOTHOLD_COLUMN_HEIGHT_M
+        boxes = [bbox[:, :2].min(axis=0), bbox[:, 2:].max(axis=0)] if n else []
         if region is not None:
             boxes = (
                 [np.minimum(boxes[0], region[:2]), np.maximum(boxes[1], region[2:])]
@@ -145,8 +146,6 @@ class ObstacleMap:
         self.shape_cells = tuple(int(v) for v in np.ceil((top - self.origin) / self.cell_m))
         self._ox, self._oy = float(self.origin[0]), float(self.origin[1])
         self._every = np.ones(n, dtype=bool)
-        self._edges = tuple(shape_edges(s) for s in self.shapes)
-        self._packed = pack_shapes(self.shapes, self._edges)
         nx, ny = self.shape_cells
         self._raster = np.array([self._ox, self._oy, self.cell_m, nx, ny], dtype=float)
         # the last geodesic raster (goal key, distances, cell) and its headings (ux, uy)
@@ -155,6 +154,7 @@ class ObstacleMap:
         self._flat_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._geodesic_last: tuple | None = None
         self._cost_rasters: tuple | None = None  # (geodesic, cost_rasters) of the last goal
+        self._step_maps: tuple | None = None  # placeable_steps' rasters, on first use
         self._build_grids()
 
     # ----------------------------------------------------------------------------------
@@ -231,6 +231,13 @@ class ObstacleMap:
                 flat = np.ascontiguousarray(grid >= -threshold).ravel()
             hit = self._flat_cache[key] = (grid, flat)
         return hit[1]
+
+    def _near(self, field: np.ndarray, margin: float) -> np.ndarray:
+        """Flat bool raster of the cells where ``field`` puts a sole's centre within its
+        circumradius plus ``margin`` plus one cell diagonal (the raster's error) of an
+        obstacle: elsewhere the sole is free without an exact test."""
+        threshold = SOLE_CIRCUMRADIUS_M + margin + math.sqrt(2.0) * self.cell_m
+        return self._flat(f"near{id(field)}", field, threshold)
 
     def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Approximate distance [m] from points to the nearest foothold-blocking obstacle
@@ -438,11 +445,7 @@ class ObstacleMap:
         if n == 0 or not candidates.any():
             return np.zeros((n, len(self.shapes)), dtype=bool)
         c, s = cos_sin if cos_sin is not None else (np.cos(yaw), np.sin(yaw))
-        if field is None:
-            near = _NO_RASTER
-        else:
-            threshold = SOLE_CIRCUMRADIUS_M + margin + math.sqrt(2.0) * self.cell_m
-            near = self._flat(f"near{id(field)}", field, threshold)
+        near = _NO_RASTER if field is None else self._near(field, margin)
         use_z = z_low is not None
         if not use_z:
             z_low = z_high = _NO_COLUMN
@@ -464,16 +467,14 @@ class ObstacleMap:
         of the step ``gaps[1]`` from the stance sole. Hits: :meth:`swing_collisions` of
         those soles at heights ``z_line`` (n,) [m]."""
         x, y, yaw = stance
-        near = "near{}"
-        foot_reach = SOLE_CIRCUMRADIUS_M + self.sole_margin_m + math.sqrt(2.0) * self.cell_m
-        swing_reach = SOLE_CIRCUMRADIUS_M + self.swing_margin_m + math.sqrt(2.0) * self.cell_m
-        maps = (
-            self._blocks_foothold,
-            self._flat(near.format(id(self._distance)), self._distance, foot_reach),
-            self._flat(near.format(id(self._swept_distance)), self._swept_distance, swing_reach),
-            self._flat("body_distance", self._body_distance),
-            self._raster,
-        )
+        if self._step_maps is None:  # the same for every expansion
+            self._step_maps = (
+                self._blocks_foothold,
+                self._near(self._distance, self.sole_margin_m),
+                self._near(self._swept_distance, self.swing_margin_m),
+                self._flat("body_distance", self._body_distance),
+                self._raster,
+            )
         checks = np.array(
             [gaps[0], gaps[1], self.sole_margin_m, self.swing_margin_m, need,
              LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M],
@@ -481,7 +482,7 @@ class ObstacleMap:
         trig = np.array([x, y, yaw, math.cos(yaw), math.sin(yaw)])
         return placeable_steps(
             trig, cx, cy, cyaw, cos_c, sin_c, np.array(lift, dtype=float), line, z_line, checks,
-            maps, self._packed,
+            self._step_maps, self._packed,
         )  # fmt: skip
 
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:

@@ -313,7 +313,7 @@ def generate_scene_text(difficulty: str, seed: int, index: int) -> tuple[str, in
     if difficulty not in DIFFICULTIES:
         raise UsageError(f"unknown difficulty {difficulty!r}; valid: {list(DIFFICULTIES)}")
     name = scene_name(difficulty, seed, index)
-    unreachable = None  # (data, attempt, reason) of the last failed route check kept
+    proven = last_failed = None  # (data, attempt) of the last failed route checks
     for attempt in range(MAX_ATTEMPTS):
         rng = np.random.default_rng([seed, index, attempt])
         goal, obstacles = _draw_course(difficulty, rng)
@@ -334,12 +334,12 @@ def generate_scene_text(difficulty: str, seed: int, index: int) -> tuple[str, in
         steps, reason = route_check(scene)
         if steps is not None:
             return text, attempt, steps
-        if unreachable is None or unreachable[2] != "unreachable" or reason == "unreachable":
-            unreachable = (data, attempt, reason)
+        last_failed = (data, attempt)
+        if reason == "unreachable":
+            proven = (data, attempt)
     # every attempt failed: keep the last one that the search proved unreachable (one whose
     # search only ran out would end `search_limit`, not `unreachable`), else the last, marked
-    if unreachable is not None:
-        data, attempt, _ = unreachable
+    data, attempt = proven or last_failed or (data, attempt)
     data["goal"] = {**data["goal"], "expect": "unreachable"}
     return scene_toml(data, header), attempt, None
 
