@@ -47,8 +47,20 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv
 
+from robot.control_law_kernel import (
+    BETA,
+    DBETA,
+    DT,
+    F_PARAMS,
+    HAS_DISTANCES,
+    I_OUT,
+    I_PARAMS,
+    N_CLAMPED_BEFORE,
+    SWING,
+    task_error_kernel,
+    velocity_kernel,
+)
 from robot.exceptions import RobotError
 from robot.joint_limits import SWING_ROTATION_WEIGHT, JointLimitClamp
 from robot.kinematics import load_pin_model, mj_to_pin_q
@@ -57,11 +69,8 @@ from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot array
 
 HELD_JOINTS = ("head_pan", "head_tilt")
 N_TASK = 18
-#: The orientation rows of the task (torso, left sole, right sole), one frame per row.
-_ROTATION_ROWS = np.array([[3, 4, 5], [9, 10, 11], [15, 16, 17]])
-#: vee(R_e - R_e^T) = R_e.flat[_VEE_PLUS] - R_e.flat[_VEE_MINUS] for a row-major 3 x 3 R_e.
-_VEE_PLUS = np.array([7, 2, 3])
-_VEE_MINUS = np.array([5, 6, 1])
+#: Whether this process's first law has compiled (or loaded) the law's kernel.
+_kernel_warm = False
 
 
 @dataclass(frozen=True)
@@ -235,12 +244,10 @@ class ControlLaw:
         self.held_dofs = np.array(sorted(held))
         self._build_solve_constants()
         self._lam2_eye = self.config.damping**2 * np.eye(N_TASK)
-        self._eye6 = np.eye(6)
         self.v = np.zeros(m.nv)
         self.v_prev = np.zeros(m.nv)
         self.com_m = np.zeros(3)
         self._R = np.zeros((3, 3, 3))
-        self._rot_err = np.zeros((3, 3))
         # eq. (11)-(13): the swing foot's reference offset w - w_d is part of the state
         self.offset = np.zeros(6)  # (position 3, rotation vector 3) [m, rad]
         self.offset_rate = np.zeros(6)
@@ -257,6 +264,8 @@ class ControlLaw:
         self.n_clamped = 0  # joints clamped at their bounds in the last call
         self.implicit = np.eye(6)  # (I + dt M), the offset's implicit factor of the last call
         self.implicit_coupling = 0.0  # dt 2 k / d_a^2 of the last call's pairs in it
+        self._build_kernel_args()
+        self._warm_kernel()
 
     def _build_pair_masks(self, collision) -> None:
         """The collision pairs each velocity call asks, per (swing, with self pairs)."""
@@ -293,6 +302,58 @@ class ControlLaw:
         for w in self._row_weights.values():
             w.setflags(write=False)  # shared by every call: `limits.row_weight` is one of them
 
+    def _warm_kernel(self) -> None:
+        """Compile `velocity_kernel` (about 30 s from a cold cache, then a second or two to
+        load it from `robot/__pycache__`) when the process's first law is made, with the
+        argument types every call has, so that no step's clock pays for it: one call of a
+        throwaway law without collisions (the kernel compiles whole, its collision branch
+        included; `tests/test_control_law_kernel.py` checks that later calls compile nothing)."""
+        global _kernel_warm
+        if _kernel_warm:
+            return
+        _kernel_warm = True
+        q = mj_to_pin_q(home_qpos())
+        ControlLaw(self.config, self.model).velocity(q, TaskReference(), 0.0015)
+
+    def _build_kernel_args(self) -> None:
+        """The arrays `velocity_kernel` reads and writes (robot/control_law_kernel.py): the
+        law's own attributes, so that what the kernel writes is what callers read."""
+        cfg, lim, nv = self.config, self.limits, self.model.nv
+        self._consts = (
+            self._held_columns, self._zero_gradient, self.joint_limit_gain,
+            self.nominal_posture, self._lam2_eye,
+            getattr(self, "is_self_pair", np.zeros(0, bool)),
+            getattr(self, "is_body_pair", np.zeros(0, bool)), self.toe_dofs, self._toe_q,
+        )  # fmt: skip
+        self._exp_rot = np.eye(3)  # exp3 of the swing offset's rotation (set per call)
+        t = self.tracked_reference
+        self._state = (
+            self.offset, self.offset_rate, self.implicit, self._exp_rot, t.pos, t.rot, t.vel,
+            self.error, self.xd, self.v,
+        )  # fmt: skip
+        self._J_free = np.zeros((N_TASK, nv))  # the clamp's W J without the clamped columns
+        self._clamp_args = {
+            k: (lim.lo, lim.hi, lim.limited, w, lim.lam2_eye, lim.clamped, lim.gain,
+                lim.v_clamped, self._J_free, lim.g_free)
+            for k, w in self._row_weights.items()
+        }  # fmt: skip
+        self._rotation_args = (self.com_m, *self._frame_rotations, *self.sole_positions_m, self._R)
+        self._no_momentum = np.zeros(nv)  # A_z when the momentum criterion is off
+        self._no_distances = (np.zeros(0), np.zeros(0, np.intp), np.zeros((0, nv)))
+        f = dict(
+            k_task_per_s=cfg.k_task_per_s, activation_distance_m=cfg.activation_distance_m,
+            k_self_collision=cfg.k_self_collision, k_body_collision=cfg.k_body_collision,
+            k_avoid_m2_per_s=cfg.k_avoid_m2_per_s, offset_return_s=cfg.offset_return_s,
+            dt_s=0.0, beta=1.0, dbeta=0.0, k_angular_momentum=cfg.k_angular_momentum,
+            clamp_return_time_s=lim.return_time_s,
+        )  # fmt: skip
+        self._fparams = np.array([f[name] for name in F_PARAMS])
+        i = dict(swing=-1, has_collision=int(self.collision is not None), has_distances=0,
+                 clamp_rounds=lim.max_rounds, n_clamped_before=0)  # fmt: skip
+        self._iparams = np.array([i[name] for name in I_PARAMS], np.int64)
+        self._fout = np.array([0.0, np.inf, np.inf, 0.0])  # F_OUT
+        self._iout = np.zeros(len(I_OUT), np.int64)
+
     # ------------------------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> None:
         """Forward kinematics, the task Jacobian J (18 x nv) and the task values at q."""
@@ -315,47 +376,9 @@ class ControlLaw:
         frame (Luh, Walker and Paul's orientation error): equal to the rotation vector to
         first order, and cheap; the errors the law corrects are small.
         """
-        e = self.error
-        R = self._R
-        R[0], R[1], R[2] = self._frame_rotations
-        np.subtract(ref.com_pos_m, self.com_m, out=e[0:3])
-        np.subtract(ref.foot_pos_m[0], self.sole_positions_m[0], out=e[6:9])
-        np.subtract(ref.foot_pos_m[1], self.sole_positions_m[1], out=e[12:15])
-        Re = np.matmul(ref.rot, R.transpose(0, 2, 1)).reshape(3, 9)  # (3, 3 x 3)
-        rot_err = self._rot_err
-        # (R_e[2, 1] - R_e[1, 2], R_e[0, 2] - R_e[2, 0], R_e[1, 0] - R_e[0, 1]) per frame
-        np.subtract(Re[:, _VEE_PLUS], Re[:, _VEE_MINUS], out=rot_err)
-        rot_err *= 0.5
-        e[_ROTATION_ROWS] = rot_err
-        return e
-
-    def nullspace_gradient(self, q: np.ndarray) -> np.ndarray:
-        """grad H_y (nv,) at q: zero on the base and the held joints (uses the last qd)."""
-        cfg, g = self.config, self.grad_h
-        np.multiply(self.joint_limit_gain, q[7:] - self.nominal_posture, out=g[6:])
-        if cfg.k_angular_momentum > 0.0:
-            A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
-            g += (cfg.k_angular_momentum * float(A_z @ self.v_prev)) * A_z
-        np.copyto(g, 0.0, where=self._zero_gradient)
-        return g
-
-    def _apply_offset(self, ref: TaskReference) -> TaskReference:
-        """w = w_d + beta(phase) * offset on the swing foot's rows (eq. 11's state)."""
-        out = self.tracked_reference
-        out.pos[:] = ref.pos
-        out.rot[:] = ref.rot
-        out.vel[:] = ref.vel
-        out.swing, out.swing_phase = ref.swing, ref.swing_phase
-        k = ref.swing
-        if k < 0 or not (np.count_nonzero(self.offset) or np.count_nonzero(self.offset_rate)):
-            return out
-        beta, dbeta = self.blend(ref.swing_phase, ref.swing_duration_s)
-        off = self.offset
-        out.foot_pos_m[k] += beta * off[:3]
-        out.rot[1 + k] = pin.exp3(beta * off[3:]) @ ref.rot[1 + k]
-        rows = slice(6 + 6 * k, 12 + 6 * k)
-        out.vel[rows] += beta * self.offset_rate + dbeta * off
-        return out
+        task_error_kernel(ref.pos, ref.rot, self.com_m, *self._frame_rotations,
+                          *self.sole_positions_m, self._R, self.error)  # fmt: skip
+        return self.error
 
     def blend(self, phase: float, swing_s: float) -> tuple[float, float]:
         """beta and d(beta)/dt [1/s]: 1 until pull_back_phase, smoothstep to 0 at touch-down."""
@@ -364,64 +387,6 @@ class ControlLaw:
             return 1.0, 0.0
         u = min(1.0, (phase - p0) / (1.0 - p0))
         return 1.0 - u * u * (3.0 - 2.0 * u), -6.0 * u * (1.0 - u) / ((1.0 - p0) * swing_s)
-
-    def _collision_terms(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> None:
-        """Distances, the self-collision gradient (into grad_h) and xd_coll (offset_rate,
-        advanced linearly implicitly over dt_s, module docstring).
-
-        One distance call per tick for the self pairs and the swing leg's environment pairs.
-        """
-        cfg, col = self.config, self.collision
-        d_a = cfg.activation_distance_m
-        k = ref.swing
-        mask = self.pair_mask_for(ref)
-        self.h_coll = 0.0
-        self.min_env_distance_m = np.inf
-        self.min_self_distance_m = np.inf
-        rate = self.offset_rate
-        rate[:] = 0.0
-        implicit = self.implicit
-        implicit[:] = self._eye6
-        coupled = False  # a pair couples the offset's rows in the implicit factor
-        if mask is not None:
-            res = col.compute(q, self.data, active_distance_m=d_a, pairs=mask)
-            self.distances = res
-            if res.distance_m.size:
-                d = res.distance_m
-                is_self = self.is_self_pair[res.pair_index]
-                is_body = self.is_body_pair[res.pair_index]
-                w = (d_a - d) / d_a**2  # (k,)
-                self.h_coll = float(np.sum((d_a - d) ** 2)) / d_a**2
-                if is_self.any():
-                    self.min_self_distance_m = float(d[is_self].min())
-                    self.grad_h -= (2.0 * cfg.k_self_collision) * (w[is_self] @ res.J_d[is_self])
-                if is_body.any():
-                    # upper body near an obstacle: pushed away in the nullspace
-                    self.min_env_distance_m = float(d[is_body].min())
-                    self.grad_h -= (2.0 * cfg.k_body_collision) * (w[is_body] @ res.J_d[is_body])
-                env = ~is_self & ~is_body
-                if env.any() and k >= 0:
-                    self.min_env_distance_m = min(self.min_env_distance_m, float(d[env].min()))
-                    J_d = res.J_d[env]  # (p, nv)
-                    grad = -2.0 * (w[env] @ J_d)  # grad H_RCA over v (nv,)
-                    J_sw = self.J[6 + 6 * k : 12 + 6 * k]  # (6, nv) S* J_w
-                    rhs = J_sw @ np.concatenate([grad[:, None], J_d.T], axis=1)  # (6, 1 + p)
-                    _, x, info = dposv(J_sw @ J_sw.T + self._lam2_eye[:6, :6], rhs)
-                    if info == 0:
-                        rate -= cfg.k_avoid_m2_per_s * x[:, 0]
-                        B = x[:, 1:]  # (6, p): the pairs' distances move by B^T d(offset)
-                        self.implicit_coupling = dt_s * 2.0 * cfg.k_avoid_m2_per_s / d_a**2
-                        implicit += self.implicit_coupling * (B @ B.T)
-                        coupled = True
-        if k >= 0:
-            rate -= self.offset / cfg.offset_return_s
-            implicit += (dt_s / cfg.offset_return_s) * self._eye6
-            if not coupled:
-                rate /= implicit[0, 0]  # no pair: a scalar factor
-            else:
-                _, sol, info = dposv(implicit, rate)
-                if info == 0:
-                    rate[:] = sol
 
     def pair_mask_for(self, ref: TaskReference) -> np.ndarray | None:
         """The collision pairs a :meth:`velocity` call for `ref` asks (n_pairs,) or None.
@@ -445,34 +410,53 @@ class ControlLaw:
         the joint limits and the offset's implicit factor depend on it); also sets
         `offset_rate`, the swing reference's rate.
 
-        The reference actually tracked is w = w_d + offset on the swing foot's rows.
+        The reference actually tracked is w = w_d + offset on the swing foot's rows. The
+        pinocchio and coal calls run here, the arithmetic between them compiled
+        (`robot/control_law_kernel.py`, to the bit numpy's).
         """
         if self.resets_offset(ref):
             self.offset[:] = 0.0  # a new swing starts on its planned path
         self._offset_swing, self._offset_phase = ref.swing, ref.swing_phase
         self.kinematics(q)
-        J = self.J  # (18, nv), the held joints' and the toes' columns are zero
-        np.copyto(J, 0.0, where=self._held_columns)
-        g = self.nullspace_gradient(q)
-        if self.collision is not None:
-            self._collision_terms(q, ref, dt_s)
-            np.copyto(g, 0.0, where=self._zero_gradient)
-        wref = self._apply_offset(ref)
-        e = self.task_error(wref)
-        xd = self.xd
-        np.multiply(e, self.config.k_task_per_s, out=xd)
-        xd += wref.vel
-        _, y, info = dposv(J @ J.T + self._lam2_eye, xd + J @ g)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"task-space system not positive definite (info {info})")
-        np.subtract(J.T @ y, g, out=self.v)
+        cfg, k = self.config, ref.swing
+        f, i = self._fparams, self._iparams
+        f[DT], i[SWING] = dt_s, k
+        A_z = self._no_momentum
+        if cfg.k_angular_momentum > 0.0:
+            A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
+        distances, i[HAS_DISTANCES] = self._no_distances, 0
+        mask = self.pair_mask_for(ref)
+        if mask is not None:
+            res = self.collision.compute(
+                q, self.data, active_distance_m=cfg.activation_distance_m, pairs=mask
+            )
+            self.distances = res
+            distances, i[HAS_DISTANCES] = (res.distance_m, res.pair_index, res.J_d), 1
+        if k >= 0:
+            f[BETA], f[DBETA] = self.blend(ref.swing_phase, ref.swing_duration_s)
+            self._exp_rot[:] = pin.exp3(f[BETA] * self.offset[3:])
         lim = self.limits
-        lim.row_weight = self._row_weights[ref.swing]
-        lim.apply(q, self.v, J, xd, g, dt_s)
+        lim.row_weight = self._row_weights[k]
+        i[N_CLAMPED_BEFORE] = lim.n_clamped
+        iout = self._iout
+        velocity_kernel(q, self.J, A_z, self.v_prev, self.grad_h, *distances, self._consts,
+                        (ref.pos, ref.rot, ref.vel, ref.toe_rad, ref.toe_rate_radps),
+                        self._state, self._clamp_args[k], self._rotation_args, f, i,
+                        self._fout, iout)  # fmt: skip
+        self.h_coll, self.min_env_distance_m, self.min_self_distance_m, coupling = (
+            self._fout.tolist()
+        )
+        self.implicit_coupling = coupling
+        self.tracked_reference.swing = k
+        self.tracked_reference.swing_phase = ref.swing_phase
+        if iout[0]:
+            raise np.linalg.LinAlgError(f"task-space system not positive definite (info {iout[0]})")
+        lim.n_clamped = int(iout[2])
+        if iout[1]:
+            raise np.linalg.LinAlgError(f"clamped task system not positive definite ({iout[1]})")
         self.n_clamped = lim.n_clamped
-        toe = self.toe_dofs
-        self.v[toe] = ref.toe_rate_radps + self.config.k_task_per_s * (ref.toe_rad - q[self._toe_q])
-        self.v_prev[:] = self.v
+        if lim.n_clamped:
+            lim.J_free = self._J_free
         return self.v
 
     def advance(self, q: np.ndarray, v: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:

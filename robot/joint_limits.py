@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg.lapack import dposv
 
 from robot.model import JOINT_NAMES
 
@@ -69,11 +68,12 @@ class JointLimitClamp:
             near-singular rest into large rates; this one bounds them (and lets the task
             error grow instead, which the prediction's verdict reads).
 
-    After :meth:`apply` (`n_clamped` > 0): `clamped` (nv,) bool, `gain` (nv,) the clamped
-    rates' derivative d qd_c / d q_c [1/s] (-1/dt, or -1/T_return outside the range),
-    `J_free` (18, nv) the weighted task Jacobian W J without the clamped columns (`row_weight`
-    (18,): W), `g_free` (nv,) the
-    nullspace gradient without them, `v_clamped` (nv,) the clamped rates (zero elsewhere).
+    The clamp runs inside the law's compiled call (`robot/control_law_kernel.py`, `_clamp`);
+    this object holds its parameters and, after a call that clamped (`n_clamped` > 0):
+    `clamped` (nv,) bool, `gain` (nv,) the clamped rates' derivative d qd_c / d q_c [1/s]
+    (-1/dt, or -1/T_return outside the range), `J_free` (18, nv) the weighted task Jacobian
+    W J without the clamped columns (`row_weight` (18,): W), `g_free` (nv,) the nullspace
+    gradient without them, `v_clamped` (nv,) the clamped rates (zero elsewhere).
     """
 
     def __init__(
@@ -103,68 +103,3 @@ class JointLimitClamp:
         self.g_free = np.zeros(nv)
         self.n_clamped = 0
         self.row_weight = np.ones(18)  # W of the clamped solve (set per call by the law)
-        self._J = None
-        self._next = np.empty(nj)
-        self._above = np.empty(nj, bool)
-        self._below = np.empty(nj, bool)
-
-    def apply(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        J: np.ndarray,
-        xd: np.ndarray,
-        g: np.ndarray,
-        dt_s: float,
-    ) -> bool:
-        """Clamp v (nv,) in place: q (nq,) the configuration, J (18, nv) and g (nv,) the
-        solve's Jacobian and nullspace gradient, xd (18,) its task rate. Returns whether a
-        joint was clamped (then the attributes describe the solve)."""
-        nxt = self._next
-        np.multiply(v[6:], dt_s, out=nxt)
-        nxt += q[7:]
-        bad = np.greater(nxt, self.hi, out=self._above)
-        bad |= np.less(nxt, self.lo, out=self._below)
-        bad &= self.limited
-        if self.n_clamped:
-            self.clamped[:] = False
-            self.gain[:] = 0.0
-            self.v_clamped[:] = 0.0
-            self.n_clamped = 0
-        if not np.count_nonzero(bad):
-            return False
-        if self._J is None or self._J.shape != J.shape:
-            self._J = np.empty_like(J)
-        Jf = self._J
-        w = self.row_weight[:, None]
-        np.multiply(J, w, out=Jf)  # W J
-        gf = self.g_free
-        gf[:] = g
-        clamped, gain, vc = self.clamped, self.gain, self.v_clamped
-        qj = q[7:]
-        for _ in range(self.max_rounds):
-            new = np.flatnonzero(bad)
-            if not new.size:
-                break
-            bound = np.where(nxt[new] > self.hi[new], self.hi[new], self.lo[new])
-            outside = (qj[new] > self.hi[new]) | (qj[new] < self.lo[new])
-            step = np.where(outside, max(self.return_time_s, dt_s), dt_s)
-            cols = 6 + new
-            clamped[cols] = True
-            gain[cols] = -1.0 / step
-            vc[cols] = (bound - qj[new]) / step
-            Jf[:, cols] = 0.0
-            gf[cols] = 0.0
-            b = self.row_weight * (xd - J[:, clamped] @ vc[clamped]) + Jf @ gf
-            _, y, info = dposv(Jf @ Jf.T + self.lam2_eye, b)
-            if info != 0:
-                raise np.linalg.LinAlgError(f"clamped task system not positive definite ({info})")
-            free = Jf.T @ y - gf
-            v[~clamped] = free[~clamped]
-            v[clamped] = vc[clamped]
-            np.multiply(v[6:], dt_s, out=nxt)
-            nxt += qj
-            bad = ((nxt > self.hi) | (nxt < self.lo)) & self.limited & ~clamped[6:]
-        self.J_free = Jf
-        self.n_clamped = int(clamped.sum())
-        return True

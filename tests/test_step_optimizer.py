@@ -1,10 +1,10 @@
 """The loop's optimiser uses the gradient it is asked for (`lola run --gradient fd|analytic`)."""
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
+from home_stance import home_footholds
 
 import optimizer.optimize_step as optimize_step
 from optimizer.budget import CountBudget
@@ -17,8 +17,7 @@ from planner.planning_unit import StepPlan
 from planner.swing_parameters import SwingParameters
 from planner.walking_pattern import MovementParams, StepParams, WalkingConfig, standing_state
 from robot.control_law import ControlConfig, ControlLaw
-from robot.kinematics import load_pin_model, mj_to_pin_q
-from robot.model import home_qpos
+from robot.kinematics import load_pin_model
 
 STEP_M = 0.35
 BUDGET = 40  # integrations: room for a few gradients of either kind
@@ -29,12 +28,7 @@ def setting():
     """A flat step forward from home: the ideal model, the state and the plan."""
     model = load_pin_model()
     law = ControlLaw(ControlConfig(), model)
-    q0 = mj_to_pin_q(home_qpos())
-    law.kinematics(q0)
-    feet = {}
-    for k, foot in enumerate(("left", "right")):
-        M = law.data.oMf[law.sole_frames[k]]
-        feet[foot] = Foothold(foot, *M.translation, math.atan2(M.rotation[1, 0], M.rotation[0, 0]))
+    q0, feet = home_footholds(law)
     walking = WalkingConfig()
     state = dataclasses.replace(
         standing_state(0.0, law.com_m.copy(), feet, walking), standing=False
