@@ -7,7 +7,8 @@ qd: the actuated (not held) joints' rates of the control law; H_jl,i = sum_j
 posture); H_coll,i: the collision potentials sum (d_a - d)^2 / d_a^2 of the pairs the law
 found inside the activation distance d_a (environment, upper body, self), `ControlLaw.h_coll`.
 
-Written once: the prediction sums it (:meth:`StepCost.add`), the forward sensitivities
+Written once: the prediction sums it after its rollout (:meth:`StepCost.add_rollout`, one
+compiled loop in :meth:`StepCost.add`'s order and arithmetic), the forward sensitivities
 (`optimizer/sensitivity.py`) add its derivative (:meth:`StepCost.add_gradient`) at the same
 steps, so that value and gradient cannot drift apart.
 """
@@ -15,8 +16,22 @@ steps, so that value and gradient cannot drift apart.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from robot.control_law import ControlLaw
+from robot.numeric_kernels import pairwise_sum
+
+
+@njit(cache=True)
+def rollout_cost_sums(dt_s, v, q, h_coll, joint_v, joint_q, nominal_q, inv_range2, sums):
+    """StepCost.add over steps 0..n-1 (dt_s (n,), v (n, nv), q (n, nq), h_coll (n,)) into
+    sums (qd, joint_limit, collision), step by step in its order (numpy's dot and sum)."""
+    for i in range(dt_s.size):
+        qd = v[i][joint_v]
+        sums[0] += dt_s[i] * np.dot(qd, qd)
+        dq = q[i][joint_q] - nominal_q
+        sums[1] += dt_s[i] * pairwise_sum(dq * dq * inv_range2)
+        sums[2] += dt_s[i] * h_coll[i]
 
 
 class StepCost:
@@ -44,6 +59,10 @@ class StepCost:
         self.c_q, self.c_jl, self.c_coll = c_q, c_jl, c_coll
         self.qd = self.joint_limit = self.collision = 0.0
         self.grad_qd = self.grad_joint_limit = self.grad_collision = np.zeros(0)
+        # compile (or load) the kernel now, not in the first prediction's budget
+        nv, nq = m.nv, m.nq
+        self.add_rollout(np.zeros(1), np.zeros((1, nv)), np.zeros((1, nq)), np.zeros(1))
+        self.reset()
 
     def reset(self, n_params: int = 0) -> None:
         """Zero the sums (and the gradient's, of n_params parameters)."""
@@ -59,6 +78,16 @@ class StepCost:
         dq = q[self.joint_q] - self.nominal_q
         self.joint_limit += dt_s * float(np.sum(dq * dq * self.inv_range2))
         self.collision += dt_s * h_coll
+
+    def add_rollout(
+        self, dt_s: np.ndarray, v: np.ndarray, q: np.ndarray, h_coll: np.ndarray
+    ) -> None:
+        """:meth:`add` of steps 0..n-1 at once: dt (n,) [s], qd (n, nv), q_i (n, nq) and
+        H_coll (n,) of each (compiled; the same sums to the bit)."""
+        sums = np.array([self.qd, self.joint_limit, self.collision])
+        rollout_cost_sums(dt_s, v, q, h_coll, self.joint_v, self.joint_q, self.nominal_q,
+                      self.inv_range2, sums)  # fmt: skip
+        self.qd, self.joint_limit, self.collision = sums.tolist()
 
     def add_gradient(
         self,

@@ -30,10 +30,12 @@ from optimizer.sensitivity import ForwardSensitivity, cost_gradient
 #: count: T_grad / T_int of the analytic gradient as the loop builds it, rounded up with
 #: room for the spread. `lola bench` prints both (`t_grad_over_t_int.analytic_n3`,
 #: `.analytic_n7`) beside these charges. Measured on paper_simulation's stepping-over step
-#: (medians of 15 interleaved repeats, 2 cores, Python 3.11): n3 3.2 T_int (3.0-3.2 over two
-#: runs) -> 4; n7 4.0 T_int (3.5-4.9 over five runs) -> 5; forward differences cost n + 1
-#: integrations (3.0 and 7.2 T_int measured beside them).
-ANALYTIC_GRADIENT_COST: dict[str, int] = {"n3": 4, "n7": 5}
+#: (`lola bench --repeats 20`, 2 cores, Python 3.11, session 13): n3 8.2 T_int -> 9; n7 9.9
+#: T_int -> 11 (the compiled control law made T_int 2.2 times faster, the sensitivities'
+#: own numpy work not: session 12 measured 5.5 and 6.4 against charges of 4 and 5, the
+#: session before 3.2 and 4.0); forward differences cost n + 1 integrations (5.0 and 9.2
+#: T_int measured beside them).
+ANALYTIC_GRADIENT_COST: dict[str, int] = {"n3": 9, "n7": 11}
 
 
 @dataclass

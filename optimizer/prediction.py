@@ -90,7 +90,7 @@ class PredictionRecorder:
     the verdict and the recording read, per integration step.
 
     Attributes:
-        cost: The cost's sums (`StepCost`).
+        cost: The cost's sums (`StepCost`), complete after :meth:`finish`.
         env, slf: Smallest environment / self distance per step [m] (n,) (inf: none near).
         com: Predicted CoM per step [m] (n, 3).
         soles: Predicted sole positions per step [m] (n, 2, 3).
@@ -104,15 +104,27 @@ class PredictionRecorder:
         self.com = np.empty((n, 3))
         self.soles = np.empty((n, 2, 3))
         self.clamped = np.zeros((n, law.model.nv), bool)  # joints clamped per step
+        self.h_coll = np.zeros(n)  # the law's collision potential per step
+        self.steps = 0  # the steps observed (fewer than n when the rollout went singular)
+        self._finished = False
         cost.reset()
 
     def before(self, i: int, q: np.ndarray, ref: TaskReference) -> None:
         del i, q, ref
 
+    def finish(self, run: Rollout) -> None:
+        """Add the observed steps' cost terms (eq. 3) to `cost`, once, after the rollout."""
+        if self._finished:
+            return
+        self._finished = True
+        k = self.steps
+        self.cost.add_rollout(np.diff(run.t_s)[:k], run.v[:k], run.q[:k], self.h_coll[:k])
+
     def after(self, i: int, q: np.ndarray, ref: TaskReference, v: np.ndarray, dt_s: float) -> None:
         del ref
         law = self.law
-        self.cost.add(dt_s, v, q, law.h_coll)
+        self.h_coll[i] = law.h_coll
+        self.steps = i + 1
         self.env[i] = law.min_env_distance_m
         self.slf[i] = law.min_self_distance_m
         self.com[i] = law.com_m
@@ -195,7 +207,8 @@ class Predictor:
         return REASONS[1 + int(np.argmax(first))]
 
     def result(self, run: Rollout, rec: PredictionRecorder, wall_time_s: float) -> Prediction:
-        """The `Prediction` of a rollout observed by `rec`."""
+        """The `Prediction` of a rollout observed by `rec` (which it finishes)."""
+        rec.finish(run)
         reason = self.verdict(run, rec)
         return Prediction(
             t_s=run.t_s,

@@ -12,6 +12,7 @@ ends exactly at the step's end whatever the step time.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Protocol
 
 import numpy as np
@@ -20,47 +21,88 @@ from planner.walking_pattern import StepPattern, TaskSamples
 from robot.control_law import ControlLaw, TaskReference
 
 
-def _set_rotation(R: np.ndarray, yaw, pitch=0.0) -> None:
-    """R (3, 3) = Rz(yaw) Ry(pitch), written in place: the entries of `rot_z(yaw) @
-    rot_y(pitch)` (whose other products are exact zeros), without building either matrix."""
+def _rotations(R: np.ndarray, yaw: np.ndarray, pitch: np.ndarray | None = None) -> None:
+    """R (n, 3, 3) = Rz(yaw) Ry(pitch) of n samples, written in place: the entries of
+    `rot_z(yaw) @ rot_y(pitch)` (whose other products are exact zeros), to the bit, signed
+    zeros included, without building either matrix."""
     c, s = np.cos(yaw), np.sin(yaw)
-    if pitch == 0.0:
-        R[0, 0], R[0, 1], R[0, 2] = c, -s, 0.0
-        R[1, 0], R[1, 1], R[1, 2] = s, c, 0.0
-        R[2, 0], R[2, 1], R[2, 2] = 0.0, 0.0, 1.0
+    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = c, -s, 0.0
+    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = s, c, 0.0
+    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 0.0, 0.0, 1.0
+    if pitch is None:
         return
-    cp, sp = np.cos(pitch), np.sin(pitch)
+    k = np.flatnonzero(pitch != 0.0)
+    c, s, p = c[k], s[k], pitch[k]
+    cp, sp = np.cos(p), np.sin(p)
     # "+ 0.0": where s (or a denormal pitch's c sp) is 0 the product's sum of zeros is +0
-    R[0, 0], R[0, 1], R[0, 2] = c * cp, -s + 0.0, c * sp + 0.0
-    R[1, 0], R[1, 1], R[1, 2] = s * cp + 0.0, c, s * sp + 0.0
-    R[2, 0], R[2, 1], R[2, 2] = -sp, 0.0, cp
+    R[k, 0, 0], R[k, 0, 1], R[k, 0, 2] = c * cp, -s + 0.0, c * sp + 0.0
+    R[k, 1, 0], R[k, 1, 1], R[k, 1, 2] = s * cp + 0.0, c, s * sp + 0.0
+    R[k, 2, 0], R[k, 2, 1], R[k, 2, 2] = -sp, 0.0, cp
+
+
+class ReferenceTable:
+    """Every sample of a walking pattern in the flat layout of `TaskReference` (pos (n, 9),
+    rot (n, 3, 3, 3), vel (n, 18), the toes, the CoP, the swing's foot, phase and duration),
+    built with a few array operations; :meth:`fill` copies sample i into a reference.
+
+    The rollout and the controller's step read their references from one (a sample's
+    rotations and angular rates, computed one sample at a time, were a tenth of a
+    prediction sample)."""
+
+    def __init__(self, samples: TaskSamples) -> None:
+        n = samples.com_pos_m.shape[0]
+        self.pos = np.empty((n, 9))
+        self.pos[:, 0:3] = samples.com_pos_m
+        self.pos[:, 3:9] = samples.foot_pos_m.reshape(n, 6)
+        self.rot = np.empty((n, 3, 3, 3))
+        _rotations(self.rot[:, 0], samples.torso_yaw_rad)
+        for k in range(2):
+            _rotations(self.rot[:, 1 + k], samples.foot_yaw_rad[:, k], samples.foot_pitch_rad[:, k])
+        self.vel = np.zeros((n, 18))
+        self.vel[:, 0:3] = samples.com_vel_mps
+        self.vel[:, 5] = samples.torso_yaw_rate_radps
+        feet = self.vel[:, 6:18].reshape(n, 2, 6)
+        feet[:, :, 0:3] = samples.foot_vel_mps
+        yaw, rate = samples.foot_yaw_rad, samples.foot_pitch_rate_radps
+        # omega = yaw rate e_z + pitch rate along the foot's (yawed) y axis
+        feet[:, :, 3] = -np.sin(yaw) * rate
+        feet[:, :, 4] = np.cos(yaw) * rate
+        feet[:, :, 5] = samples.foot_yaw_rate_radps
+        self.toe_rad = np.array(samples.toe_rad, float)
+        self.toe_rate_radps = np.array(samples.toe_rate_radps, float)
+        self.cop_m = np.array(samples.cop_m, float)
+        self.swing = [int(k) for k in samples.swing_foot]
+        self.swing_phase = np.asarray(samples.swing_phase, float).tolist()
+        self.swing_duration_s = np.asarray(samples.swing_duration_s, float).tolist()
+
+    def fill(self, i: int, ref: TaskReference) -> TaskReference:
+        """Copy sample i into `ref` (in place)."""
+        ref.pos[:] = self.pos[i]
+        ref.rot[:] = self.rot[i]
+        ref.vel[:] = self.vel[i]
+        ref.toe_rad[:] = self.toe_rad[i]
+        ref.toe_rate_radps[:] = self.toe_rate_radps[i]
+        ref.cop_m[:] = self.cop_m[i]
+        ref.swing = self.swing[i]
+        ref.swing_phase = self.swing_phase[i]
+        ref.swing_duration_s = self.swing_duration_s[i]
+        return ref
 
 
 def fill_reference(samples: TaskSamples, i: int, ref: TaskReference) -> TaskReference:
-    """Copy sample `i` of a walking pattern into a TaskReference (in place)."""
-    ref.com_pos_m[:] = samples.com_pos_m[i]
-    ref.com_vel_mps[:] = samples.com_vel_mps[i]
-    _set_rotation(ref.torso_rot, samples.torso_yaw_rad[i])
-    ref.torso_omega_radps[:] = (0.0, 0.0, samples.torso_yaw_rate_radps[i])
-    ref.foot_pos_m[:] = samples.foot_pos_m[i]
-    ref.foot_vel_mps[:] = samples.foot_vel_mps[i]
-    for k in range(2):
-        yaw, pitch = samples.foot_yaw_rad[i, k], samples.foot_pitch_rad[i, k]
-        _set_rotation(ref.foot_rot[k], yaw, pitch)
-        rate = samples.foot_pitch_rate_radps[i, k]
-        # omega = yaw rate e_z + pitch rate along the foot's (yawed) y axis
-        ref.foot_omega_radps[k] = (
-            -np.sin(yaw) * rate,
-            np.cos(yaw) * rate,
-            samples.foot_yaw_rate_radps[i, k],
-        )
-    ref.toe_rad[:] = samples.toe_rad[i]
-    ref.toe_rate_radps[:] = samples.toe_rate_radps[i]
-    ref.swing = int(samples.swing_foot[i])
-    ref.swing_phase = float(samples.swing_phase[i])
-    ref.swing_duration_s = float(samples.swing_duration_s[i])
-    ref.cop_m[:] = samples.cop_m[i]
-    return ref
+    """Copy sample `i` of a walking pattern into a TaskReference (in place); for many
+    samples build one :class:`ReferenceTable`."""
+    one = SimpleNamespace(**{name: getattr(samples, name)[i : i + 1] for name in _SAMPLED})
+    return ReferenceTable(one).fill(0, ref)
+
+
+#: The fields of `TaskSamples` a reference reads.
+_SAMPLED = (
+    "com_pos_m", "com_vel_mps", "torso_yaw_rad", "torso_yaw_rate_radps", "foot_pos_m",
+    "foot_vel_mps", "foot_yaw_rad", "foot_pitch_rad", "foot_pitch_rate_radps",
+    "foot_yaw_rate_radps", "toe_rad", "toe_rate_radps", "cop_m", "swing_foot", "swing_phase",
+    "swing_duration_s",
+)  # fmt: skip
 
 
 def time_grid(t_start_s: float, t_end_s: float, dt_s: float) -> np.ndarray:
@@ -140,12 +182,13 @@ def rollout(
     err = np.empty((n, 18))
     q[0] = q0
     ref = TaskReference()
+    table = ReferenceTable(samples)
     if reset:
         law.reset()
     out = Rollout(t, q, v, err)
     for i in range(n):
         dt = t[i + 1] - t[i]
-        fill_reference(samples, i, ref)
+        table.fill(i, ref)
         if observer is not None:
             observer.before(i, q[i], ref)
         try:

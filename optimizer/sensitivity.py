@@ -152,6 +152,7 @@ class ForwardSensitivity:
         if run.singular_at is not None:
             obs.Q[run.singular_at + 1 :] = obs.Q[run.singular_at]
         wall = time.perf_counter() - t_wall
+        prediction = pr.result(run, rec, wall)  # adds the cost's terms
         return SensitivityResult(
             cost=rec.cost.value(),
             grad=rec.cost.gradient(),
@@ -163,7 +164,7 @@ class ForwardSensitivity:
             approximate_pairs=self.tangent.approximate,
             singular=run.singular_at is not None,
             wall_time_s=wall,
-            prediction=pr.result(run, rec, wall),
+            prediction=prediction,
         )
 
 

@@ -23,27 +23,49 @@ _GEOM = mujoco.mjtGeom
 
 @dataclass
 class CullBounds:
-    """Per geometry, the bound of the broadphase: a box (centre and half sizes in the
-    geometry's frame [m]) swept by a radius [m]; robot geoms: their bounding spheres."""
+    """Per geometry, the bounds of the broadphase, both boxes in the geometry's frame swept by
+    a radius [m]: the first test's (centre, half sizes and radius; robot geoms: their bounding
+    spheres) and the second's, tight (`box_halves`, `box_radii`, centred on the first's
+    centre; robot geoms: a capsule's segment, a box's rounded core, a sphere's centre)."""
 
     centres_local: list = dataclasses.field(default_factory=list)
     halves: list = dataclasses.field(default_factory=list)
     radii: list = dataclasses.field(default_factory=list)
+    box_halves: list = dataclasses.field(default_factory=list)
+    box_radii: list = dataclasses.field(default_factory=list)
 
-    def add(self, centre: np.ndarray, half: np.ndarray, radius: float) -> None:
+    def add(self, centre, half, radius: float, box_half=None, box_radius=None) -> None:
+        """Add a geometry's bounds; the tight box defaults to the first."""
         self.centres_local.append(centre)
         self.halves.append(half)
         self.radii.append(radius)
+        self.box_halves.append(half if box_half is None else box_half)
+        self.box_radii.append(radius if box_radius is None else box_radius)
+
+
+def tight_box(kind: int, size: np.ndarray, rounding: float = 0.0):
+    """The tight bound of a MuJoCo primitive of type `kind` and `size`: (half sizes (3,) of
+    a box in the geom's frame, the radius that sweeps it [m]) (a capsule: its segment along
+    local z; a sphere: its centre; a box: its core less `rounding`); None for other types."""
+    if kind == _GEOM.mjGEOM_CAPSULE:
+        return np.array([0.0, 0.0, float(size[1])]), float(size[0])
+    if kind == _GEOM.mjGEOM_SPHERE:
+        return np.zeros(3), float(size[0])
+    if kind == _GEOM.mjGEOM_BOX:
+        return np.asarray(size, dtype=float) - rounding, float(rounding)
+    return None
 
 
 def robot_shape(mj: mujoco.MjModel, g: int, name: str, rounding: float):
-    """coal shape of robot geom g and its bounding sphere's radius [m]."""
+    """coal shape of robot geom g, its bounding sphere's radius [m] and its tight bound
+    (:func:`tight_box`)."""
     size = mj.geom_size[g]
     kind = mj.geom_type[g]
     if kind == _GEOM.mjGEOM_CAPSULE:
-        return coal.Capsule(float(size[0]), 2.0 * float(size[1])), float(size[0] + size[1])
+        r, h = float(size[0]), float(size[1])
+        return (coal.Capsule(r, 2.0 * h), r + h, *tight_box(kind, size))
     if kind == _GEOM.mjGEOM_SPHERE:
-        return coal.Sphere(float(size[0])), float(size[0])
+        return (coal.Sphere(float(size[0])), float(size[0]), *tight_box(kind, size))
     if kind == _GEOM.mjGEOM_BOX:
         half = np.asarray(size, dtype=float)
         if rounding >= float(half.min()):
@@ -54,7 +76,8 @@ def robot_shape(mj: mujoco.MjModel, g: int, name: str, rounding: float):
         shape = coal.Box(*(2.0 * (half - rounding)))
         if rounding > 0.0:
             shape.setSweptSphereRadius(rounding)
-        return shape, float(np.linalg.norm(half - rounding)) + rounding
+        radius = float(np.linalg.norm(half - rounding)) + rounding
+        return (shape, radius, *tight_box(kind, size, rounding))
     raise RobotError(
         f"robot collision geom '{name}' has type {_GEOM(kind).name}; supported: "
         "capsule, sphere, box"
@@ -75,7 +98,7 @@ def add_robot_geometries(
     for g in geoms:
         name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_GEOM, g)
         body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, int(mj.geom_bodyid[g]))
-        shape, radius = robot_shape(mj, g, name, rounding)
+        shape, radius, box_half, box_radius = robot_shape(mj, g, name, rounding)
         frame_id = pin_model.getFrameId(body, pin.BODY)
         if frame_id >= pin_model.nframes:
             raise RobotError(f"pinocchio model has no body frame '{body}' (geom '{name}')")
@@ -85,7 +108,7 @@ def add_robot_geometries(
             pin.GeometryObject(name, frame.parentJoint, frame_id, placement, shape)
         )
         robot_body[name] = body
-        bounds.add(np.zeros(3), np.zeros(3), radius)
+        bounds.add(np.zeros(3), np.zeros(3), radius, box_half, box_radius)
     return robot_body
 
 

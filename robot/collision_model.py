@@ -69,6 +69,7 @@ import numpy as np
 import pinocchio as pin
 
 from robot.adjacency import adjacent_bodies
+from robot.broadphase_kernel import close_pairs
 from robot.collision_geometry import (
     CullBounds,
     add_obstacles,
@@ -101,7 +102,6 @@ TRUNK_GEOMS = ("torso", "shoulders", "pelvis", "left_thigh", "right_thigh")
 
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
-_ONES3 = np.ones(3)
 _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 
 
@@ -214,8 +214,10 @@ class CollisionModel:
         for g1, g2, _ in pairs:
             gm.addCollisionPair(pin.CollisionPair(g1, g2))
         self.geom_data = gm.createData()
-        # live views of the geoms' world positions (updateGeometryPlacements writes them)
-        self._geom_translations = [m.translation for m in self.geom_data.oMg]
+        # live views of the robot geoms' world poses (updateGeometryPlacements writes them)
+        robot_poses = list(self.geom_data.oMg)[: self._n_robot]
+        self._robot_translations = tuple(m.translation for m in robot_poses)
+        self._robot_rotations = tuple(m.rotation for m in robot_poses)
         self._configure_requests()
         self.n_pairs = len(pairs)
         self.pair_names: tuple[tuple[str, str], ...] = tuple(
@@ -223,6 +225,8 @@ class CollisionModel:
         )
         self._pair_arrays(pairs, n_leg_env, n_env, bounds)
         self._allocate()
+        # compiles (or loads) the cull's kernel now rather than inside a step's clock
+        self._broadphase(self._selection(ALL), self.config.cull_margin_m)
 
     # ------------------------------------------------------------------ construction helpers
 
@@ -285,10 +289,11 @@ class CollisionModel:
         self._support = joint_supports(self.model)
         # Geometry centres in the world (obstacles: kept; robot: read per call).
         self._centre_local = np.array(bounds.centres_local).reshape(-1, 3)
+        self._box_half = np.array(bounds.box_halves, dtype=float).reshape(-1, 3)  # (ngeoms, 3)
+        self._box_radius = np.array(bounds.box_radii, dtype=float)  # (ngeoms,) [m]
         self._centres = np.zeros((gm.ngeoms, 3))
-        self._rotations = np.tile(np.eye(3), (gm.ngeoms, 1, 1))  # robot geoms: identity
+        self._rotations = np.tile(np.eye(3), (gm.ngeoms, 1, 1))  # robot geoms: per call
         self._yaw_rotation: dict[str, tuple[float, np.ndarray]] = {}  # set_obstacle_pose's
-        self._pose_version = 0  # counts obstacle moves
         for name in self.obstacle_names:
             self._update_obstacle_centre(self._gid[name])
         self._table = PairTable(
@@ -346,7 +351,7 @@ class CollisionModel:
             if len(self._selections) > 64:
                 self._selections.clear()
             mask = self._group_masks[pairs] if isinstance(pairs, str) else pairs.copy()
-            sel = PairSelection(self._table, mask, self._geom_translations)
+            sel = PairSelection(self._table, mask)
             self._selections[key] = sel
         return sel
 
@@ -354,7 +359,6 @@ class CollisionModel:
         placement = self.geom_model.geometryObjects[g].placement
         self._centres[g] = placement.rotation @ self._centre_local[g] + placement.translation
         self._rotations[g] = placement.rotation
-        self._pose_version += 1
 
     # ------------------------------------------------------------------ public queries
 
@@ -455,26 +459,13 @@ class CollisionModel:
 
     def _broadphase(self, sel: PairSelection, d_cull: float) -> list[int]:
         """The selection's pairs whose bounds come closer than d_cull [m]: the robot geom's
-        bounding sphere against the other's box bound, one numpy pass over preallocated
-        arrays."""
-        centres = self._centres
-        if sel.robot_translations:  # robot primitives are centred on their placement
-            np.concatenate(sel.robot_translations, out=sel.robot_centres_flat)
-            centres[sel.robot_geoms] = sel.robot_centres
-        # distance of the robot geom's sphere centre to the other's bounding box
-        ends, c = sel.ends, sel.local
-        if sel.pose_version != self._pose_version:
-            np.take(self._rotations, sel.geoms[1], axis=0, out=sel.rotations)
-            sel.pose_version = self._pose_version
-        np.take(centres, sel.geoms, axis=0, out=ends)
-        np.subtract(ends[0], ends[1], out=ends[0])
-        np.matmul(sel.ends_row, sel.rotations, out=sel.local_row)  # R2^T (c1 - c2): (ns, 3)
-        np.abs(c, out=c)
-        np.subtract(c, sel.half, out=c)
-        np.maximum(c, 0.0, out=c)
-        np.multiply(c, c, out=c)
-        np.matmul(c, _ONES3, out=sel.d2)
-        np.less(sel.d2, sel.threshold(d_cull), out=sel.close)
+        bounding sphere against the other's box bound, then both geoms' tight boxes
+        (`robot/broadphase_kernel.py`)."""
+        # robot primitives are centred on their placement: the kernel reads the live views
+        close_pairs(self._centres, self._rotations, sel.robot_geoms, self._robot_translations,
+                    self._robot_rotations, sel.geoms, self._table.half,
+                    sel.threshold(d_cull), self._box_half, self._box_radius, d_cull,
+                    sel.close)  # fmt: skip
         return sel.pairs[sel.close].tolist()
 
     def _narrowphase(self, candidates: list[int], d_a: float, d_cull: float):

@@ -1,5 +1,5 @@
 """The broadphase's data of one pair selection of the collision model (`robot/collision_model.py`):
-which pairs, the robot geoms whose centres it reads, preallocated buffers of the cull."""
+which pairs, the robot geoms whose poses it reads, preallocated buffers of the cull."""
 
 from __future__ import annotations
 
@@ -34,29 +34,15 @@ class PairTable:
 class PairSelection:
     """Cull data of one pair selection: its pairs, the robot geoms whose centres it reads."""
 
-    def __init__(self, table: PairTable, mask: np.ndarray, translations: list) -> None:
-        """`translations`: live views of every geom's world position (the geometry data's
-        placements), read by the broadphase for the robot geoms of this selection."""
+    def __init__(self, table: PairTable, mask: np.ndarray) -> None:
         self.pairs = np.flatnonzero(mask)  # (ns,) pair indices
         self.pairs_list = self.pairs.tolist()
         used = np.zeros(table.ngeoms, dtype=bool)
         used[table.g1[mask]] = True
         used[table.g2[mask]] = True
         used[table.n_robot :] = False
-        self.robot_geoms = np.flatnonzero(used)
-        self.robot_geoms_list = self.robot_geoms.tolist()
-        self.robot_translations = [translations[g] for g in self.robot_geoms_list]
-        self.robot_centres = np.empty((self.robot_geoms.size, 3))  # [m], world
-        self.robot_centres_flat = self.robot_centres.reshape(-1)  # a view of the same
+        self.robot_geoms = np.flatnonzero(used)  # the robot geoms whose poses the cull reads
         self.geoms = np.stack([table.g1[mask], table.g2[mask]])  # (2, ns)
-        self.ends = np.empty((2, self.pairs.size, 3))  # centres of both ends [m]
-        self.rotations = np.empty((self.pairs.size, 3, 3))  # R_world_geom2
-        self.pose_version = -1  # of the obstacle poses in `rotations`
-        self.local = np.empty((self.pairs.size, 3))  # centre 1 in geom 2's box frame [m]
-        self.ends_row = self.ends[0][:, None, :]  # (ns, 1, 3) views, for a stacked product
-        self.local_row = self.local[:, None, :]
-        self.half = table.half[self.geoms[1]]  # (ns, 3) [m]
-        self.d2 = np.empty(self.pairs.size)  # squared centre distances [m^2]
         self.close = np.empty(self.pairs.size, dtype=bool)
         self.asked = (
             bool(mask[table.env].any()),

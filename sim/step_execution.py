@@ -22,7 +22,7 @@ import time
 import mujoco
 import numpy as np
 
-from optimizer.rollout import fill_reference
+from optimizer.rollout import ReferenceTable
 from planner.walking_pattern import PatternState, StepPattern, transform_state
 from robot.model import CONTROL_PERIOD_S
 from sim.end_conditions import EndConditions
@@ -59,6 +59,7 @@ def run_ticks(
     obstacles_moving = motion.active
     times = pattern.control_times(CONTROL_PERIOD_S)
     samples = pattern.sample(times)
+    table = ReferenceTable(samples)
     stabilizer.start_step(pattern)
     i_lift = lift_off_index(samples) if setup.options.lift_off_localisation else None
     shift = None
@@ -71,9 +72,10 @@ def run_ticks(
                 shift = measure_shift(samples, i, xpos, xmat)
                 controller.re_anchor(shift.yaw_rad, shift.t_xy_m)
                 shift_samples(samples, i, shift)
+                table = ReferenceTable(samples)
                 if trace.steps:
                     trace.steps[-1]["lift_off_shift_m"] = round(shift.stance_offset_m, 5)
-        fill_reference(samples, i, ref)
+        table.fill(i, ref)
         readings = sensors.read(data)
         stabilizer.update(t, ref, samples, i, readings)
         # moving obstacles to where they are at this tick (MuJoCo and the controller)

@@ -445,3 +445,54 @@ def test_config_validation():
         CollisionConfig(active_distance_m=0.0)
     with pytest.raises(ValueError, match="cull_margin_m"):
         CollisionConfig(cull_margin_m=-1.0)
+
+
+def test_the_tight_cull_bound_never_exceeds_coals_distance():
+    """broadphase_kernel.box_gap less both radii is a lower bound of the distance of two
+    swept boxes (capsules, rounded boxes, spheres), nearly parallel ones included (a bound
+    above the distance would drop a pair that is close): against coal on 4000 random pairs,
+    within coal's 1e-9 m tolerance."""
+    import coal
+
+    from robot.broadphase_kernel import box_gap
+
+    rng = np.random.default_rng(21)
+    req = coal.DistanceRequest()
+    req.gjk_tolerance = 1e-12
+    worst = -np.inf
+
+    def shape(kind):
+        if kind == "capsule":
+            r, h = rng.uniform(0.02, 0.06), rng.uniform(0.05, 0.25)
+            return coal.Capsule(r, 2 * h), np.array([0.0, 0.0, h]), r
+        if kind == "sphere":
+            r = rng.uniform(0.02, 0.1)
+            return coal.Sphere(r), np.zeros(3), r
+        half = rng.uniform(0.02, 0.15, 3)
+        return coal.Box(*(2 * half)), half, 0.0
+
+    for n in range(4000):
+        kinds = rng.choice(["capsule", "sphere", "box"], 2)
+        (sa, ha, ra), (sb, hb, rb) = shape(kinds[0]), shape(kinds[1])
+        Ra = pin.exp3(rng.uniform(-3, 3, 3))
+        tilt = 10.0 ** rng.uniform(-8, -1) if n % 2 else rng.uniform(-3, 3)
+        Rb = Ra @ pin.exp3(tilt * rng.standard_normal(3) / np.sqrt(3))  # often near parallel
+        ca = rng.uniform(-0.1, 0.1, 3)
+        cb = ca + rng.standard_normal(3) * rng.uniform(0.05, 0.4)
+        res = coal.DistanceResult()
+        d = coal.distance(sa, coal.Transform3s(Ra, ca), sb, coal.Transform3s(Rb, cb), req, res)
+        if d <= 0.0:
+            continue
+        bound = box_gap(ca, Ra, ha, cb, Rb, hb) - ra - rb
+        worst = max(worst, bound - d)
+    assert worst <= 1e-9, worst
+    # side by side, tilted by about 1e-6 rad: an edge axis's length 1 - cos^2 cancels
+    # (a bound of 0.0600034 m for 0.0599970 m, before it was measured from the axis itself)
+    cap, h = coal.Capsule(0.03, 0.4), np.array([0.0, 0.0, 0.2])
+    for theta in np.linspace(0.9e-6, 1.2e-6, 31):
+        Rb, cb = pin.exp3(np.array([theta, 0.0, 0.0])), np.array([0.12 - 3e-6, 0.0, 0.0])
+        res = coal.DistanceResult()
+        d = coal.distance(cap, coal.Transform3s(np.eye(3), np.zeros(3)), cap,
+                          coal.Transform3s(Rb, cb), req, res)  # fmt: skip
+        bound = box_gap(np.zeros(3), np.eye(3), h, cb, Rb, h) - 0.06
+        assert bound <= d + 1e-9, (theta, bound, d)
