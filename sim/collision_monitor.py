@@ -44,6 +44,7 @@ import numpy as np
 
 from robot.adjacency import adjacent_bodies
 from robot.model import CONTROL_PERIOD_S, FLOOR_CONTACT_GEOMS
+from sim.monitor_cull_kernel import keep_close_self_pairs, robot_boxes
 from sim.scene_builder import FLOOR_GEOM, SceneModel
 
 _GEOM = mujoco.mjtGeom
@@ -227,6 +228,12 @@ class CollisionMonitor:
             self._names[f] = (scene_model.geom_name(ga), FLOOR_NAME)
         rbound = model.geom_rbound[geoms]
         self._rsum = rbound[:, None] + rbound[None, :]  # (nx, nx)
+        self._self_geoms = np.array(robot, dtype=np.intp)  # model geom of robot index i
+        self._self_margin = float(margin)
+        self._box_half, self._box_radius = robot_boxes(model, robot)
+        keep_close_self_pairs(np.zeros(0, np.intp), nx, nr, self._self_geoms,
+                              np.zeros((model.ngeom, 3)), np.zeros((model.ngeom, 9)),
+                              self._box_half, self._box_radius, 0.0)  # compiles it now
         # squared centre distance below which a pair is measured (-inf: not a pair)
         self._cull2 = np.where(np.isfinite(self._cull), (self._rsum + self._cull) ** 2, -np.inf)
 
@@ -267,6 +274,9 @@ class CollisionMonitor:
         """Forget all episodes and clearances (for a new episode with the same scene)."""
         self._episodes: list[_Episode] = []
         self._active: dict[int, _Episode] = {}
+        #: Robot geoms other than soles and toes inside the floor at the last `update` (the
+        #: pairs it measured anyway: the episode's fall check reads them, not a second pass).
+        self.floor_touching: list[str] = []
         self._min_clearance = np.full(len(self._obstacle_names), np.inf)
 
     @property
@@ -313,8 +323,11 @@ class CollisionMonitor:
         g1, g2, distmax, obstacle_of = self._g1, self._g2, self._distmax, self._obstacle_of
         fromto = self._fromto
         touched: list[int] = []
+        floor_base, floor_touching = self._nx * self._nx, []
         for f in candidates:
             dist = mujoco.mj_geomDistance(model, data, g1[f], g2[f], distmax[f], fromto)
+            if f >= floor_base and dist < 0.0:
+                floor_touching.append(self._names[f][0])
             k = obstacle_of[f]
             if k >= 0:
                 if dist < 0.0 and self._sole_vs_obstacle[f] and self._stands_on(data, f, dist):
@@ -326,13 +339,15 @@ class CollisionMonitor:
                 self._contact(t_s, f, -dist, fromto)
         if no:
             np.minimum(self._min_clearance, tick_clearance, out=self._min_clearance)
+        self.floor_touching = floor_touching
         if len(touched) != len(self._active):
             touched_set = set(touched)
             for f in [f for f in self._active if f not in touched_set]:
                 self._active.pop(f).end_time_s = t_s
 
     def floor_touch(self, data: mujoco.MjData, tolerance_m: float = 0.0) -> list[str]:
-        """Robot geoms other than soles and toes closer to the floor than `tolerance_m` now.
+        """Robot geoms other than soles and toes closer to the floor than `tolerance_m` now
+        (at tolerance 0 and the state of the last :meth:`update`: its `floor_touching`).
 
         Args:
             data: The state to look at (its `geom_xpos`/`geom_xmat` as they stand).
@@ -364,7 +379,12 @@ class CollisionMonitor:
         np.add(gram, sq[:, None], out=gram)
         np.add(gram, sq[None, :], out=gram)
         np.less(gram, self._cull2, out=self._mask)
-        candidates = self._mask.ravel().nonzero()[0].tolist()
+        # of those, the self pairs whose tight boxes also come within their margin
+        found = self._mask.ravel().nonzero()[0]
+        n = keep_close_self_pairs(found, self._nx, self._nr, self._self_geoms,
+                                  data.geom_xpos, data.geom_xmat, self._box_half,
+                                  self._box_radius, self._self_margin)  # fmt: skip
+        candidates = found[:n].tolist()
         candidates.extend(self._floor_candidates(data, 0.0, x[: self._nr]))
         return candidates
 

@@ -107,7 +107,7 @@ class EndConditions:
         if (
             data.xpos[torso][2] < self.fall_height_m
             or tilt > FALL_TILT_RAD
-            or self.monitor.floor_touch(data)
+            or self.monitor.floor_touching  # measured by this tick's monitor update
         ):
             self.stop_reason, self.fell = "fell", True
             return True

@@ -16,6 +16,7 @@ import numpy as np
 
 from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot arrays
 from sim.scene_builder import ROBOT_PREFIX
+from sim.sensors_kernel import read_wrenches
 
 #: Below this vertical force [N] a foot counts as unloaded (its CoP is undefined).
 CONTACT_FORCE_N = 30.0
@@ -39,13 +40,6 @@ class SensorReadings:
     torso_rot: np.ndarray = field(default_factory=lambda: np.eye(3))  # R_world_torso from the IMU
     gyro_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))  # in the IMU frame
     joints_rad: np.ndarray = field(default_factory=lambda: np.zeros(24))
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for 3-vectors (np.cross costs ~100 us a call in numpy 2)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
 
 
 class Sensors:
@@ -99,46 +93,38 @@ class Sensors:
         self._gravity = float(-model.opt.gravity[2])
         self._qadr = 7
         self.readings = SensorReadings()
+        self._adr = np.array(
+            [[self._force[k], self._torque[k], self._ft_sites[k], self._sole_sites[k]]
+             for k in range(2)], dtype=np.intp,
+        )  # fmt: skip
+        self._below_mass = np.array(self._below_mass_kg)
+        self._below_com = np.array(self._below_com_site, dtype=float)
+        f, t, g = self.FORCE_NOISE_N, self.TORQUE_NOISE_NM, self.GYRO_NOISE_RADPS
+        self._noise_scale = np.repeat([f, t, f, t, g], 3)  # the order read() draws them in
+        self._no_noise = np.zeros(0)  # without an rng: no noise added at all
+        # compile (or load) the kernel now, not in the episode's first tick
+        read_wrenches(np.zeros(model.nsensordata), np.zeros((model.nsite, 9)),
+                      np.zeros((model.nsite, 3)), self._adr, self._below_mass, self._below_com,
+                      self._gravity, self._ankle_height_m, CONTACT_FORCE_N, np.zeros(15)[:12],
+                      *(np.zeros((2, 3)) for _ in range(3)), np.zeros(2, bool),
+                      np.zeros(3))  # fmt: skip
 
     def read(self, data: mujoco.MjData) -> SensorReadings:
+        """The readings of this tick (`readings`, overwritten in place): the ankle wrenches
+        (`sim/sensors_kernel.py`), the IMU and the encoders, with the seeded noise."""
         r = self.readings
         s = data.sensordata
-        total_f = 0.0
-        moment = np.zeros(3)
-        for k in range(2):
-            R = data.site_xmat[self._ft_sites[k]].reshape(3, 3)
-            # MuJoCo's force/torque sensor: the wrench the shank exerts on the foot, in the
-            # site frame. The ground wrench on the foot is its negative plus the weight
-            # of foot and toe (quasi-static).
-            weight_site = R.T @ np.array([0.0, 0.0, self._below_mass_kg[k] * self._gravity])
-            f_site = -s[self._force[k] : self._force[k] + 3] + weight_site
-            t_site = -s[self._torque[k] : self._torque[k] + 3] + _cross(
-                self._below_com_site[k], weight_site
-            )
-            if self.rng is not None:
-                f_site = f_site + self.rng.normal(0.0, self.FORCE_NOISE_N, 3)
-                t_site = t_site + self.rng.normal(0.0, self.TORQUE_NOISE_NM, 3)
-            h = self._ankle_height_m
-            # moment about the sole point below the ankle: t_sole = t_site - r x f, r = (0,0,-h)
-            t_sole = t_site - _cross(np.array([0.0, 0.0, -h]), f_site)
-            r.force_n[k] = R @ f_site
-            r.torque_nm[k] = R @ t_sole
-            fz = f_site[2]
-            sole = data.site_xpos[self._sole_sites[k]]
-            r.loaded[k] = fz > CONTACT_FORCE_N
-            if r.loaded[k]:
-                local = np.array([-t_sole[1] / fz, t_sole[0] / fz, 0.0])
-                r.cop_foot_m[k] = sole + R @ local
-                total_f += r.force_n[k][2]
-                moment += r.force_n[k][2] * r.cop_foot_m[k]
-            else:
-                r.cop_foot_m[k] = sole
-        if total_f > 0:
-            r.cop_m[:] = moment / total_f
+        noise = self._no_noise
+        if self.rng is not None:  # drawn in the order of the feet, force then torque, gyro
+            noise = self.rng.normal(0.0, self._noise_scale)
+        read_wrenches(s, data.site_xmat, data.site_xpos, self._adr, self._below_mass,
+                      self._below_com, self._gravity, self._ankle_height_m, CONTACT_FORCE_N,
+                      noise[:12], r.force_n, r.torque_nm, r.cop_foot_m, r.loaded,
+                      r.cop_m)  # fmt: skip
         q = s[self._quat : self._quat + 4]
         mujoco.mju_quat2Mat(r.torso_rot.reshape(-1), q)
         r.gyro_radps[:] = s[self._gyro : self._gyro + 3]
         if self.rng is not None:
-            r.gyro_radps += self.rng.normal(0.0, self.GYRO_NOISE_RADPS, 3)
+            r.gyro_radps += noise[12:]
         r.joints_rad[:] = data.qpos[self._qadr :]
         return r

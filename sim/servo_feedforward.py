@@ -39,8 +39,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dgesv
 
+from sim.servo_feedforward_kernel import double_support, single_support
 from sim.support_share import right_share
 
 SIDES = ("left", "right")  # index = TaskReference.swing
@@ -64,15 +64,6 @@ def support_shares(cop_xy, left_xy, right_xy) -> tuple[float, float]:
     t = right_share(float(cop_xy[0]), float(cop_xy[1]), ax, ay, bx, by)
     t = min(max(t, MIN_SUPPORT_SHARE), 1.0 - MIN_SUPPORT_SHARE)
     return 1.0 - t, t
-
-
-def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x of a x = b by LAPACK's LU (`dgesv`, what np.linalg.solve calls, without its
-    wrapper's cost); raises LinAlgError on a singular a, as np.linalg.solve does."""
-    _, _, x, info = dgesv(a, b)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"singular system in the support wrench (dgesv info {info})")
-    return x
 
 
 def _joint_indices(model: pin.Model, keep) -> np.ndarray:
@@ -150,6 +141,11 @@ class ServoFeedforward:
         self.torque_nm = np.zeros(mj_model.nu)  # the last torque term's tau_d (0 where none)
         self.contact_wrench = np.zeros(12)  # the last (left, right) sole wrenches (LOCAL)
         self.ctrl = np.zeros(mj_model.nu)
+        if self.support:  # compile (or load) the kernels now, not in an episode's first ticks
+            q, v = pin.neutral(model), np.zeros(model.nv)
+            for swing in (0, -1):
+                self.support_torque(q, v, v, swing)
+            self.contact_wrench[:] = 0.0
 
     def targets(self, q: np.ndarray, v: np.ndarray, swing: int, cop_xy=None) -> np.ndarray:
         """Position targets (24,) [rad] for ideal q (nq,), qd v (nv,), the swing foot
@@ -187,24 +183,19 @@ class ServoFeedforward:
         model, data = self._model, self._data
         tau = pin.rnea(model, data, q, v, a)
         pin.computeJointJacobians(model, data, q)
-        self.contact_wrench[:] = 0.0
         if swing >= 0:
             stance = 1 - swing
             jac = pin.getFrameJacobian(model, data, self._soles[stance], pin.LOCAL)
-            f = _solve(jac[:, :6].T, tau[:6])
-            self.contact_wrench[6 * stance : 6 * stance + 6] = f
-            return tau[6:] - jac[:, 6:].T @ f
-        jl = pin.getFrameJacobian(model, data, self._soles[0], pin.LOCAL)
-        jr = pin.getFrameJacobian(model, data, self._soles[1], pin.LOCAL)
-        for fid in self._soles:
-            pin.updateFramePlacement(model, data, fid)
-        left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *self._sole_xy)
-        base, w = self._base12, self._w12
-        base[:6] = jl[:, :6]
-        base[6:] = jr[:, :6]
-        w[:6] = left
-        w[6:] = right
-        y = _solve(base.T @ (w[:, None] * base), tau[:6])
-        f = w * (base @ y)
-        self.contact_wrench[:] = f
-        return tau[6:] - jl[:, 6:].T @ f[:6] - jr[:, 6:].T @ f[6:]
+            out, info = single_support(tau, jac, stance, self.contact_wrench)
+        else:
+            jl = pin.getFrameJacobian(model, data, self._soles[0], pin.LOCAL)
+            jr = pin.getFrameJacobian(model, data, self._soles[1], pin.LOCAL)
+            for fid in self._soles:
+                pin.updateFramePlacement(model, data, fid)
+            left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *self._sole_xy)
+            out, info = double_support(
+                tau, jl, jr, left, right, self._base12, self._w12, self.contact_wrench
+            )
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular support wrench system (dgesv info {info})")
+        return out

@@ -36,6 +36,7 @@ from planner.walking_pattern import MassModel, StepPattern, TaskSamples
 from robot.control_law import TaskReference
 from robot.model import CONTROL_PERIOD_S
 from sim.sensors import SensorReadings
+from sim.stabilizer_kernel import turn_foot
 from sim.support_share import right_share
 
 
@@ -72,16 +73,6 @@ class StabilizerConfig:
     cop_margin_m: float = 0.015
 
 
-def _rot_x(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rot_y(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 class Stabilizer:
     """Modifies the references of each control tick from the sensor readings."""
 
@@ -101,6 +92,7 @@ class Stabilizer:
         self.height_diff_m = 0.0  # z_right - z_left change [m]
         self.zmp_shift_m = np.zeros(2)  # last dp, world [m]
         self.cop_desired_m = np.zeros(2)  # last desired CoP, world [m]
+        turn_foot(np.eye(3), np.zeros(3), 0.0, 0.0, 0.0, 0.0)  # compiles (or loads) it now
 
     def start_step(self, pattern: StepPattern) -> None:
         self.pattern = pattern
@@ -152,9 +144,8 @@ class Stabilizer:
             fr[0] += rate_roll * dt
             fr[1] += rate_pitch * dt
             if fr[0] != 0.0 or fr[1] != 0.0:
-                Rf = ref.foot_rot[k].copy()
-                ref.foot_rot[k] = Rf @ _rot_x(fr[0]) @ _rot_y(fr[1])
-                ref.foot_omega_radps[k] += Rf[:, 0] * rate_roll + Rf[:, 1] * rate_pitch
+                turn_foot(ref.foot_rot[k], ref.foot_omega_radps[k], fr[0], fr[1],
+                          rate_roll, rate_pitch)  # fmt: skip
         # 3. force difference in double support
         if contact_l and contact_r and (readings.loaded[0] or readings.loaded[1]):
             ax, ay = float(ref.foot_pos_m[0, 0]), float(ref.foot_pos_m[0, 1])

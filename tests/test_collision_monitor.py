@@ -313,6 +313,7 @@ def test_geoms_other_than_soles_on_the_floor():
     assert sorted(monitor.floor_touch(data)) == ["left_ankle", "right_ankle"]
     assert sorted(monitor.floor_touch(data, tolerance_m=-0.01)) == []
     monitor.update(0.0, data)
+    assert monitor.floor_touching == monitor.floor_touch(data)  # what the fall check reads
     hits = {c.robot_geom: c for c in monitor.collisions}
     assert set(hits) == {"left_ankle", "right_ankle"}
     assert all(h.other_geom == "floor" for h in hits.values())
@@ -322,6 +323,8 @@ def test_geoms_other_than_soles_on_the_floor():
     mujoco.mj_forward(sm.model, data)
     assert {"left_shank", "right_shank"} <= set(monitor.floor_touch(data))
     assert not set(monitor.floor_touch(data)) & FLOOR_CONTACT_GEOMS
+    monitor.update(0.01, data)
+    assert monitor.floor_touching == monitor.floor_touch(data)
 
 
 def test_rejects_bad_settings():
@@ -330,3 +333,38 @@ def test_rejects_bad_settings():
         CollisionMonitor(sm, margin_m=-0.001)
     with pytest.raises(ValueError, match="clearance_range_m"):
         CollisionMonitor(sm, clearance_range_m=0.0)
+
+
+def test_the_tight_self_cull_drops_only_pairs_beyond_the_margin():
+    """Of the self pairs the bounding spheres keep, the tight boxes' cull
+    (sim/monitor_cull_kernel.py) drops only pairs at least the margin apart (MuJoCo's own
+    distance), over random postures with the legs and arms moved towards each other; at home
+    it drops most of them."""
+    from sim.monitor_cull_kernel import keep_close_self_pairs
+
+    sm = compile_scene(_scene_with())
+    model = sm.model
+    monitor = CollisionMonitor(sm)
+    rng = np.random.default_rng(3)
+    fromto = np.zeros(6)
+    dropped = 0
+    for n in range(120):
+        data = _standing(sm)
+        if n:
+            lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
+            data.qpos[7:] = np.clip(data.qpos[7:] + rng.uniform(-0.5, 0.5, model.nq - 7), lo, hi)
+            mujoco.mj_forward(model, data)
+        monitor._candidates(data)  # the spheres' mask, as update() builds it
+        found = monitor._mask.ravel().nonzero()[0]
+        self_found = [f for f in found.tolist() if f // monitor._nx < monitor._nr]
+        kept = found.copy()
+        k = keep_close_self_pairs(kept, monitor._nx, monitor._nr, monitor._self_geoms,
+                                  data.geom_xpos, data.geom_xmat, monitor._box_half,
+                                  monitor._box_radius, monitor._self_margin)  # fmt: skip
+        for f in set(self_found) - set(kept[:k].tolist()):
+            dist = mujoco.mj_geomDistance(model, data, monitor._g1[f], monitor._g2[f], 1.0, fromto)
+            assert dist >= monitor._self_margin - 1e-9, (n, monitor._names[f], dist)
+            dropped += 1
+        if n == 0:
+            assert k < len(found) - 5, "at home the tight cull drops few pairs"
+    assert dropped > 500

@@ -18,8 +18,7 @@ Z0 = 1.0
 
 
 class _NoFloorTouch:
-    def floor_touch(self, data):
-        return []
+    floor_touching: list = []
 
 
 def _data(t_s: float, z_m: float = Z0, tilt_rad: float = 0.0, speed_mps: float = 0.0):

@@ -229,3 +229,52 @@ def test_double_support_load_follows_the_desired_cop(models):
     ff.support_torque(q, zero, zero, -1, 0.5 * (soles[0] + soles[1]))
     fz = ff.contact_wrench[[2, 8]]
     assert fz[0] == pytest.approx(fz[1], rel=0.05)
+
+
+def _numpy_support_torque(model, q, v, a, swing, cop_xy):
+    """The supported torque as numpy computed it before `sim/servo_feedforward_kernel.py`."""
+    import pinocchio as pin
+    from scipy.linalg.lapack import dgesv
+
+    from sim.servo_feedforward import support_shares
+
+    data = model.createData()
+    tau = pin.rnea(model, data, q, v, a)
+    pin.computeJointJacobians(model, data, q)
+    wrench = np.zeros(12)
+    soles = [model.getFrameId(f"{side}_sole") for side in ("left", "right")]
+    if swing >= 0:
+        stance = 1 - swing
+        jac = pin.getFrameJacobian(model, data, soles[stance], pin.LOCAL)
+        f = dgesv(jac[:, :6].T, tau[:6])[2]
+        wrench[6 * stance : 6 * stance + 6] = f
+        return tau[6:] - jac[:, 6:].T @ f, wrench
+    jl = pin.getFrameJacobian(model, data, soles[0], pin.LOCAL)
+    jr = pin.getFrameJacobian(model, data, soles[1], pin.LOCAL)
+    for fid in soles:
+        pin.updateFramePlacement(model, data, fid)
+    xy = [data.oMf[f].translation[:2] for f in soles]
+    left, right = support_shares(q[:2] if cop_xy is None else cop_xy, *xy)
+    base = np.vstack([jl[:, :6], jr[:, :6]])
+    w = np.r_[np.full(6, left), np.full(6, right)]
+    y = dgesv(base.T @ (w[:, None] * base), tau[:6])[2]
+    f = w * (base @ y)
+    return tau[6:] - jl[:, 6:].T @ f[:6] - jr[:, 6:].T @ f[6:], f
+
+
+def test_the_compiled_supported_torque_is_numpys_to_the_bit(models):
+    """`support_torque`'s compiled arithmetic against its numpy formulation: the same
+    torques and sole wrenches to the bit, on each foot and in double support."""
+    pin_model, mj_model = models
+    ff = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S)
+    rng = np.random.default_rng(12)
+    for n in range(60):
+        qpos, qd, qdd = _random_state(mj_model, rng)
+        qdd[:6] = rng.uniform(-2.0, 2.0, 6)
+        q = mj_to_pin_q(qpos)
+        swing = (0, 1, -1)[n % 3]
+        cop = None if n % 2 else rng.uniform(-0.2, 0.2, 2)
+        tau = ff.support_torque(q, qd, qdd, swing, cop)
+        expected, wrench = _numpy_support_torque(pin_model, q, qd, qdd, swing, cop)
+        assert np.array_equal(tau, expected), (n, swing)
+        assert np.array_equal(ff.contact_wrench, wrench), (n, swing)
