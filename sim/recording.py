@@ -76,6 +76,7 @@ from sim.recording_readback import EntityRows, read_entities, read_rows
 from sim.recording_scene import check_robot_geoms, log_static_scene
 from sim.recording_steps import (
     CollisionLog,
+    DistanceScalars,
     footsteps_archetype,
     log_distances,
     log_plan,
@@ -147,6 +148,7 @@ class EpisodeRecorder:
         self._robot_due = Decimator(self.log_every_s)
         self._tick_due = Decimator(self.log_every_s)
         self._distance_due = Decimator(self.log_every_s)
+        self._distance_plots = DistanceScalars(self.rec, int(chunk_rows))
         self._collisions = CollisionLog(self.log_every_s, int(max_collision_points))
         self._step_keys: set[str] = set()
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -236,6 +238,7 @@ class EpisodeRecorder:
             return
         self._at(t_s)
         log_distances(self.rec, names, p1, p2, distance_m, activation_m)
+        self._distance_plots.add(t_s, names, distance_m)
 
     # ----------------------------------------------------------------------------------
     # Per-step data and events (logged at once).
@@ -378,6 +381,7 @@ class EpisodeRecorder:
             return self.path
         self._poses.flush()
         self._ticks.flush(final=True)
+        self._distance_plots.flush()
         self.rec.flush()
         self.rec.disconnect()
         self._closed = True

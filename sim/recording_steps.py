@@ -151,6 +151,45 @@ def log_prediction(
         )
 
 
+class DistanceScalars:
+    """The distance plots' samples (each leg's smallest distance, the active pairs), buffered
+    and sent with `send_columns` (a `log` call each was a tenth of an episode's ticks)."""
+
+    ENTITIES = (
+        "plots/distance/left_min",
+        "plots/distance/right_min",
+        "plots/distance/active_pairs",
+    )
+
+    def __init__(self, rec: rr.RecordingStream, chunk_rows: int) -> None:
+        self.rec = rec
+        self.buffer = np.empty((chunk_rows, 4))  # t [s], left min, right min [m], pairs
+        self.n = 0
+
+    def add(self, t_s: float, names: Sequence[tuple[str, str]], distance_m: np.ndarray) -> None:
+        row = self.buffer[self.n]
+        row[0] = t_s
+        for c, side in ((1, "left_"), (2, "right_")):
+            vals = [v for (a, _), v in zip(names, distance_m, strict=True) if a.startswith(side)]
+            row[c] = min(vals) if vals else float("nan")
+        row[3] = float(len(distance_m))
+        self.n += 1
+        if self.n == len(self.buffer):
+            self.flush()
+
+    def flush(self) -> None:
+        """Send the buffered samples."""
+        if not self.n:
+            return
+        buf = self.buffer[: self.n]
+        times = [rr.TimeColumn(SIM_TIME, duration=buf[:, 0].copy())]
+        for c, entity in enumerate(self.ENTITIES, start=1):
+            self.rec.send_columns(
+                entity, indexes=times, columns=rr.Scalars.columns(scalars=buf[:, c].copy())
+            )
+        self.n = 0
+
+
 def log_distances(
     rec: rr.RecordingStream,
     names: Sequence[tuple[str, str]],
@@ -159,8 +198,9 @@ def log_distances(
     distance_m: np.ndarray,
     activation_m: float,
 ) -> None:
-    """The closest pairs' witness lines (red at contact to green at `activation_m` [m]),
-    each leg's smallest distance [m] (NaN when none is active) and the number of pairs."""
+    """The closest pairs' witness lines (red at contact to green at `activation_m` [m]); the
+    plots of each leg's smallest distance and the pair count go through
+    :class:`DistanceScalars`."""
     d = np.asarray(distance_m, dtype=float)
     k = d.size
     if k:
@@ -175,10 +215,6 @@ def log_distances(
         )
     else:
         rec.log("world/distances", rr.Clear(recursive=False))
-    for side in ("left", "right"):
-        vals = [v for (a, _), v in zip(names, d, strict=True) if a.startswith(side + "_")]
-        rec.log(f"plots/distance/{side}_min", rr.Scalars(min(vals) if vals else float("nan")))
-    rec.log("plots/distance/active_pairs", rr.Scalars(float(k)))
 
 
 class CollisionLog:
