@@ -91,6 +91,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         scene = replace(scene, seed=args.seed)
     out = Path(args.out) if args.out else Path("outputs") / scene.name
     from optimizer.step_optimizer import StepOptimizerConfig
+    from scripts.kernel_cache import uncompiled_modules
+
+    if not args.quiet and uncompiled_modules():
+        print("compiling the numba kernels (the first run after an install or an update, "
+              "about a minute; later runs load them)", file=sys.stderr, flush=True)  # fmt: skip
 
     optimizer = StepOptimizerConfig(
         optimize=not args.no_optimize,

@@ -57,7 +57,7 @@ def write(directory: Path, scene: str, s: dict) -> None:
 
 def compare(*args) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True, timeout=120
+        [sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True, timeout=600
     )
 
 
@@ -187,7 +187,10 @@ def test_ci_courses_are_read_from_the_ci_script(tmp_path):
 
 
 def test_run_mode_checks_out_and_compares_two_commits(tmp_path):
-    r = compare("--run", "HEAD", "HEAD", "--scenes", "walled_in_goal", "--keep", tmp_path)
+    # both sides at once: each fresh worktree compiles the numba kernels (about a minute)
+    r = compare(
+        "--run", "HEAD", "HEAD", "--scenes", "walled_in_goal", "--keep", tmp_path, "--jobs", 2
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.splitlines() == ["walled_in_goal: identical"]
     for side in ("a", "b"):
