@@ -40,6 +40,10 @@ PAPER = {
 }
 
 
+#: Untimed rounds of every call before the timed ones (caches, lazily built data).
+WARM_UPS = 3
+
+
 def _median_s(f, n: int) -> float:
     times = []
     for _ in range(n):
@@ -136,6 +140,9 @@ def time_gradients(scene, detail, repeats: int) -> tuple[float, dict, dict, int]
         g = prob.gradient if gradient == "analytic" else FiniteDifferenceGradient(prob.predict)
         calls[f"{gradient}_{name}"] = lambda g=g, prob=prob, c=c: g(prob.p0, c, prob.lo, prob.hi)
     times: dict = {k: [] for k in calls}
+    for _ in range(WARM_UPS):
+        for f in calls.values():
+            f()
     for _ in range(repeats):
         for k, f in calls.items():
             times[k].append(_median_s(f, 1))
@@ -143,6 +150,20 @@ def time_gradients(scene, detail, repeats: int) -> tuple[float, dict, dict, int]
     t_grad = {k: float(np.median(v)) for k, v in times.items()}
     ratios = {k: float(np.median(np.array(v) / t_int)) for k, v in times.items()}
     return float(np.median(t_int)), t_grad, ratios, active
+
+
+def largest_t_int(scene, details, repeats: int = 3) -> tuple[float, int]:
+    """(largest T_int [s], its step) over every planned step of the episode's `details`:
+    the median of `repeats` n3 predictions of each step's initial parameters, after one
+    untimed call."""
+    worst, worst_step = 0.0, -1
+    for d in details:
+        prob, _ = step_problem(scene, d, "n3", "fd")
+        prob.predict(prob.p0)
+        t = _median_s(lambda prob=prob: prob.predict(prob.p0), repeats)
+        if t > worst:
+            worst, worst_step = t, d.index
+    return worst, worst_step
 
 
 def run_bench(
@@ -157,6 +178,8 @@ def run_bench(
     s = result.summary
     plan_ms = [1e3 * st["plan_time_s"] for st in s["steps"]]
     t_int, t_grad, ratios, active = time_gradients(scene, over, repeats)
+    details = [d for d in result.step_details if d.plan is not None and not d.plan.is_stop]
+    t_int_max, t_int_max_step = largest_t_int(scene, details)
     first_plan_ms, expansion_us = first_plans(log)
     rtf = real_time_factors(log)
     ticks = tick_comparison(log)
@@ -165,6 +188,8 @@ def run_bench(
         "scene": scene.name,
         "step": over.index,
         "t_int_ms": 1e3 * t_int,
+        "t_int_max_ms": 1e3 * t_int_max,
+        "t_int_max_step": t_int_max_step,
         "t_grad_ms": {k: 1e3 * v for k, v in t_grad.items()},
         "t_grad_over_t_int": ratios,
         "analytic_gradient_cost": ANALYTIC_GRADIENT_COST,
@@ -187,6 +212,8 @@ def print_bench(b: dict, log=print) -> None:
     log(f"scene {b['scene']}, stepping-over step {b['step']}, active pairs {b['active_pairs']}")
     log(f"{'':28s}{'lola (Python)':>18s}   paper (C++)")
     log(f"{'T_int (9 ms steps) [ms]':28s}{b['t_int_ms']:18.1f}   {PAPER['t_int_ms']}")
+    log(f"{'  largest over the steps [ms]':28s}{b['t_int_max_ms']:18.1f}   step "
+        f"{b['t_int_max_step']}")  # fmt: skip
     for k, v in b["t_grad_ms"].items():
         ratio = b["t_grad_over_t_int"][k]
         paper = PAPER["t_grad_over_t_int"]
