@@ -102,6 +102,7 @@ class Sensors:
         f, t, g = self.FORCE_NOISE_N, self.TORQUE_NOISE_NM, self.GYRO_NOISE_RADPS
         self._noise_scale = np.repeat([f, t, f, t, g], 3)  # the order read() draws them in
         self._no_noise = np.zeros(0)  # without an rng: no noise added at all
+        self._noise = np.zeros(self._noise_scale.size)  # this tick's noise
         # compile (or load) the kernel now, not in the episode's first tick
         read_wrenches(np.zeros(model.nsensordata), np.zeros((model.nsite, 9)),
                       np.zeros((model.nsite, 3)), self._adr, self._below_mass, self._below_com,
@@ -116,7 +117,11 @@ class Sensors:
         s = data.sensordata
         noise = self._no_noise
         if self.rng is not None:  # drawn in the order of the feet, force then torque, gyro
-            noise = self.rng.normal(0.0, self._noise_scale)
+            # normal(0, scale) is scale * standard_normal(), the same draws to the bit; one
+            # fill into a buffer costs a fifth of the broadcasting call
+            noise = self._noise
+            self.rng.standard_normal(out=noise)
+            noise *= self._noise_scale
         read_wrenches(s, data.site_xmat, data.site_xpos, self._adr, self._below_mass,
                       self._below_com, self._gravity, self._ankle_height_m, CONTACT_FORCE_N,
                       noise[:12], r.force_n, r.torque_nm, r.cop_foot_m, r.loaded,
