@@ -44,7 +44,7 @@ import numpy as np
 
 from robot.adjacency import adjacent_bodies
 from robot.model import CONTROL_PERIOD_S, FLOOR_CONTACT_GEOMS
-from sim.monitor_cull_kernel import keep_close_self_pairs, robot_boxes
+from sim.monitor_cull_kernel import cull_pairs, geom_boxes
 from sim.scene_builder import FLOOR_GEOM, SceneModel
 
 _GEOM = mujoco.mjtGeom
@@ -228,12 +228,10 @@ class CollisionMonitor:
             self._names[f] = (scene_model.geom_name(ga), FLOOR_NAME)
         rbound = model.geom_rbound[geoms]
         self._rsum = rbound[:, None] + rbound[None, :]  # (nx, nx)
-        self._self_geoms = np.array(robot, dtype=np.intp)  # model geom of robot index i
+        self._cull_geoms = np.array(geoms, dtype=np.intp)  # model geom of index i
         self._self_margin = float(margin)
-        self._box_half, self._box_radius = robot_boxes(model, robot)
-        keep_close_self_pairs(np.zeros(0, np.intp), nx, nr, self._self_geoms,
-                              np.zeros((model.ngeom, 3)), np.zeros((model.ngeom, 9)),
-                              self._box_half, self._box_radius, 0.0)  # compiles it now
+        self._obstacle_reach = max(float(margin), self._clearance_range_m)
+        self._box_half, self._box_radius = geom_boxes(model, geoms)
         # squared centre distance below which a pair is measured (-inf: not a pair)
         self._cull2 = np.where(np.isfinite(self._cull), (self._rsum + self._cull) ** 2, -np.inf)
 
@@ -259,14 +257,17 @@ class CollisionMonitor:
         nr, no, nx = self._nr, self._no, self._nx
         self._geoms = np.array(geoms, dtype=np.intp)  # (nx,)
         self._x = np.empty((nx, 3))  # geom centres, world [m]
-        self._gram = np.empty((nx, nx))  # then squared distances of the centres [m^2]
-        self._obstacle_gap = np.empty((no, nx))
-        self._sq = np.empty(nx)  # squared norms of the centres
-        self._mask = np.empty((nx, nx), dtype=bool)
+        self._gram = np.empty((nx, nx))  # Gram matrix of the centres [m^2]
+        self._found = np.empty(nx * nx + nr, dtype=np.intp)  # the cull's pair ids
         self._height = np.empty(nr)  # robot geom centres above the floor plane (+ offset)
         self._floor_mask = np.empty(nr, dtype=bool)
         self._tick_clearance = np.empty(no)
         self._fromto = np.zeros(6)
+        ngeom = self._model.ngeom
+        cull_pairs(np.zeros((nx, nx)), self._cull2, self._rsum, nr, self._cull_geoms,
+                   np.zeros((ngeom, 3)), np.zeros((ngeom, 9)), self._box_half,
+                   self._box_radius, 0.0, 0.0, False, self._floor_normal, self._floor_cull,
+                   self._found, self._tick_clearance)  # compiles (or loads) it now
 
     # ---------------------------------------------------------------- state
 
@@ -316,9 +317,8 @@ class CollisionMonitor:
         model = self._model
         no = self._no
         candidates = self._candidates(data)
-        tick_clearance = self._tick_clearance
+        tick_clearance = self._tick_clearance  # the bounding spheres' gaps, from the cull
         if no:
-            self._obstacle_bounds(tick_clearance)
             np.maximum(tick_clearance, self._clearance_range_m, out=tick_clearance)
         g1, g2, distmax, obstacle_of = self._g1, self._g2, self._distmax, self._obstacle_of
         fromto = self._fromto
@@ -365,36 +365,20 @@ class CollisionMonitor:
 
     # ---------------------------------------------------------------- helpers
 
-    def _candidates(self, data: mujoco.MjData) -> list[int]:
-        """Ids of the pairs whose bounding spheres come within their cull distance.
-
-        Leaves the squared distances between the geom centres in `_gram`.
-        """
-        x, gram, sq = self._x, self._gram, self._sq
+    def _candidates(self, data: mujoco.MjData, tight: bool = True) -> list[int]:
+        """Ids of the pairs to measure: bounding spheres within their cull distance, self
+        pairs also by their tight boxes (`tight`), and the floor pairs
+        (`sim/monitor_cull_kernel.py`). Leaves per obstacle the smallest bounding-sphere gap
+        to a robot geom in `_tick_clearance`."""
+        x, gram = self._x, self._gram
         np.take(data.geom_xpos, self._geoms, axis=0, out=x, mode="clip")
         np.dot(x, x.T, out=gram)
-        np.copyto(sq, gram.diagonal())
-        # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b; the rounding (1e-15 |a|^2) is far below the margin
-        np.multiply(gram, -2.0, out=gram)
-        np.add(gram, sq[:, None], out=gram)
-        np.add(gram, sq[None, :], out=gram)
-        np.less(gram, self._cull2, out=self._mask)
-        # of those, the self pairs whose tight boxes also come within their margin
-        found = self._mask.ravel().nonzero()[0]
-        n = keep_close_self_pairs(found, self._nx, self._nr, self._self_geoms,
-                                  data.geom_xpos, data.geom_xmat, self._box_half,
-                                  self._box_radius, self._self_margin)  # fmt: skip
-        candidates = found[:n].tolist()
-        candidates.extend(self._floor_candidates(data, 0.0, x[: self._nr]))
-        return candidates
-
-    def _obstacle_bounds(self, out: np.ndarray) -> None:
-        """Per obstacle, the smallest bounding-sphere gap to a robot geom [m], into `out`."""
-        block = self._obstacle_gap  # (no, nx): rows of `_gram` for the obstacles
-        np.maximum(self._gram[self._nr :], 0.0, out=block)
-        np.sqrt(block, out=block)
-        np.subtract(block, self._rsum[self._nr :], out=block)
-        np.minimum.reduce(block[:, : self._nr], axis=1, out=out)
+        n = cull_pairs(gram, self._cull2, self._rsum, self._nr, self._cull_geoms,
+                       data.geom_xpos, data.geom_xmat, self._box_half, self._box_radius,
+                       self._self_margin, self._obstacle_reach, tight, self._floor_normal,
+                       self._floor_cull,
+                       self._found, self._tick_clearance)  # fmt: skip
+        return self._found[:n].tolist()
 
     def _floor_candidates(
         self, data: mujoco.MjData, extra_m: float, x: np.ndarray | None = None

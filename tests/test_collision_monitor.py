@@ -335,36 +335,84 @@ def test_rejects_bad_settings():
         CollisionMonitor(sm, clearance_range_m=0.0)
 
 
-def test_the_tight_self_cull_drops_only_pairs_beyond_the_margin():
-    """Of the self pairs the bounding spheres keep, the tight boxes' cull
-    (sim/monitor_cull_kernel.py) drops only pairs at least the margin apart (MuJoCo's own
-    distance), over random postures with the legs and arms moved towards each other; at home
-    it drops most of them."""
-    from sim.monitor_cull_kernel import keep_close_self_pairs
-
-    sm = compile_scene(_scene_with())
+@pytest.mark.parametrize("scene_name", ["flat", "paper_experiment", "clutter"])
+def test_the_tight_cull_drops_only_pairs_beyond_their_reach(scene_name):
+    """Of the pairs the bounding spheres keep, the tight boxes' cull
+    (sim/monitor_cull_kernel.py) drops only self pairs at least the margin apart and obstacle
+    pairs at least the clearance range apart (MuJoCo's own distance), over random postures
+    with the limbs moved towards each other, half of them beside an obstacle (boxes, bars,
+    cylinders and clutter's mesh); it drops pairs of both kinds."""
+    sm = compile_scene(load_scene(resolve_scene(scene_name)))
     model = sm.model
     monitor = CollisionMonitor(sm)
     rng = np.random.default_rng(3)
     fromto = np.zeros(6)
-    dropped = 0
+    dropped = {"self": 0, "obstacle": 0}
     for n in range(120):
-        data = _standing(sm)
-        if n:
-            lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
-            data.qpos[7:] = np.clip(data.qpos[7:] + rng.uniform(-0.5, 0.5, model.nq - 7), lo, hi)
-            mujoco.mj_forward(model, data)
-        monitor._candidates(data)  # the spheres' mask, as update() builds it
-        found = monitor._mask.ravel().nonzero()[0]
-        self_found = [f for f in found.tolist() if f // monitor._nx < monitor._nr]
-        kept = found.copy()
-        k = keep_close_self_pairs(kept, monitor._nx, monitor._nr, monitor._self_geoms,
-                                  data.geom_xpos, data.geom_xmat, monitor._box_half,
-                                  monitor._box_radius, monitor._self_margin)  # fmt: skip
-        for f in set(self_found) - set(kept[:k].tolist()):
+        data = _random_posture(sm, rng) if n else _standing(sm)
+        if n % 2 and sm.scene.obstacles:
+            _beside_an_obstacle(sm, data, rng)
+        spheres = monitor._candidates(data, tight=False)
+        kept = monitor._candidates(data)
+        assert set(kept) <= set(spheres)
+        for f in set(spheres) - set(kept):
+            kind = "self" if f // monitor._nx < monitor._nr else "obstacle"
+            reach = monitor._self_margin if kind == "self" else monitor._clearance_range_m
             dist = mujoco.mj_geomDistance(model, data, monitor._g1[f], monitor._g2[f], 1.0, fromto)
-            assert dist >= monitor._self_margin - 1e-9, (n, monitor._names[f], dist)
-            dropped += 1
+            assert dist >= reach - 1e-9, (n, monitor._names[f], dist)
+            dropped[kind] += 1
         if n == 0:
-            assert k < len(found) - 5, "at home the tight cull drops few pairs"
-    assert dropped > 500
+            assert len(kept) < len(spheres) - 5, "at home the tight cull drops few pairs"
+    assert dropped["self"] > 500
+    assert scene_name == "flat" or dropped["obstacle"] > 20, dropped
+
+
+def _beside_an_obstacle(sm, data, rng):
+    k = rng.integers(len(sm.scene.obstacles))
+    data.qpos[:2] = np.asarray(sm.scene.obstacles[k].pos)[:2] + rng.uniform(-0.4, 0.4, 2)
+    mujoco.mj_forward(sm.model, data)
+
+
+def _random_posture(sm, rng, spread_rad=0.5):
+    data = _standing(sm)
+    lo, hi = sm.model.jnt_range[1:, 0], sm.model.jnt_range[1:, 1]
+    spread = rng.uniform(-spread_rad, spread_rad, sm.model.nq - 7)
+    data.qpos[7:] = np.clip(data.qpos[7:] + spread, lo, hi)
+    mujoco.mj_forward(sm.model, data)
+    return data
+
+
+def _numpy_spheres(monitor, data):
+    """The sphere cull as numpy calls (the formulation the kernel replaced): candidate ids
+    (without the tight self cull) and per obstacle the smallest bounding-sphere gap."""
+    x = data.geom_xpos[monitor._geoms]
+    gram = np.dot(x, x.T)
+    sq = gram.diagonal().copy()
+    d2 = gram * -2.0
+    d2 += sq[:, None]
+    d2 += sq[None, :]
+    found = (d2 < monitor._cull2).ravel().nonzero()[0].tolist()
+    nr = monitor._nr
+    height = np.dot(x[:nr], monitor._floor_normal)
+    found += [monitor._nx**2 + i for i in (height < monitor._floor_cull).nonzero()[0].tolist()]
+    gap = np.sqrt(np.maximum(d2[nr:], 0.0)) - monitor._rsum[nr:]
+    return found, np.minimum.reduce(gap[:, :nr], axis=1)
+
+
+def test_the_compiled_cull_is_the_numpy_formulation_to_the_bit():
+    """`cull_pairs` (sim/monitor_cull_kernel.py) passes the same pairs as the numpy sphere
+    cull and leaves the same obstacle gaps, bit for bit, over random postures beside
+    obstacles of every shape (some within the clearance range, one touching)."""
+    sm = compile_scene(load_scene(resolve_scene("paper_experiment")))
+    monitor = CollisionMonitor(sm)
+    rng = np.random.default_rng(11)
+    obstacle_pairs = 0
+    for n in range(60):
+        data = _random_posture(sm, rng, 0.8)
+        if n % 2:  # the robot among the obstacles: put it beside a random one
+            _beside_an_obstacle(sm, data, rng)
+        found, gap = _numpy_spheres(monitor, data)
+        assert monitor._candidates(data, tight=False) == found
+        assert monitor._tick_clearance.tobytes() == gap.tobytes()
+        obstacle_pairs += sum(monitor._nr <= f // monitor._nx < monitor._nx for f in found)
+    assert obstacle_pairs > 20, "the postures never came near an obstacle"
