@@ -6,16 +6,18 @@ git worktrees (`scripts.worktrees`), alternating A and B `--repeats` times after
 warm-up pair that is not counted, and prints each pair's `metrics.tick_us_median` (the
 median wall time of the episode's controller ticks: the control law's solve and Euler step
 and the servo targets; which commit runs first alternates from pair to pair), the median of
-each commit over the repeats and their ratio B / A. `--measure astar` does the same with
+each commit over the repeats and their ratio B / A. `--measure rtf` does the same with the
+episode's `metrics.real_time_factor` (sim time over wall time, the recording on: issue 14's
+real-time factor). `--measure astar` does the same with
 `lola bench`'s `astar_expansion_us` (the median A* expansion over the first plans of
 `paper_experiment` and three generated courses, `scripts.bench_speed.first_plans`; the
 pair's line also gives each commit's first plans [ms]); `--scene` and `--sim-time` apply
-to the tick only. The tick's median varies by up to 30 % between episodes on a 2-core
-virtual machine, more than between the commits it is meant to compare: alternate, repeat,
-and use an otherwise idle machine.
+to the episode's measures only. The tick's median varies by up to 30 % between episodes on
+a 2-core virtual machine, more than between the commits it is meant to compare: alternate,
+repeat, and use an otherwise idle machine.
 
 Run: ``python scripts/bench_tick.py --against COMMIT [--commit COMMIT] [--measure
-tick|astar] [--scene NAME] [--repeats N] [--sim-time S]``. Issue 13's limit on the tick:
+tick|rtf|astar] [--scene NAME] [--repeats N] [--sim-time S]``. Issue 13's limit on the tick:
 ``--against f6558cc`` (the last commit before it).
 """
 
@@ -40,9 +42,16 @@ from scripts.exceptions import UsageError  # noqa: E402
 from scripts.worktrees import checked_out, commit_sha  # noqa: E402
 
 
-def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> tuple[float, float]:
-    """`metrics.tick_us_median` [us] and the simulated time [s] of one episode of the commit
-    checked out in `tree`."""
+#: `--measure`: the episode's metric it reads, and its unit.
+EPISODE_METRICS = {"tick": ("tick_us_median", "us"), "rtf": ("real_time_factor", "x")}
+
+
+def episode_metric(
+    tree: Path, scene: str, sim_time_s: float, out: Path, key: str = "tick_us_median"
+) -> tuple[float, float]:
+    """`metrics[key]` (`tick_us_median` [us] or `real_time_factor`) and the simulated time
+    [s] of one episode of the commit checked out in `tree` (the recording on, as `lola run`
+    makes it)."""
     command = [sys.executable, "-m", "scripts.cli", "run", scene, "--no-optimize"]
     command += ["--deterministic", "--quiet", "--time-limit", f"{sim_time_s:g}", "--out", str(out)]
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PYTHONPATH": str(tree)}
@@ -52,10 +61,10 @@ def episode_tick_us(tree: Path, scene: str, sim_time_s: float, out: Path) -> tup
     if r.returncode != 0 or not summary.is_file():
         raise UsageError(f"{scene} at {tree.name} failed (exit {r.returncode}): {last}")
     result = json.loads(summary.read_text())
-    tick = result.get("metrics", {}).get("tick_us_median")
-    if not isinstance(tick, int | float):
-        raise UsageError(f"{scene} at {tree.name}: no metrics.tick_us_median in {summary}")
-    return float(tick), float(result.get("sim_time_s", float("nan")))
+    value = result.get("metrics", {}).get(key)
+    if not isinstance(value, int | float):
+        raise UsageError(f"{scene} at {tree.name}: no metrics.{key} in {summary}")
+    return float(value), float(result.get("sim_time_s", float("nan")))
 
 
 #: What the first plans' subprocess prints: one JSON line (the bench's figures).
@@ -85,7 +94,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--against", required=True, metavar="COMMIT", help="commit A")
     parser.add_argument("--commit", default="HEAD", help="commit B (default HEAD)")
     parser.add_argument(
-        "--measure", choices=("tick", "astar"), default="tick", help="what (default tick)"
+        "--measure", choices=("tick", "rtf", "astar"), default="tick", help="what (default tick)"
     )
     parser.add_argument("--scene", default="flat", help="scene name (default flat)")
     parser.add_argument(
@@ -101,10 +110,13 @@ def _main(args: argparse.Namespace) -> int:
     shas = [commit_sha(args.against), commit_sha(args.commit)]
     values: list[list[float]] = [[], []]
     unit = "us"
+    digits = 3 if args.measure == "rtf" else 1
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
-    if args.measure == "tick":
+    episode = args.measure in EPISODE_METRICS
+    if episode:
+        key, unit = EPISODE_METRICS[args.measure]
         print(f"scene {args.scene}, {args.sim_time:g} sim s, --no-optimize --deterministic")
-        print(f"A {shas[0][:8]}  B {shas[1][:8]}: tick medians [us] per pair")
+        print(f"A {shas[0][:8]}  B {shas[1][:8]}: metrics.{key} [{unit}] per pair")
     else:
         print("first plans of paper_experiment and three generated courses (lola bench)")
         print(f"A {shas[0][:8]}  B {shas[1][:8]}: median A* expansion [us] per pair")
@@ -113,9 +125,9 @@ def _main(args: argparse.Namespace) -> int:
             order = (0, 1) if r % 2 == 0 else (1, 0)  # who runs first alternates
             pair, extra = [0.0, 0.0], ["", ""]
             for k in order:
-                if args.measure == "tick":
+                if episode:
                     out = Path(tmp) / f"{k}_{r}"
-                    pair[k], sim_s = episode_tick_us(trees[k], args.scene, args.sim_time, out)
+                    pair[k], sim_s = episode_metric(trees[k], args.scene, args.sim_time, out, key)
                     extra[k] = f"{sim_s:.2f}"
                 else:
                     pair[k], plans = astar_expansion_us(trees[k])
@@ -123,13 +135,15 @@ def _main(args: argparse.Namespace) -> int:
             if r >= 0:
                 for k in (0, 1):
                     values[k].append(pair[k])
-                shown = f"sim {extra[0]} / {extra[1]} s" if args.measure == "tick" else (
+                shown = f"sim {extra[0]} / {extra[1]} s" if episode else (
                     f"first plans A {extra[0]} ms, B {extra[1]} ms"
                 )  # fmt: skip
-                print(f"  {r + 1:2d}  A {pair[0]:7.1f}  B {pair[1]:7.1f}  ({shown})", flush=True)
+                print(f"  {r + 1:2d}  A {pair[0]:7.{digits}f}  B {pair[1]:7.{digits}f}  ({shown})",
+                      flush=True)  # fmt: skip
     a, b = statistics.median(values[0]), statistics.median(values[1])
     print(
-        f"median over {args.repeats}: A {a:.1f} {unit}, B {b:.1f} {unit}, ratio B / A {b / a:.3f}"
+        f"median over {args.repeats}: A {a:.{digits}f} {unit}, B {b:.{digits}f} {unit}, "
+        f"ratio B / A {b / a:.3f}"
     )
     return 0
 

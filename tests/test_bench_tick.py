@@ -70,13 +70,40 @@ def test_measure_astar_gives_the_median_expansion_of_two_commits(monkeypatch, ca
     monkeypatch.setattr(bench_tick, "checked_out", trees)
     monkeypatch.setattr(bench_tick, "commit_sha", lambda name: name * 8)
     monkeypatch.setattr(bench_tick, "astar_expansion_us", lambda tree: figures[tree.name])
-    monkeypatch.setattr(bench_tick, "episode_tick_us", lambda *a: pytest.fail("the tick ran"))
+    monkeypatch.setattr(bench_tick, "episode_metric", lambda *a: pytest.fail("the tick ran"))
     args = ["--against", "a", "--commit", "b", "--measure", "astar", "--repeats", "2"]
     assert bench_tick.main(args) == 0
     out = capsys.readouterr().out
     assert "median A* expansion [us] per pair" in out
     assert "   1  A   800.0  B   400.0  (first plans A 900, 3000, 700, 1300 ms, B 300" in out
     assert "median over 2: A 800.0 us, B 400.0 us, ratio B / A 0.500" in out
+
+
+def test_measure_rtf_reads_the_real_time_factor_of_the_same_episode(monkeypatch, capsys):
+    """--measure rtf runs the episode and reads its metrics.real_time_factor, not the tick."""
+    import contextlib
+
+    from scripts import bench_tick
+
+    @contextlib.contextmanager
+    def trees(shas, prefix):
+        yield [Path("tree_a"), Path("tree_b")]
+
+    keys = []
+
+    def metric(tree, scene, sim_time_s, out, key="tick_us_median"):
+        keys.append(key)
+        return {"tree_a": 2.5, "tree_b": 3.0}[tree.name], sim_time_s
+
+    monkeypatch.setattr(bench_tick, "checked_out", trees)
+    monkeypatch.setattr(bench_tick, "commit_sha", lambda name: name * 8)
+    monkeypatch.setattr(bench_tick, "episode_metric", metric)
+    args = ["--against", "a", "--commit", "b", "--measure", "rtf", "--repeats", "2"]
+    assert bench_tick.main(args) == 0
+    out = capsys.readouterr().out
+    assert set(keys) == {"real_time_factor"} and len(keys) == 6  # with the warm-up pair
+    assert "metrics.real_time_factor [x] per pair" in out
+    assert "median over 2: A 2.500 x, B 3.000 x, ratio B / A 1.200" in out
 
 
 def test_the_first_plans_of_a_checkout():
