@@ -40,7 +40,12 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from sim.servo_feedforward_kernel import double_support, single_support
+from sim.servo_feedforward_kernel import (
+    add_torque_targets,
+    double_support,
+    single_support,
+    velocity_targets,
+)
 from sim.support_share import right_share
 
 SIDES = ("left", "right")  # index = TaskReference.swing
@@ -141,8 +146,14 @@ class ServoFeedforward:
         self.torque_nm = np.zeros(mj_model.nu)  # the last torque term's tau_d (0 where none)
         self.contact_wrench = np.zeros(12)  # the last (left, right) sole wrenches (LOCAL)
         self.ctrl = np.zeros(mj_model.nu)
-        if self.support:  # compile (or load) the kernels now, not in an episode's first ticks
-            q, v = pin.neutral(model), np.zeros(model.nv)
+        self._no_support = np.zeros(0)  # support_tau without the support term
+        # compile (or load) the kernels now, not in an episode's first ticks
+        q, v, nu = pin.neutral(model), np.zeros(model.nv), mj_model.nu
+        velocity_targets(q, v, self.velocity_gain_s, np.zeros(nu), False, self.dt_s, v.copy(),
+                         v.copy(), v.copy())  # fmt: skip
+        add_torque_targets(v, self._masks[-1], False, self._no_support, self.support_masks[-1],
+                           self.inverse_kp, *(np.zeros(nu) for _ in range(3)))  # fmt: skip
+        if self.support:
             for swing in (0, -1):
                 self.support_torque(q, v, v, swing)
             self.contact_wrench[:] = 0.0
@@ -152,26 +163,22 @@ class ServoFeedforward:
         (0 left, 1 right, -1 none) and the desired centre of pressure (world x, y) [m] that
         splits a double support's load (None: under the base). Returns an internal buffer,
         overwritten by the next call."""
-        np.multiply(v[6:], self.velocity_gain_s, out=self.ctrl)
-        self.ctrl += q[7:]
+        ctrl, a, held = self.ctrl, self._a, self._a_held
+        started = self._started and self.torque
+        velocity_targets(q, v, self.velocity_gain_s, ctrl, started, self.dt_s, self._v_prev, a,
+                         held)  # fmt: skip
         if not self.torque:
-            return self.ctrl
-        a = self._a
-        if self._started:
-            np.subtract(v, self._v_prev, out=a)
-            a /= self.dt_s
+            return ctrl
         self._started = True
-        self._v_prev[:] = v
-        held = self._a_held
-        held[6:] = a[6:]  # the base held unaccelerated: only subtree torques are used
+        # the base held unaccelerated (held[6:] = a[6:]): only subtree torques are used
         tau = pin.rnea(self._model, self._data, q, v, held)
-        torque = self.torque_nm
-        np.multiply(tau[6:], self._masks[swing], out=torque)
+        support_tau = self._no_support
         if self.support:
-            torque += self.support_torque(q, v, a, swing, cop_xy) * self.support_masks[swing]
-        np.multiply(torque, self.inverse_kp, out=self._offset_rad)
-        self.ctrl += self._offset_rad
-        return self.ctrl
+            support_tau = self.support_torque(q, v, a, swing, cop_xy)
+        add_torque_targets(tau, self._masks[swing], self.support, support_tau,
+                           self.support_masks[swing], self.inverse_kp, self.torque_nm,
+                           self._offset_rad, ctrl)  # fmt: skip
+        return ctrl
 
     def support_torque(
         self, q: np.ndarray, v: np.ndarray, a: np.ndarray, swing: int, cop_xy=None

@@ -1,4 +1,10 @@
-"""Compiled arithmetic of the servos' supported torque (`ServoFeedforward.support_torque`).
+"""Compiled arithmetic of the servos' feed-forward (`ServoFeedforward.targets`) and of the
+supported torque (`ServoFeedforward.support_torque`).
+
+`targets` is two calls around pinocchio's inverse dynamics: :func:`velocity_targets` (the
+velocity term and the ideal model's acceleration) before it, :func:`add_torque_targets`
+(the torque term) after it, each the numpy formulation's arithmetic in its order
+(`tests/test_servo_feedforward.py` compares the targets with it to the bit).
 
 After pinocchio's inverse dynamics and sole Jacobians, the contact-consistent torque is a
 dozen small numpy operations (the stance wrench from the base's six equations, or the two
@@ -53,4 +59,31 @@ def double_support(tau, jac_left, jac_right, left, right, base, w, wrench):
     return tau[6:] - _joint_share(jac_left, f[:6]) - _joint_share(jac_right, f[6:]), 0
 
 
-__all__ = ["double_support", "single_support"]
+@njit(cache=True)
+def velocity_targets(q, v, velocity_gain_s, ctrl, started, dt_s, v_prev, a, held):
+    """ctrl = q[7:] + v[6:] velocity_gain_s (24,); with `started`, a = (v - v_prev) / dt_s
+    (nv,) (kept otherwise); then v_prev = v and held[6:] = a[6:] (the base held)."""
+    for k in range(ctrl.size):
+        ctrl[k] = v[6 + k] * velocity_gain_s[k] + q[7 + k]
+    if started:
+        for k in range(a.size):
+            a[k] = (v[k] - v_prev[k]) / dt_s
+    v_prev[:] = v
+    held[6:] = a[6:]
+
+
+@njit(cache=True)
+def add_torque_targets(tau_held, mask, support, support_tau, support_mask, inverse_kp,
+                       torque, offset, ctrl):  # fmt: skip
+    """torque = tau_held[6:] mask (+ support_tau support_mask with `support`), offset =
+    torque inverse_kp, ctrl += offset (each (24,))."""
+    for k in range(ctrl.size):
+        t = tau_held[6 + k] * mask[k]
+        if support:
+            t += support_tau[k] * support_mask[k]
+        torque[k] = t
+        offset[k] = t * inverse_kp[k]
+        ctrl[k] += offset[k]
+
+
+__all__ = ["add_torque_targets", "double_support", "single_support", "velocity_targets"]

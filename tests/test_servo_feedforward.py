@@ -278,3 +278,54 @@ def test_the_compiled_supported_torque_is_numpys_to_the_bit(models):
         expected, wrench = _numpy_support_torque(pin_model, q, qd, qdd, swing, cop)
         assert np.array_equal(tau, expected), (n, swing)
         assert np.array_equal(ff.contact_wrench, wrench), (n, swing)
+
+
+class _NumpyTargets:
+    """`ServoFeedforward.targets` as numpy computed it before its compiled arithmetic
+    (`sim/servo_feedforward_kernel.py`), with the same supported torque."""
+
+    def __init__(self, ff: ServoFeedforward):
+        self.ff = ff
+        self.v_prev = np.zeros(ff._model.nv)
+        self.a = np.zeros(ff._model.nv)
+        self.started = False
+
+    def __call__(self, q, v, swing, cop_xy):
+        import pinocchio as pin
+
+        ff = self.ff
+        ctrl = np.multiply(v[6:], ff.velocity_gain_s)
+        ctrl += q[7:]
+        if self.started:
+            np.subtract(v, self.v_prev, out=self.a)
+            self.a /= ff.dt_s
+        self.started = True
+        self.v_prev[:] = v
+        held = np.zeros(ff._model.nv)
+        held[6:] = self.a[6:]
+        tau = pin.rnea(ff._model, ff._model.createData(), q, v, held)
+        torque = tau[6:] * ff._masks[swing]
+        torque += ff.support_torque(q, v, self.a, swing, cop_xy) * ff.support_masks[swing]
+        ctrl += torque * ff.inverse_kp
+        return ctrl
+
+
+def test_the_compiled_targets_are_numpys_to_the_bit(models):
+    """The servo targets of a sequence of ideal states (each foot swinging, double support,
+    with and without a desired CoP) equal the numpy formulation's to the bit; so does the
+    velocity term alone without the torque term."""
+    pin_model, mj_model = models
+    ff = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S)
+    velocity_only = ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S, torque=False)
+    reference = _NumpyTargets(ServoFeedforward(pin_model, mj_model, CONTROL_PERIOD_S))
+    rng = np.random.default_rng(21)
+    for n in range(45):
+        qpos, qd, _ = _random_state(mj_model, rng)
+        q = mj_to_pin_q(qpos)
+        swing = (0, 1, -1)[(n // 5) % 3]
+        cop = None if n % 2 else rng.uniform(-0.2, 0.2, 2)
+        expected = reference(q, qd, swing, cop)
+        assert np.array_equal(ff.targets(q, qd, swing, cop), expected), n
+        assert np.array_equal(ff.contact_wrench, reference.ff.contact_wrench), n
+        plain = np.multiply(qd[6:], ff.velocity_gain_s) + q[7:]
+        assert np.array_equal(velocity_only.targets(q, qd, swing, cop), plain), n
