@@ -77,16 +77,17 @@ def box_gap(ca, Ra, ha, cb, Rb, hb):
 
 
 @njit(cache=True)
-def close_pairs(centres, rotations, robot_geoms, translation_views, rotation_views, geoms,
-                cull_half, threshold, box_half, box_radius, d_cull, close):  # fmt: skip
+def close_pairs(centres, rotations, robot_geoms, placements, geoms, cull_half, threshold,
+                box_half, box_radius, d_cull, close):  # fmt: skip
     """Mark in close (ns,) bool the selection's pairs that both tests keep (module
     docstring); returns how many.
 
     Args:
         centres, rotations: World centre (ngeoms, 3) [m] and rotation (ngeoms, 3, 3) of every
             geom's bounds; the rows of the selection's robot geoms (robot_geoms (r,)) are
-            written here from translation_views and rotation_views, the live views of every
-            robot geom's placement (a tuple each, one entry per robot geom).
+            written here from placements, the live view of the geoms' placements
+            (`robot.placement_views.placement_view`: per geom its column-major rotation,
+            then its translation).
         geoms: Geometry indices of both objects of each pair (2, ns).
         cull_half: Half sizes of each geom's cull box (ngeoms, 3) [m] (robot geoms: zero).
         threshold: Squared centre distance below which a pair passes the first test (ns,)
@@ -96,8 +97,10 @@ def close_pairs(centres, rotations, robot_geoms, translation_views, rotation_vie
     """
     for r in range(robot_geoms.size):
         g = robot_geoms[r]
-        centres[g] = translation_views[g]
-        rotations[g] = rotation_views[g]
+        for i in range(3):
+            centres[g, i] = placements[g, 9 + i]
+            for j in range(3):
+                rotations[g, i, j] = placements[g, 3 * j + i]
     n = 0
     for s in range(geoms.shape[1]):
         a, b = geoms[0, s], geoms[1, s]

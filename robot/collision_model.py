@@ -80,6 +80,7 @@ from robot.exceptions import RobotError
 from robot.kinematics import joint_supports
 from robot.model import SIDES, load_model
 from robot.pair_selection import PairSelection, PairTable
+from robot.placement_views import placement_view
 from scenes import Obstacle, Scene
 
 ENV = "env"
@@ -214,10 +215,8 @@ class CollisionModel:
         for g1, g2, _ in pairs:
             gm.addCollisionPair(pin.CollisionPair(g1, g2))
         self.geom_data = gm.createData()
-        # live views of the robot geoms' world poses (updateGeometryPlacements writes them)
-        robot_poses = list(self.geom_data.oMg)[: self._n_robot]
-        self._robot_translations = tuple(m.translation for m in robot_poses)
-        self._robot_rotations = tuple(m.rotation for m in robot_poses)
+        # a live view of the geoms' world poses (updateGeometryPlacements writes them)
+        self._placements = placement_view(self.geom_data.oMg)
         self._configure_requests()
         self.n_pairs = len(pairs)
         self.pair_names: tuple[tuple[str, str], ...] = tuple(
@@ -462,10 +461,9 @@ class CollisionModel:
         bounding sphere against the other's box bound, then both geoms' tight boxes
         (`robot/broadphase_kernel.py`)."""
         # robot primitives are centred on their placement: the kernel reads the live views
-        close_pairs(self._centres, self._rotations, sel.robot_geoms, self._robot_translations,
-                    self._robot_rotations, sel.geoms, self._table.half,
-                    sel.threshold(d_cull), self._box_half, self._box_radius, d_cull,
-                    sel.close)  # fmt: skip
+        close_pairs(self._centres, self._rotations, sel.robot_geoms, self._placements,
+                    sel.geoms, self._table.half, sel.threshold(d_cull), self._box_half,
+                    self._box_radius, d_cull, sel.close)  # fmt: skip
         return sel.pairs[sel.close].tolist()
 
     def _narrowphase(self, candidates: list[int], d_a: float, d_cull: float):
