@@ -101,27 +101,44 @@ def first_plans(log=print) -> tuple[dict, float]:
     return plans, 1e6 * float(np.median(expansions))
 
 
-def real_time_factors(log=print) -> dict:
+#: Episodes per scene of the real-time factor, whose median it reports: one episode's factor
+#: varies by 10-20 % on a 2-core virtual machine.
+RTF_RUNS = 3
+
+
+def real_time_factors(log=print, runs: int = RTF_RUNS, run=None) -> dict:
     """{`rtf` key: real-time factor} of the :data:`RTF_SCENES` (heuristic, deterministic,
-    the recording on), each in a temporary folder."""
+    the recording on), each the median of `runs` episodes in a temporary folder (`run`:
+    scene name, folder -> summary, for tests)."""
     import tempfile
 
+    run = run or _heuristic_episode
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="lola_bench_rtf_") as tmp:
+        for key, name in RTF_SCENES.items():
+            factors = [
+                run(name, Path(tmp) / f"{name}_{k}")["metrics"]["real_time_factor"]
+                for k in range(runs)
+            ]
+            out[key] = float(np.median(factors))
+            shown = ", ".join(f"{f:.2f}" for f in factors)
+            log(f"{name} --no-optimize --deterministic: real-time factor {out[key]:.2f} "
+                f"(median of {shown})")  # fmt: skip
+    return out
+
+
+def _heuristic_episode(name: str, out_dir: Path) -> dict:
+    """summary.json of `lola run NAME --no-optimize --deterministic --quiet --out out_dir`."""
     from optimizer.step_optimizer import StepOptimizerConfig
     from scenes import load_scene, resolve_scene
     from sim.episode import EpisodeOptions, run_episode
 
-    out = {}
-    with tempfile.TemporaryDirectory(prefix="lola_bench_rtf_") as tmp:
-        for key, name in RTF_SCENES.items():
-            options = EpisodeOptions(
-                out_dir=Path(tmp) / name,
-                progress=False,
-                optimizer=StepOptimizerConfig(optimize=False, deterministic=True),
-            )
-            s = run_episode(load_scene(resolve_scene(name)), options).summary
-            out[key] = s["metrics"]["real_time_factor"]
-            log(f"{name} --no-optimize --deterministic: real-time factor {out[key]:.2f}")
-    return out
+    options = EpisodeOptions(
+        out_dir=out_dir,
+        progress=False,
+        optimizer=StepOptimizerConfig(optimize=False, deterministic=True),
+    )
+    return run_episode(load_scene(resolve_scene(name)), options).summary
 
 
 __all__ = ["first_plan", "first_plans", "generated_scenes", "real_time_factors"]

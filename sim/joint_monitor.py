@@ -14,6 +14,7 @@ import math
 
 import mujoco
 import numpy as np
+from numba import njit
 
 from robot.joint_limits import joint_margins_rad
 from robot.model import JOINT_NAMES
@@ -22,6 +23,16 @@ from robot.model import JOINT_NAMES
 #: compliance) before `lola run --check` fails: 1 degree (issue 13's "joint limits that
 #: hold": the ideal model stays inside the margined ranges, MuJoCo within 1 degree of them).
 JOINT_EXCESS_TOLERANCE_DEG = 1.0
+
+
+@njit(cache=True)
+def _keep_excess(qpos, qpos_adr, lo, hi, excess):
+    """excess = max(excess, q - hi, lo - q) per joint, q = qpos[qpos_adr] [rad]."""
+    for j in range(qpos_adr.size):
+        q = qpos[qpos_adr[j]]
+        e = max(q - hi[j], lo[j] - q)
+        if e > excess[j] or e != e:  # NaN stays, as numpy's maximum keeps it
+            excess[j] = e
 
 
 class JointRangeMonitor:
@@ -34,15 +45,12 @@ class JointRangeMonitor:
         margin = joint_margins_rad()
         self.lo, self.hi = ranges[:, 0] + margin, ranges[:, 1] - margin
         self.excess_rad = np.full(len(JOINT_NAMES), -np.inf)
-        self._q = np.empty(len(JOINT_NAMES))
-        self._e = np.empty(len(JOINT_NAMES))
+        _keep_excess(np.zeros(model.nq), self.qpos_adr, self.lo, self.hi, self.lo.copy())
 
     def update(self, data: mujoco.MjData) -> None:
-        """After a tick (no allocation)."""
-        q, e = self._q, self._e
-        np.take(data.qpos, self.qpos_adr, out=q)
-        np.maximum(q - self.hi, self.lo - q, out=e)
-        np.maximum(self.excess_rad, e, out=self.excess_rad)
+        """After a tick (no allocation; one compiled call: a tick's five numpy calls on
+        24-vectors cost more than the arithmetic)."""
+        _keep_excess(data.qpos, self.qpos_adr, self.lo, self.hi, self.excess_rad)
 
     def worst(self) -> dict:
         """{"joint": name, "deg": its largest excursion past the margined range}."""
