@@ -66,6 +66,7 @@ from robot.joint_limits import SWING_ROTATION_WEIGHT, JointLimitClamp
 from robot.kinematics import load_pin_model, mj_to_pin_q
 from robot.model import JOINT_NAMES, TOE_JOINTS, home_qpos
 from robot.model import SIDES as FEET  # index 0 left, 1 right in per-foot arrays
+from robot.task_jacobian_kernel import TaskJacobian
 
 HELD_JOINTS = ("head_pan", "head_tilt")
 N_TASK = 18
@@ -221,7 +222,7 @@ class ControlLaw:
         #: The soles' positions (left, right) [m], world: live views of `data`, valid after
         #: :meth:`kinematics` (and so after :meth:`velocity`).
         self.sole_positions_m = [f.translation for f in frames[1:]]
-        self._com_view = self.data.com[0]
+        self._task_jacobian = TaskJacobian(m, self.data, [self.torso_frame, *self.sole_frames])
         held = {6 + JOINT_NAMES.index(j) for j in HELD_JOINTS}
         self.toe_dofs = np.array([6 + JOINT_NAMES.index(j) for j in TOE_JOINTS])
         self.active_dofs = np.array([i for i in range(m.nv) if i not in held])  # (28,)
@@ -360,13 +361,9 @@ class ControlLaw:
         m, d = self.model, self.data
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacements(m, d)
-        self.J[0:3] = pin.jacobianCenterOfMass(m, d, False)
-        self.com_m[:] = self._com_view
-        self.J[3:6] = pin.getFrameJacobian(m, d, self.torso_frame, pin.LOCAL_WORLD_ALIGNED)[3:]
-        for k, fid in enumerate(self.sole_frames):
-            self.J[6 + 6 * k : 12 + 6 * k] = pin.getFrameJacobian(
-                m, d, fid, pin.LOCAL_WORLD_ALIGNED
-            )
+        # pinocchio's jacobianCenterOfMass and getFrameJacobian(LOCAL_WORLD_ALIGNED) of the
+        # three frames, to the bit, in one compiled call (robot/task_jacobian_kernel.py)
+        self._task_jacobian(self.J, self.com_m)
 
     def task_error(self, ref: TaskReference) -> np.ndarray:
         """w_d - w(q) (18,) after :meth:`kinematics`.

@@ -22,6 +22,7 @@ KERNEL_MODULES = (
     "robot.broadphase_kernel",
     "robot.control_law_kernel",
     "robot.numeric_kernels",
+    "robot.task_jacobian_kernel",
     "sim.joint_monitor",
     "sim.sensors_kernel",
     "sim.monitor_cull_kernel",
