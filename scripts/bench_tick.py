@@ -41,7 +41,6 @@ from scripts.arguments import OneLineParser, positive_float, positive_int, run_s
 from scripts.exceptions import UsageError  # noqa: E402
 from scripts.worktrees import checked_out, commit_sha  # noqa: E402
 
-
 #: `--measure`: the episode's metric it reads, and its unit.
 EPISODE_METRICS = {"tick": ("tick_us_median", "us"), "rtf": ("real_time_factor", "x")}
 

@@ -1,4 +1,4 @@
-`lola bench`'s A* and real-time figures (scripts/bench_speed.py): each expansion timed from the
+"""`lola bench`'s A* and real-time figures (scripts/bench_speed.py): each expansion timed from the
 search's own clock reads."""
 
 from __future__ import annotations
