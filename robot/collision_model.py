@@ -225,7 +225,7 @@ class CollisionModel:
         self._pair_arrays(pairs, n_leg_env, n_env, bounds)
         self._allocate()
         # compiles (or loads) the cull's kernel now rather than inside a step's clock
-        self._broadphase(self._selection(ALL), self.config.cull_margin_m)
+        self._broadphase(self.selection(ALL), self.config.cull_margin_m)
 
     # ------------------------------------------------------------------ construction helpers
 
@@ -329,8 +329,12 @@ class CollisionModel:
         pairs = adjacent_bodies(mj, np.array(geoms, dtype=int))
         return {frozenset((body(a), body(b))) for a, b in pairs}
 
-    def _selection(self, pairs: str | np.ndarray) -> PairSelection:
-        """The cached cull data of a pair group or mask (built on first use)."""
+    def selection(self, pairs: str | np.ndarray | PairSelection) -> PairSelection:
+        """The cull data of a pair group or boolean mask (built on first use, cached), to pass
+        as `pairs` to :meth:`compute` without its lookup (a caller that asks the same pairs
+        at every tick); a PairSelection is returned as it is."""
+        if isinstance(pairs, PairSelection):
+            return pairs
         if isinstance(pairs, str):
             key: object = pairs
             if key not in self._group_masks:
@@ -408,7 +412,7 @@ class CollisionModel:
         data_pin: pin.Data,
         *,
         active_distance_m: float | None = None,
-        pairs: str | np.ndarray = ENV,
+        pairs: str | np.ndarray | PairSelection = ENV,
         cull: bool = True,
     ) -> DistanceResult:
         """Signed distances and Jacobians of the requested pairs closer than d_a.
@@ -421,7 +425,8 @@ class CollisionModel:
             q: Configuration (nq,) the kinematics were computed at (documentation only).
             data_pin: pinocchio data with `oMi` and the WORLD joint Jacobians `J` at q.
             active_distance_m: Activation distance d_a [m]; default `config.active_distance_m`.
-            pairs: "env", "self", "all" or a boolean mask (n_pairs,) (see :meth:`pair_mask`).
+            pairs: "env", "self", "all", a boolean mask (n_pairs,) (see :meth:`pair_mask`) or
+                its :meth:`selection`.
             cull: False skips the bounding-sphere cull (every requested pair is computed).
 
         Returns:
@@ -430,7 +435,7 @@ class CollisionModel:
         del q
         d_a = self.config.active_distance_m if active_distance_m is None else active_distance_m
         d_cull = float(d_a) + self.config.cull_margin_m
-        sel = self._selection(pairs)
+        sel = self.selection(pairs)
         pin.updateGeometryPlacements(self.model, data_pin, self.geom_model, self.geom_data)
         if not sel.pairs_list:
             candidates = []

@@ -284,6 +284,10 @@ class ControlLaw:
                 if self.config.avoidance:
                     m |= body
                 self._pair_masks[(swing, with_self)] = m if m.any() else None
+        # the same masks' cull data, resolved once (the collision model's lookup per call)
+        self._pair_selections = {
+            key: collision.selection(m) for key, m in self._pair_masks.items() if m is not None
+        }
 
     def _build_solve_constants(self) -> None:
         """Column masks, the toes' q indices and the clamp's row weights per swing."""
@@ -393,9 +397,12 @@ class ControlLaw:
         """
         if self.collision is None:
             return None
+        return self._pair_masks[self._pair_key(ref.swing)]
+
+    def _pair_key(self, swing: int) -> tuple[int, bool]:
+        """The key of `_pair_masks` and `_pair_selections` for a call with this swing."""
         cfg = self.config
-        env_on = ref.swing >= 0 and cfg.avoidance
-        return self._pair_masks[(ref.swing if env_on else -1, cfg.self_collision)]
+        return (swing if swing >= 0 and cfg.avoidance else -1, cfg.self_collision)
 
     def resets_offset(self, ref: TaskReference) -> bool:
         """Whether a :meth:`velocity` call for `ref` (asked before it) starts a new swing, which
@@ -425,8 +432,9 @@ class ControlLaw:
         mask = self.pair_mask_for(ref)
         if mask is not None:
             res = self.collision.compute(
-                q, self.data, active_distance_m=cfg.activation_distance_m, pairs=mask
-            )
+                q, self.data, active_distance_m=cfg.activation_distance_m,
+                pairs=self._pair_selections[self._pair_key(k)],
+            )  # fmt: skip
             self.distances = res
             distances, i[HAS_DISTANCES] = (res.distance_m, res.pair_index, res.J_d), 1
         if k >= 0:

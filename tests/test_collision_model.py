@@ -408,6 +408,26 @@ def test_mask_and_min_distance(cm, pin_model):
         assert res.min_distance_m[SELF] == np.inf
 
 
+def test_a_resolved_selection_asks_the_same_pairs_as_its_mask(cm, pin_model):
+    """compute(pairs=cm.selection(mask)) gives what compute(pairs=mask) gives, and a
+    selection passes through selection() unchanged."""
+    rng = np.random.default_rng(9)
+    data = pin_model.createData()
+    mask = cm.pair_mask(ENV, "right") | cm.pair_mask(SELF)
+    selection = cm.selection(mask)
+    assert cm.selection(selection) is selection
+    for _ in range(10):
+        q = _random_q(pin_model, rng, spread=0.6, base_xy=0.3)
+        _kinematics(pin_model, data, q)
+        by_mask = cm.compute(q, data, active_distance_m=0.05, pairs=mask)
+        pairs, dist, J_d = by_mask.pair_index.copy(), by_mask.distance_m.copy(), by_mask.J_d.copy()
+        by_selection = cm.compute(q, data, active_distance_m=0.05, pairs=selection)
+        assert np.array_equal(by_selection.pair_index, pairs)
+        assert np.array_equal(by_selection.distance_m, dist)
+        assert np.array_equal(by_selection.J_d, J_d)
+        assert by_selection.min_distance_m == by_mask.min_distance_m
+
+
 def test_set_obstacle_pose_moves_the_obstacle(pin_model):
     scene = _scene([{"name": "ball", "shape": "sphere", "radius": 0.05, "pos": [2.0, 2.0, 0.3]}])
     cm = CollisionModel(pin_model, scene)
