@@ -148,6 +148,7 @@ class EpisodeRecorder:
         self._robot_due = Decimator(self.log_every_s)
         self._tick_due = Decimator(self.log_every_s)
         self._distance_due = Decimator(self.log_every_s)
+        self._distance_lines_shown = False  # world/distances holds lines now
         self._distance_plots = DistanceScalars(self.rec, int(chunk_rows))
         self._collisions = CollisionLog(self.log_every_s, int(max_collision_points))
         self._step_keys: set[str] = set()
@@ -236,8 +237,12 @@ class EpisodeRecorder:
         self._check_open()
         if not self._distance_due.due(t_s):
             return
-        self._at(t_s)
-        log_distances(self.rec, names, p1, p2, distance_m, activation_m)
+        # the lines are cleared once when the last pair leaves, not at every empty sample
+        # (an rr.log call each, about as costly as a control tick)
+        if len(distance_m) or self._distance_lines_shown:
+            self._at(t_s)
+            log_distances(self.rec, names, p1, p2, distance_m, activation_m)
+            self._distance_lines_shown = bool(len(distance_m))
         self._distance_plots.add(t_s, names, distance_m)
 
     # ----------------------------------------------------------------------------------

@@ -362,6 +362,27 @@ def test_distances_and_predictions_are_recorded(paper_experiment, tmp_path):
     assert e["plots/cost/step_003"].rows == 3
 
 
+def test_the_distance_lines_are_cleared_once_when_the_last_pair_leaves(paper_experiment, tmp_path):
+    """Samples with active pairs log their lines; the first empty sample after them clears
+    world/distances, the following empty ones log nothing there (the plots get every
+    sample)."""
+    rec = EpisodeRecorder(tmp_path / "clear.rrd", paper_experiment)
+    names = (("left_foot", "low_bar"),)
+    p1 = np.array([[0.0, 0.0, 0.05]])
+    p2 = p1 + 0.02
+    active = [True] * 3 + [False] * 5 + [True] * 2 + [False] * 4
+    for k, on in enumerate(active):
+        t = k * rec.log_every_s
+        if on:
+            rec.log_distances(t, names, p1, p2, np.array([0.02]), 0.05)
+        else:
+            rec.log_distances(t, (), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), 0.05)
+    rec.close()
+    e = read_entities(rec.path)
+    assert e["world/distances"].rows == 3 + 1 + 2 + 1
+    assert e["plots/distance/active_pairs"].rows == len(active)
+
+
 EPISODE_COURSE = {
     "start": {"pose": [0.0, 0.0, 0.0]},
     "goal": {"pose": [1.2, 0.0, 0.0], "velocity": 0.3},
