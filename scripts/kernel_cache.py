@@ -28,6 +28,7 @@ KERNEL_MODULES = (
     "sim.monitor_cull_kernel",
     "sim.servo_feedforward_kernel",
     "sim.stabilizer_kernel",
+    "sim.support_share",
 )
 
 

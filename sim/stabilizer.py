@@ -36,8 +36,7 @@ from planner.walking_pattern import MassModel, StepPattern, TaskSamples
 from robot.control_law import TaskReference
 from robot.model import CONTROL_PERIOD_S
 from sim.sensors import SensorReadings
-from sim.stabilizer_kernel import turn_foot
-from sim.support_share import right_share
+from sim.stabilizer_kernel import FEET_PARAMS, feet_loops
 
 
 @dataclass(frozen=True)
@@ -89,10 +88,21 @@ class Stabilizer:
         self.enabled = enabled
         self.dt_s = dt_s
         self.foot_rot = np.zeros((2, 2))  # (foot, [roll, pitch]) changes [rad]
-        self.height_diff_m = 0.0  # z_right - z_left change [m]
+        self._height_m = np.zeros(1)  # z_right - z_left change [m] (height_diff_m)
         self.zmp_shift_m = np.zeros(2)  # last dp, world [m]
         self.cop_desired_m = np.zeros(2)  # last desired CoP, world [m]
-        turn_foot(np.eye(3), np.zeros(3), 0.0, 0.0, 0.0, 0.0)  # compiles (or loads) it now
+        self._feet_params = np.array(
+            [getattr(config, name) for name in FEET_PARAMS[:-1]] + [float(dt_s)]
+        )
+        # compiles (or loads) it now, not in an episode's first tick
+        feet_loops(np.zeros((2, 2)), np.zeros(1), np.tile(np.eye(3), (2, 1, 1)),
+                   np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2, bool),
+                   np.ones(2, bool), np.zeros((2, 3)), 0.0, 0.0, 0.0, 0.0, self._feet_params)
+
+    @property
+    def height_diff_m(self) -> float:
+        """The force difference control's z_right - z_left change [m]."""
+        return float(self._height_m[0])
 
     def start_step(self, pattern: StepPattern) -> None:
         self.pattern = pattern
@@ -108,7 +118,7 @@ class Stabilizer:
         """Modify `ref` (the pattern's sample `i`) in place (scalar math: it runs every tick)."""
         if not self.enabled:
             return
-        cfg, dt = self.config, self.dt_s
+        cfg = self.config
         # 1. inclination -> ZMP shift (in the upper body's heading frame)
         R = readings.torso_rot
         r20, r21, r22 = float(R[2, 0]), float(R[2, 1]), float(R[2, 2])
@@ -127,42 +137,11 @@ class Stabilizer:
         px, py = float(samples.cop_m[i, 0]) + dpx, float(samples.cop_m[i, 1]) + dpy
         self.cop_desired_m[0], self.cop_desired_m[1] = px, py
         ref.cop_m[0], ref.cop_m[1] = px, py
-        contact_l, contact_r = bool(samples.in_contact[i, 0]), bool(samples.in_contact[i, 1])
-        # 2. ankle strategy: each loaded support foot turns with the body's inclination
+        # 2. ankle strategy: each loaded support foot turns with the body's inclination;
+        # 3. force difference in double support (sim/stabilizer_kernel.py, one call)
         lim = cfg.max_foot_rot_rad
         t_roll = min(lim, max(-lim, cfg.ankle_kp * roll + cfg.ankle_kd_s * wx))
         t_pitch = min(lim, max(-lim, cfg.ankle_kp * pitch + cfg.ankle_kd_s * wy))
-        for k, contact in ((0, contact_l), (1, contact_r)):
-            loaded = contact and bool(readings.loaded[k])
-            if loaded:
-                g_roll, g_pitch, tc = t_roll, t_pitch, cfg.ankle_filter_s
-            else:
-                g_roll, g_pitch, tc = 0.0, 0.0, cfg.swing_leak_s
-            fr = self.foot_rot[k]
-            rate_roll = (g_roll - fr[0]) / tc
-            rate_pitch = (g_pitch - fr[1]) / tc
-            fr[0] += rate_roll * dt
-            fr[1] += rate_pitch * dt
-            if fr[0] != 0.0 or fr[1] != 0.0:
-                turn_foot(ref.foot_rot[k], ref.foot_omega_radps[k], fr[0], fr[1],
-                          rate_roll, rate_pitch)  # fmt: skip
-        # 3. force difference in double support
-        if contact_l and contact_r and (readings.loaded[0] or readings.loaded[1]):
-            ax, ay = float(ref.foot_pos_m[0, 0]), float(ref.foot_pos_m[0, 1])
-            bx, by = float(ref.foot_pos_m[1, 0]) - ax, float(ref.foot_pos_m[1, 1]) - ay
-            alpha = right_share(px, py, ax, ay, bx, by)
-            fl, frt = float(readings.force_n[0, 2]), float(readings.force_n[1, 2])
-            f_total = fl + frt
-            err = f_total * (1.0 - 2.0 * alpha) - (fl - frt)
-            rate_z = cfg.force_gain_m_per_n_s * err - self.height_diff_m / cfg.force_leak_s
-        else:
-            rate_z = -self.height_diff_m / cfg.swing_leak_s
-        lim_z = cfg.max_height_diff_m
-        new_z = min(lim_z, max(-lim_z, self.height_diff_m + rate_z * dt))
-        rate_z = (new_z - self.height_diff_m) / dt
-        self.height_diff_m = new_z
-        if new_z != 0.0:
-            ref.foot_pos_m[0, 2] -= 0.5 * new_z
-            ref.foot_pos_m[1, 2] += 0.5 * new_z
-            ref.foot_vel_mps[0, 2] -= 0.5 * rate_z
-            ref.foot_vel_mps[1, 2] += 0.5 * rate_z
+        feet_loops(self.foot_rot, self._height_m, ref.foot_rot, ref.foot_omega_radps,
+                   ref.foot_pos_m, ref.foot_vel_mps, samples.in_contact[i], readings.loaded,
+                   readings.force_n, px, py, t_roll, t_pitch, self._feet_params)  # fmt: skip

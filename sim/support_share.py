@@ -8,7 +8,10 @@ splits the ideal model's base wrench between the soles by the same share.
 
 from __future__ import annotations
 
+from numba import njit
 
+
+@njit(cache=True)  # also called from the stabiliser's kernel (sim/stabilizer_kernel.py)
 def right_share(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
     """The right sole's share in [0, 1] of a double support's load: where the centre of
     pressure (px, py) projects on the segment from the left sole (ax, ay) to the right one
