@@ -84,17 +84,20 @@ def run_ticks(
         ctrl = controller.tick(ref)
         tick_times.append(time.perf_counter() - w0)
         data.ctrl[:] = ctrl
-        force = np.zeros(3)
-        for t0, t1, fvec in pushes:
-            if t0 <= data.time < t1:
-                force += fvec
-        data.xfrc_applied[torso, :3] = force
+        if pushes:
+            force = np.zeros(3)
+            for t0, t1, fvec in pushes:
+                if t0 <= data.time < t1:
+                    force += fvec
+            data.xfrc_applied[torso, :3] = force
         for _ in range(n_sub):
             mujoco.mj_step(model, data)
         monitor.update(data.time, data)
         setup.joints.update(data)
         com = data.subtree_com[torso]
-        com_err2.append(float(np.sum((com - samples.com_pos_m[i]) ** 2)))
+        # |com - ref|^2 as numpy's sum of squares gives it (three terms, left to right)
+        (cx, cy, cz), (rx, ry, rz) = com.tolist(), samples.com_pos_m[i].tolist()
+        com_err2.append((cx - rx) * (cx - rx) + (cy - ry) * (cy - ry) + (cz - rz) * (cz - rz))
         if recorder is not None:
             _record_tick(recorder, law, data, samples, i, readings, com, setup.sole_sites)
         if renderer is not None and data.time >= trace.next_frame_t:
