@@ -106,6 +106,43 @@ def test_measure_rtf_reads_the_real_time_factor_of_the_same_episode(monkeypatch,
     assert "median over 2: A 2.500 x, B 3.000 x, ratio B / A 1.200" in out
 
 
+def test_measure_t_int_gives_the_median_prediction_of_two_commits(monkeypatch, capsys):
+    """--measure t_int alternates lola bench's T_int (stand-ins for the two worktrees)."""
+    import contextlib
+
+    from scripts import bench_tick
+
+    @contextlib.contextmanager
+    def trees(shas, prefix):
+        yield [Path("tree_a"), Path("tree_b")]
+
+    figures = {"tree_a": (27.5, 6), "tree_b": (22.0, 6)}
+    monkeypatch.setattr(bench_tick, "checked_out", trees)
+    monkeypatch.setattr(bench_tick, "commit_sha", lambda name: name * 8)
+    monkeypatch.setattr(bench_tick, "t_int_ms", lambda tree: figures[tree.name])
+    monkeypatch.setattr(bench_tick, "episode_metric", lambda *a: pytest.fail("an episode ran"))
+    args = ["--against", "a", "--commit", "b", "--measure", "t_int", "--repeats", "2"]
+    assert bench_tick.main(args) == 0
+    out = capsys.readouterr().out
+    assert "   1  A   27.50  B   22.00  (step 6 / 6)" in out
+    assert "median over 2: A 27.50 ms, B 22.00 ms, ratio B / A 0.800" in out
+
+
+def test_the_t_int_subprocess_uses_only_what_the_bench_has():
+    """The code the T_int measurement runs in each worktree compiles, and every name it
+    imports exists (a real run takes a minute: the optimised paper_simulation episode)."""
+    import ast
+
+    import scripts.bench
+    from scripts.bench_tick import _T_INT
+
+    tree = ast.parse(_T_INT)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module == "scripts.bench":
+            for alias in node.names:
+                assert hasattr(scripts.bench, alias.name), alias.name
+
+
 def test_the_first_plans_of_a_checkout():
     from scripts.bench_tick import astar_expansion_us
 
