@@ -21,9 +21,8 @@ import numpy as np
 
 from robot.exceptions import RobotError
 
-#: Doubles per placement: the column-major rotation, then the translation.
+#: Doubles per placement: the column-major rotation (0:9), then the translation (9:12).
 PLACEMENT_SIZE = 12
-TRANSLATION = slice(9, 12)
 
 
 class PlacementLayoutError(RobotError):
@@ -59,4 +58,4 @@ def placement_view(placements) -> np.ndarray:
     )
 
 
-__all__ = ["PLACEMENT_SIZE", "TRANSLATION", "PlacementLayoutError", "placement_view"]
+__all__ = ["PLACEMENT_SIZE", "PlacementLayoutError", "placement_view"]

@@ -5,7 +5,7 @@ After `pin.computeJointJacobians` (the WORLD joint Jacobians data.J, the joint p
 data.oMi) and `pin.updateFramePlacements` (data.oMf), the 18 task rows are arithmetic on
 those arrays: pinocchio's `jacobianCenterOfMass` (mass-weighted levers summed from the
 leaves to the root) and `getFrameJacobian(LOCAL_WORLD_ALIGNED)` of the upper body (its
-angular rows) and of both soles. As five binding calls that each allocate and return a
+angular rows) and of both soles. As four binding calls that each allocate and return a
 matrix, copied into the task Jacobian, they were half of the kinematics of every control
 tick and every prediction sample. :class:`TaskJacobian` reproduces pinocchio's
 arithmetic in pinocchio's order, so the rows are pinocchio's to the bit
@@ -104,6 +104,7 @@ class TaskJacobian:
 
     def __init__(self, model: pin.Model, data: pin.Data, frames: list[int]) -> None:
         nj = model.njoints
+        self._data = data  # owns the memory the placement views read
         self.oMi = placement_view(data.oMi)
         self.oMf = placement_view(data.oMf)
         self.J_world = data.J  # a live view (6, nv)

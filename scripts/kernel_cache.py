@@ -6,6 +6,13 @@ numba writes each compiled kernel next to its module, ``<package>/__pycache__/<m
 <function>-<line>.py<version>.nbi`` (the index) and ``.nbc`` files; a module without any index
 has not been compiled here yet (an edited module's kernels also recompile, silently: the
 check is a hint, not a guarantee).
+
+numba checks only the calling kernel's own source file: a kernel that calls a compiled
+function of another module (``robot.numeric_kernels``' solves, ``box_gap`` of
+``robot.broadphase_kernel`` in ``sim.monitor_cull_kernel``, ``sim.support_share``'s
+``right_share`` in ``sim.stabilizer_kernel``) keeps its cached code when only the callee
+changes. After editing such a callee, delete the callers' ``__pycache__/*.nbi`` and
+``*.nbc`` files (or all of them).
 """
 
 from __future__ import annotations

@@ -31,7 +31,8 @@ Contact episodes: per pair, an episode starts at the first tick whose distance i
 Culling: a pair gets an exact distance only when the bounding spheres of its geoms
 (`model.geom_rbound`) come closer than a margin (for the floor, a geom's bounding sphere
 against the plane; for obstacles, closer than `clearance_range_m`, which also gives the
-clearance); the sphere test is one vectorised numpy pass over preallocated arrays.
+clearance), and then their tight boxes too (the compiled cull of
+`sim/monitor_cull_kernel.py`, one call per tick).
 Meshes are measured against their convex hull, as MuJoCo's collision functions do.
 """
 
@@ -230,7 +231,7 @@ class CollisionMonitor:
         self._rsum = rbound[:, None] + rbound[None, :]  # (nx, nx)
         self._cull_geoms = np.array(geoms, dtype=np.intp)  # model geom of index i
         self._self_margin = float(margin)
-        self._obstacle_reach = max(float(margin), self._clearance_range_m)
+        self._obstacle_reach_m = max(float(margin), self._clearance_range_m)
         self._box_half, self._box_radius = geom_boxes(model, geoms)
         # squared centre distance below which a pair is measured (-inf: not a pair)
         self._cull2 = np.where(np.isfinite(self._cull), (self._rsum + self._cull) ** 2, -np.inf)
@@ -266,7 +267,7 @@ class CollisionMonitor:
         ngeom = self._model.ngeom
         cull_pairs(np.zeros((nx, nx)), self._cull2, self._rsum, nr, self._cull_geoms,
                    np.zeros((ngeom, 3)), np.zeros((ngeom, 9)), self._box_half,
-                   self._box_radius, 0.0, 0.0, False, self._floor_normal, self._floor_cull,
+                   self._box_radius, 0.0, 0.0, 0.0, False, self._floor_normal, self._floor_cull,
                    self._found, self._tick_clearance)  # compiles (or loads) it now
 
     # ---------------------------------------------------------------- state
@@ -366,17 +367,16 @@ class CollisionMonitor:
     # ---------------------------------------------------------------- helpers
 
     def _candidates(self, data: mujoco.MjData, tight: bool = True) -> list[int]:
-        """Ids of the pairs to measure: bounding spheres within their cull distance, self
-        pairs also by their tight boxes (`tight`), and the floor pairs
-        (`sim/monitor_cull_kernel.py`). Leaves per obstacle the smallest bounding-sphere gap
-        to a robot geom in `_tick_clearance`."""
+        """Ids of the pairs to measure: bounding spheres within their cull distance and
+        (with `tight`) tight boxes too, and the floor pairs (`sim/monitor_cull_kernel.py`).
+        Leaves per obstacle the lower bound of its distance in `_tick_clearance`."""
         x, gram = self._x, self._gram
         np.take(data.geom_xpos, self._geoms, axis=0, out=x, mode="clip")
         np.dot(x, x.T, out=gram)
         n = cull_pairs(gram, self._cull2, self._rsum, self._nr, self._cull_geoms,
                        data.geom_xpos, data.geom_xmat, self._box_half, self._box_radius,
-                       self._self_margin, self._obstacle_reach, tight, self._floor_normal,
-                       self._floor_cull,
+                       self._self_margin, self._obstacle_reach_m, self._clearance_range_m,
+                       tight, self._floor_normal, self._floor_cull,
                        self._found, self._tick_clearance)  # fmt: skip
         return self._found[:n].tolist()
 

@@ -94,10 +94,13 @@ class Stabilizer:
         self._feet_params = np.array(
             [getattr(config, name) for name in FEET_PARAMS[:-1]] + [float(dt_s)]
         )
-        # compiles (or loads) it now, not in an episode's first tick
-        feet_loops(np.zeros((2, 2)), np.zeros(1), np.tile(np.eye(3), (2, 1, 1)),
-                   np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2, bool),
-                   np.ones(2, bool), np.zeros((2, 3)), 0.0, 0.0, 0.0, 0.0, self._feet_params)
+        # compiles (or loads) it now, not in an episode's first tick, with the argument
+        # types of update()'s calls (the reference's rates are strided views of its `vel`)
+        ref = TaskReference()
+        feet_loops(np.zeros((2, 2)), np.zeros(1), ref.foot_rot, ref.foot_omega_radps,
+                   ref.foot_pos_m, ref.foot_vel_mps, np.ones((1, 2), bool)[0],
+                   SensorReadings().loaded, SensorReadings().force_n, 0.0, 0.0, 0.0, 0.0,
+                   self._feet_params)  # fmt: skip
 
     @property
     def height_diff_m(self) -> float:

@@ -44,15 +44,15 @@ FEET_PARAMS = ("ankle_filter_s", "swing_leak_s", "force_gain_m_per_n_s", "force_
 
 
 @njit(cache=True)
-def feet_loops(foot_rot, height, ref_rot, ref_omega, ref_pos, ref_vel, in_contact, loaded,
-               force_n, px, py, t_roll, t_pitch, params):  # fmt: skip
+def feet_loops(foot_rot_rad, height_m, ref_rot, ref_omega, ref_pos, ref_vel, in_contact,
+               loaded, force_n, px, py, t_roll, t_pitch, params):  # fmt: skip
     """Loops 2 and 3 of one tick (`Stabilizer.update`), in place: the feet's roll and pitch
-    changes foot_rot (2, 2) [rad] and the height difference height (1,) [m] (the state), the
+    changes foot_rot_rad (2, 2) and the height difference height_m (1,) (the state), the
     reference's foot rotations ref_rot (2, 3, 3), rates ref_omega (2, 3), positions ref_pos
     (2, 3) and velocities ref_vel (2, 3); in_contact (2,) the plan's contacts, loaded (2,)
     and force_n (2, 3) the readings, (px, py) the desired CoP [m], (t_roll, t_pitch) the
     ankle strategy's target turn [rad]; params as :data:`FEET_PARAMS`."""
-    filter_s, leak_s, gain, force_leak_s, lim_z, dt = (
+    filter_s, leak_s, gain_m_per_n_s, force_leak_s, max_height_m, dt = (
         params[0], params[1], params[2], params[3], params[4], params[5]
     )  # fmt: skip
     for k in range(2):
@@ -60,14 +60,14 @@ def feet_loops(foot_rot, height, ref_rot, ref_omega, ref_pos, ref_vel, in_contac
             g_roll, g_pitch, tc = t_roll, t_pitch, filter_s
         else:
             g_roll, g_pitch, tc = 0.0, 0.0, leak_s
-        rate_roll = (g_roll - foot_rot[k, 0]) / tc
-        rate_pitch = (g_pitch - foot_rot[k, 1]) / tc
-        foot_rot[k, 0] += rate_roll * dt
-        foot_rot[k, 1] += rate_pitch * dt
-        if foot_rot[k, 0] != 0.0 or foot_rot[k, 1] != 0.0:
-            turn_foot(ref_rot[k], ref_omega[k], foot_rot[k, 0], foot_rot[k, 1], rate_roll,
-                      rate_pitch)  # fmt: skip
-    h = height[0]
+        rate_roll = (g_roll - foot_rot_rad[k, 0]) / tc
+        rate_pitch = (g_pitch - foot_rot_rad[k, 1]) / tc
+        foot_rot_rad[k, 0] += rate_roll * dt
+        foot_rot_rad[k, 1] += rate_pitch * dt
+        if foot_rot_rad[k, 0] != 0.0 or foot_rot_rad[k, 1] != 0.0:
+            turn_foot(ref_rot[k], ref_omega[k], foot_rot_rad[k, 0], foot_rot_rad[k, 1],
+                      rate_roll, rate_pitch)  # fmt: skip
+    h = height_m[0]
     if in_contact[0] and in_contact[1] and (loaded[0] or loaded[1]):
         ax, ay = ref_pos[0, 0], ref_pos[0, 1]
         bx, by = ref_pos[1, 0] - ax, ref_pos[1, 1] - ay
@@ -75,12 +75,12 @@ def feet_loops(foot_rot, height, ref_rot, ref_omega, ref_pos, ref_vel, in_contac
         fl, fr = force_n[0, 2], force_n[1, 2]
         f_total = fl + fr
         err = f_total * (1.0 - 2.0 * alpha) - (fl - fr)
-        rate_z = gain * err - h / force_leak_s
+        rate_z = gain_m_per_n_s * err - h / force_leak_s
     else:
         rate_z = -h / leak_s
-    new_z = min(lim_z, max(-lim_z, h + rate_z * dt))
+    new_z = min(max_height_m, max(-max_height_m, h + rate_z * dt))
     rate_z = (new_z - h) / dt
-    height[0] = new_z
+    height_m[0] = new_z
     if new_z != 0.0:
         ref_pos[0, 2] -= 0.5 * new_z
         ref_pos[1, 2] += 0.5 * new_z

@@ -360,11 +360,41 @@ def test_the_tight_cull_drops_only_pairs_beyond_their_reach(scene_name):
             reach = monitor._self_margin if kind == "self" else monitor._clearance_range_m
             dist = mujoco.mj_geomDistance(model, data, monitor._g1[f], monitor._g2[f], 1.0, fromto)
             assert dist >= reach - 1e-9, (n, monitor._names[f], dist)
+            if kind == "obstacle":  # measured as the monitor does: exactly the range
+                g1, g2, cap = monitor._g1[f], monitor._g2[f], monitor._distmax[f]
+                capped = mujoco.mj_geomDistance(model, data, g1, g2, cap, fromto)
+                assert capped == monitor._clearance_range_m, (n, monitor._names[f], capped)
             dropped[kind] += 1
         if n == 0:
             assert len(kept) < len(spheres) - 5, "at home the tight cull drops few pairs"
     assert dropped["self"] > 500
     assert scene_name == "flat" or dropped["obstacle"] > 20, dropped
+
+
+@pytest.mark.parametrize("scene_name", ["paper_experiment", "clutter"])
+def test_the_tight_cull_changes_no_clearance_and_no_contact(scene_name):
+    """Two monitors over the same states, one with the tight-box cull and one without: the
+    same clearances per obstacle, contacts and floor contacts after every update, bit for
+    bit (states beside obstacles, some touching them)."""
+    sm = compile_scene(load_scene(resolve_scene(scene_name)))
+    tight, spheres = CollisionMonitor(sm), CollisionMonitor(sm)
+    spheres._candidates = lambda data, tight=True: CollisionMonitor._candidates(
+        spheres, data, tight=False
+    )
+    rng = np.random.default_rng(23)
+    tick_clearances = 0
+    for n in range(80):
+        data = _random_posture(sm, rng, 0.6)
+        _beside_an_obstacle(sm, data, rng)
+        t = n * TICK_S
+        tight.update(t, data)
+        spheres.update(t, data)
+        assert tight._tick_clearance.tobytes() == spheres._tick_clearance.tobytes(), n
+        assert tight.min_clearance_m == spheres.min_clearance_m, n
+        assert tight.floor_touching == spheres.floor_touching, n
+        tick_clearances += int(np.sum(tight._tick_clearance < tight._clearance_range_m))
+    assert tight.collisions == spheres.collisions
+    assert tick_clearances > 20, "the states never came within the clearance range"
 
 
 def _beside_an_obstacle(sm, data, rng):

@@ -30,10 +30,10 @@ def test_the_view_follows_every_placement_as_pinocchio_writes_it(vector):
 
 
 def test_placements_not_in_one_block_are_refused():
-    scattered = pin.StdVec_SE3()
+    one_block = pin.StdVec_SE3()
     for _ in range(3):
-        scattered.append(pin.SE3.Random())
-    placement_view(scattered)  # appended into one vector: one block
+        one_block.append(pin.SE3.Random())
+    placement_view(one_block)  # appended into one vector: one block
     separate = [pin.SE3.Random() for _ in range(3)]
     with pytest.raises(PlacementLayoutError, match="per-element views"):
         placement_view(separate)

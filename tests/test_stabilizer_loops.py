@@ -63,7 +63,7 @@ class _PythonStabilizer:
         if contact_l and contact_r and (readings.loaded[0] or readings.loaded[1]):
             ax, ay = float(ref.foot_pos_m[0, 0]), float(ref.foot_pos_m[0, 1])
             bx, by = float(ref.foot_pos_m[1, 0]) - ax, float(ref.foot_pos_m[1, 1]) - ay
-            alpha = right_share(px, py, ax, ay, bx, by)
+            alpha = right_share.py_func(px, py, ax, ay, bx, by)  # the Python function
             fl, frt = float(readings.force_n[0, 2]), float(readings.force_n[1, 2])
             err = (fl + frt) * (1.0 - 2.0 * alpha) - (fl - frt)
             rate_z = cfg.force_gain_m_per_n_s * err - self.height_diff_m / cfg.force_leak_s
@@ -122,3 +122,16 @@ def test_a_tick_sequence_is_the_python_formulations_to_the_bit():
         clamped_shift += np.hypot(*compiled.zmp_shift_m) >= config.max_zmp_shift_m - 1e-12
         clamped_height += abs(compiled.height_diff_m) == config.max_height_diff_m
     assert clamped_shift > 5 and clamped_height > 5, (clamped_shift, clamped_height)
+
+
+def test_the_warm_up_compiles_what_the_ticks_call():
+    """After a Stabilizer is made, its ticks compile (or load) no other specialisation of
+    feet_loops: the warm-up used the argument types of update()'s calls."""
+    from sim.stabilizer_kernel import feet_loops
+
+    stabilizer = Stabilizer(StabilizerConfig(), masses=None)
+    compiled = len(feet_loops.signatures)
+    samples = SimpleNamespace(cop_m=np.zeros((3, 2)), in_contact=np.ones((3, 2), bool))
+    for i in range(3):
+        stabilizer.update(0.0015 * i, TaskReference(), samples, i, SensorReadings())
+    assert len(feet_loops.signatures) == compiled
