@@ -55,9 +55,9 @@ def test_two_commits_alternate_and_give_medians_and_their_ratio():
     assert "bench_tick_" not in worktrees
 
 
-def test_measure_astar_gives_the_median_expansion_of_two_commits(monkeypatch, capsys):
-    """--measure astar alternates the first plans' median expansion (stand-ins here for the
-    two worktrees; the real measurement is the next test)."""
+def _stand_in_worktrees(monkeypatch):
+    """scripts.bench_tick with its two worktrees stood in by the paths tree_a and tree_b
+    (commit names repeated as their shas): for tests of what a measure reads and prints."""
     import contextlib
 
     from scripts import bench_tick
@@ -66,9 +66,16 @@ def test_measure_astar_gives_the_median_expansion_of_two_commits(monkeypatch, ca
     def trees(shas, prefix):
         yield [Path("tree_a"), Path("tree_b")]
 
-    figures = {"tree_a": (800.0, [900.0, 3000.0, 700.0, 1300.0]), "tree_b": (400.0, [300.0] * 4)}
     monkeypatch.setattr(bench_tick, "checked_out", trees)
     monkeypatch.setattr(bench_tick, "commit_sha", lambda name: name * 8)
+    return bench_tick
+
+
+def test_measure_astar_gives_the_median_expansion_of_two_commits(monkeypatch, capsys):
+    """--measure astar alternates the first plans' median expansion (stand-ins here for the
+    two worktrees; the real measurement is the next test)."""
+    bench_tick = _stand_in_worktrees(monkeypatch)
+    figures = {"tree_a": (800.0, [900.0, 3000.0, 700.0, 1300.0]), "tree_b": (400.0, [300.0] * 4)}
     monkeypatch.setattr(bench_tick, "astar_expansion_us", lambda tree: figures[tree.name])
     monkeypatch.setattr(bench_tick, "episode_metric", lambda *a: pytest.fail("the tick ran"))
     args = ["--against", "a", "--commit", "b", "--measure", "astar", "--repeats", "2"]
@@ -81,22 +88,13 @@ def test_measure_astar_gives_the_median_expansion_of_two_commits(monkeypatch, ca
 
 def test_measure_rtf_reads_the_real_time_factor_of_the_same_episode(monkeypatch, capsys):
     """--measure rtf runs the episode and reads its metrics.real_time_factor, not the tick."""
-    import contextlib
-
-    from scripts import bench_tick
-
-    @contextlib.contextmanager
-    def trees(shas, prefix):
-        yield [Path("tree_a"), Path("tree_b")]
-
+    bench_tick = _stand_in_worktrees(monkeypatch)
     keys = []
 
     def metric(tree, scene, sim_time_s, out, key="tick_us_median"):
         keys.append(key)
         return {"tree_a": 2.5, "tree_b": 3.0}[tree.name], sim_time_s
 
-    monkeypatch.setattr(bench_tick, "checked_out", trees)
-    monkeypatch.setattr(bench_tick, "commit_sha", lambda name: name * 8)
     monkeypatch.setattr(bench_tick, "episode_metric", metric)
     args = ["--against", "a", "--commit", "b", "--measure", "rtf", "--repeats", "2"]
     assert bench_tick.main(args) == 0
@@ -108,17 +106,8 @@ def test_measure_rtf_reads_the_real_time_factor_of_the_same_episode(monkeypatch,
 
 def test_measure_t_int_gives_the_median_prediction_of_two_commits(monkeypatch, capsys):
     """--measure t_int alternates lola bench's T_int (stand-ins for the two worktrees)."""
-    import contextlib
-
-    from scripts import bench_tick
-
-    @contextlib.contextmanager
-    def trees(shas, prefix):
-        yield [Path("tree_a"), Path("tree_b")]
-
+    bench_tick = _stand_in_worktrees(monkeypatch)
     figures = {"tree_a": (27.5, 6), "tree_b": (22.0, 6)}
-    monkeypatch.setattr(bench_tick, "checked_out", trees)
-    monkeypatch.setattr(bench_tick, "commit_sha", lambda name: name * 8)
     monkeypatch.setattr(bench_tick, "t_int_ms", lambda tree: figures[tree.name])
     monkeypatch.setattr(bench_tick, "episode_metric", lambda *a: pytest.fail("an episode ran"))
     args = ["--against", "a", "--commit", "b", "--measure", "t_int", "--repeats", "2"]
