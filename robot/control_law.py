@@ -429,12 +429,14 @@ class ControlLaw:
         if cfg.k_angular_momentum > 0.0:
             A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
         distances, i[HAS_DISTANCES] = self._no_distances, 0
-        mask = self.pair_mask_for(ref)
-        if mask is not None:
+        # the pairs of pair_mask_for(ref), resolved once (absent where that mask is None)
+        selection = None
+        if self.collision is not None:
+            selection = self._pair_selections.get(self._pair_key(k))
+        if selection is not None:
             res = self.collision.compute(
-                q, self.data, active_distance_m=cfg.activation_distance_m,
-                pairs=self._pair_selections[self._pair_key(k)],
-            )  # fmt: skip
+                q, self.data, active_distance_m=cfg.activation_distance_m, pairs=selection
+            )
             self.distances = res
             distances, i[HAS_DISTANCES] = (res.distance_m, res.pair_index, res.J_d), 1
         if k >= 0:
