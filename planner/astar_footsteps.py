@@ -311,6 +311,12 @@ class AStarFootsteps:
         ``deterministic`` (bounded by expansions only)."""
         return 0.0 if self.config.deterministic else self.config.max_time_s
 
+    @property
+    def standing_search_s(self) -> float:
+        """Most wall time of a search made while the robot stands (the first plan, and
+        the first after a stop) [s]: ``first_plan_time_s``, 0 when ``deterministic``."""
+        return 0.0 if self.config.deterministic else self.config.first_plan_time_s
+
     def step_taken(self) -> None:
         """Nothing: every plan starts from the current feet (the committed plan is found
         again from them)."""
@@ -374,7 +380,7 @@ class AStarFootsteps:
             raise PlanningError(f"max_steps must be an integer >= 0, got {max_steps!r}")
         if self._free_space.stands_at(stance, swing, goal):
             self.last_stats = SearchStats(0, 0, 0.0, self.clock() - t0, "goal")
-            return FootstepPlan((), True, "goal")
+            return FootstepPlan((), True, "goal", 0)
         exclusions = self._excluded + [as_exclusion(item) for item in excluded]
         first = not self._planned
         self._planned = True
@@ -399,6 +405,7 @@ class AStarFootsteps:
                 steps, cost = kept
                 reason = "goal"
         reached = reason == "goal"
+        to_goal = len(steps) if reached else None
         if reason == "horizon" or (reached and len(steps) > max_steps):
             reached, reason = False, "horizon"
         footholds = tuple(f for f, _, _ in steps[:max_steps])
@@ -406,7 +413,7 @@ class AStarFootsteps:
         self.last_stats = SearchStats(
             search.expansions, search.generated, cost, elapsed, reason, committed
         )
-        return FootstepPlan(footholds, reached, reason)
+        return FootstepPlan(footholds, reached, reason, to_goal)
 
     def _searched(self, search: Search, stance, swing, goal, exclusions) -> tuple:
         """Run the search: (steps (foothold, dz, dy), reason, cost); a plan to the goal

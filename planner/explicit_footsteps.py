@@ -136,13 +136,14 @@ class ExplicitFootsteps(FixedFootstepsMixin):
                 )
             raise PlanningError(problem)
         self._planned = True
-        if len(remaining) > max_steps:
-            return FootstepPlan(remaining[:max_steps], False, "horizon")
         # The feet after the last step: the last two footholds of the whole sequence of
         # feet (stance, swing's current place is replaced by the steps).
         feet = (swing, stance, *remaining)
         reached = goal_reached(feet[-1], feet[-2], goal)
-        return FootstepPlan(remaining, reached, "goal" if reached else "end_of_footsteps")
+        to_goal = len(remaining) if reached else None
+        if len(remaining) > max_steps:
+            return FootstepPlan(remaining[:max_steps], False, "horizon", to_goal)
+        return FootstepPlan(remaining, reached, "goal" if reached else "end_of_footsteps", to_goal)
 
 
 __all__ = ["ExplicitFootsteps"]

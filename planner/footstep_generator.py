@@ -67,6 +67,9 @@ _LIMIT_MARGIN = 1.0 - 1e-7
 _END_SNAP = 1e-9
 # Segments shorter than this [m] and turning less than this [rad] are dropped.
 _NEGLIGIBLE = 1e-9
+#: Most steps a plan walks along its path to count its ``steps_to_goal``; a longer path
+#: leaves it None.
+COUNTED_STEPS = 10_000
 
 
 class _Segment(abc.ABC):
@@ -236,23 +239,31 @@ class FreeSpaceFootsteps(FixedFootstepsMixin):
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 0:
             raise PlanningError(f"max_steps must be an integer >= 0, got {max_steps!r}")
         if self.stands_at(stance, swing, goal):
-            return FootstepPlan((), True, "goal")
+            return FootstepPlan((), True, "goal", 0)
 
         path = self.midpoint_path(stance, swing.foot, goal)
         footholds: list[Foothold] = []
         previous = stance
         index, t = 0, 0.0  # path point of ``previous``
         previous_at_end = not path  # the stance foot already stands at the goal
-        while len(footholds) < max_steps:
+        # past the horizon the path is walked on without keeping the footholds: the plan's
+        # steps_to_goal (cheap, a few microseconds a step)
+        steps = 0
+        while steps < max(max_steps, COUNTED_STEPS):
             if path and t >= 1.0 and index < len(path) - 1:
                 index, t = index + 1, 0.0
             foot = other_foot(previous.foot)
             if previous_at_end:
                 foothold = foothold_at(goal, foot, self.limits.nominal_width_m, stance.z)
-                footholds.append(foothold)
-                return FootstepPlan(tuple(footholds), True, "goal")
+                steps += 1
+                if steps <= max_steps:
+                    footholds.append(foothold)
+                    return FootstepPlan(tuple(footholds), True, "goal", steps)
+                return FootstepPlan(tuple(footholds), False, "horizon", steps)
             t, foothold = self._advance(path[index], t, previous, foot, stance.z)
-            footholds.append(foothold)
+            steps += 1
+            if steps <= max_steps:
+                footholds.append(foothold)
             previous = foothold
             previous_at_end = index == len(path) - 1 and t >= 1.0
         return FootstepPlan(tuple(footholds), False, "horizon")

@@ -115,11 +115,15 @@ class FootstepPlan:
         reason: Why the plan ends: "goal" (at the goal), "horizon" (``max_steps`` footholds
             were planned before the goal), "end_of_footsteps" (an explicit list ran out
             away from the goal); later planners may add e.g. "unreachable".
+        steps_to_goal: The footholds from here to the goal stance, also those beyond the
+            horizon that ``footholds`` leaves out, when the planner knows them (None: it
+            does not, e.g. a partial plan); what `lola run`'s progress bar counts against.
     """
 
     footholds: tuple[Foothold, ...]
     reached_goal: bool
     reason: str
+    steps_to_goal: int | None = None
 
 
 @dataclass(frozen=True)
@@ -180,6 +184,12 @@ class FootstepPlanner(Protocol):
         a count of expansions only)."""
         ...
 
+    @property
+    def standing_search_s(self) -> float:
+        """Most wall time of a search made while the robot stands, the first plan's own
+        limit [s] (0: no search, or one bounded by a count of expansions only)."""
+        ...
+
     def update_obstacles(self, obstacles: Iterable[Obstacle]) -> None:
         """Plan with these obstacles (world frame, e.g. moving ones where they are now)."""
         ...
@@ -215,6 +225,11 @@ class FixedFootstepsMixin:
 
     @property
     def replan_search_s(self) -> float:
+        """0: no search."""
+        return 0.0
+
+    @property
+    def standing_search_s(self) -> float:
         """0: no search."""
         return 0.0
 

@@ -466,6 +466,8 @@ def test_free_space_plan_like_the_generator(tmp_path) -> None:
     assert planner.plan(*goal_feet, scene.goal, 5).footholds == ()
     cut = planner.plan(stance, swing, scene.goal, 3)
     assert len(cut.footholds) == 3 and cut.reason == "horizon" and not cut.reached_goal
+    # the cut plan still knows how many steps the goal is away (the progress bar's total)
+    assert plan.steps_to_goal == len(plan.footholds) == cut.steps_to_goal
 
 
 # --------------------------------------------------------------------------------------

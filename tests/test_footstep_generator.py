@@ -175,10 +175,13 @@ def test_horizon_and_already_at_goal() -> None:
     stance, swing = standing(Pose2D(0.0, 0.0, 0.0))
     full = planner.plan(stance, swing, goal, max_steps=100)
     cut = planner.plan(stance, swing, goal, max_steps=5)
-    assert cut == FootstepPlan(full.footholds[:5], False, "horizon")
-    assert planner.plan(stance, swing, goal, max_steps=0).reason == "horizon"
+    # the cut plan still counts the steps to the goal beyond its horizon
+    assert full.reached_goal and full.steps_to_goal == len(full.footholds)
+    assert cut == FootstepPlan(full.footholds[:5], False, "horizon", len(full.footholds))
+    none = planner.plan(stance, swing, goal, max_steps=0)
+    assert none.reason == "horizon" and none.steps_to_goal == len(full.footholds)
     at_goal = standing(goal)
-    assert planner.plan(*at_goal, goal, max_steps=10) == FootstepPlan((), True, "goal")
+    assert planner.plan(*at_goal, goal, max_steps=10) == FootstepPlan((), True, "goal", 0)
     with pytest.raises(ValueError, match="max_steps"):
         planner.plan(stance, swing, goal, max_steps=-1)
     with pytest.raises(ValueError, match="both the left foot"):
@@ -305,11 +308,12 @@ def test_explicit_footsteps_are_consumed_in_order() -> None:
         ("right", 0.6, -0.095, 0.02, None, False),
         ("left", 0.6, 0.095, 0.02, None, False),
     ]
-    assert (plan.reached_goal, plan.reason) == (True, "goal")
+    assert (plan.reached_goal, plan.reason, plan.steps_to_goal) == (True, "goal", 3)
     assert planner.plan(stance, swing, goal, max_steps=1) == FootstepPlan(
-        plan.footholds[:1], False, "horizon"
+        plan.footholds[:1], False, "horizon", 3
     )
-    assert planner.plan(stance, swing, Pose2D(3.0, 0.0, 0.0), 10).reason == "end_of_footsteps"
+    short = planner.plan(stance, swing, Pose2D(3.0, 0.0, 0.0), 10)
+    assert (short.reason, short.steps_to_goal) == ("end_of_footsteps", None)
 
     for k in range(1, 4):
         planner.consume()
