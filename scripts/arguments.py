@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from scenes.exceptions import LolaError
 
@@ -29,6 +31,24 @@ def run_script(
     except LolaError as err:
         print(f"{parser.prog}: error: {err}", file=sys.stderr)
         return 2
+
+
+def writable_folder(path: Path, option: str = "--out") -> Path:
+    """`path`, made if missing, after checking that files can be written in it; else a
+    `UsageError` naming the folder and the reason (one line, exit 2)."""
+    from scripts.exceptions import UsageError
+
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise UsageError(
+            f"{option} {path}: cannot write there ({reason}); give a folder you can write to, "
+            "e.g. outputs/<scene> (the default)"
+        ) from None
+    return path
 
 
 def _whole_number(text: str, minimum: int, expected: str) -> int:

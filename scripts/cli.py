@@ -22,6 +22,7 @@ from scripts.arguments import (  # noqa: E402
     non_negative_int,
     positive_float,
     positive_int,
+    writable_folder,
 )
 from scripts.bench import add_bench_parser  # noqa: E402
 from scripts.exceptions import UsageError  # noqa: E402
@@ -89,7 +90,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     scene = load_scene(resolve_scene(args.scene))
     if args.seed is not None:
         scene = replace(scene, seed=args.seed)
-    out = Path(args.out) if args.out else Path("outputs") / scene.name
+    out = writable_folder(Path(args.out) if args.out else Path("outputs") / scene.name)
     from optimizer.step_optimizer import StepOptimizerConfig
     from scripts.kernel_cache import uncompiled_modules
 
@@ -116,6 +117,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     result = run_episode(scene, options)
     s = result.summary
+    if s["interrupted"]:
+        print(f"lola: {s['stop_message']}: {result.files['summary']}", file=sys.stderr)
+        return INTERRUPTED_EXIT
     m = s["metrics"]
     print(
         f"{s['scene']}: stop_reason={s['stop_reason']} reached_goal={s['reached_goal']} "
@@ -128,9 +132,31 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"  {s['stop_message']}")
     for name, path in result.files.items():
         print(f"  {name}: {path}")
+    print(run_verdict(s))
     if args.check and not result.ok:
         return 1
     return 0
+
+
+def run_verdict(summary: dict) -> str:
+    """`lola run`'s last line: how the episode ended, and the steps executed with an
+    infeasible predicted set (and why) or rejected as infeasible."""
+    steps = len(summary["steps"])
+    if summary["reached_goal"]:
+        head = f"goal reached in {steps} steps"
+    else:
+        why = summary["stop_message"] or summary["stop_reason"]
+        head = f"goal not reached: {summary['stop_reason']} after {steps} steps ({why})"
+    bad = summary["metrics"].get("executed_infeasible_steps", [])
+    if bad:
+        which = ", ".join(f"step {b['index']} ({b['reason'] or 'infeasible'})" for b in bad)
+        head += f"; {len(bad)} executed with an infeasible predicted set: {which}"
+    else:
+        head += "; none executed with an infeasible predicted set"
+    rejected = summary.get("rejected_steps", [])
+    if rejected:
+        head += f"; {len(rejected)} rejected as infeasible (the robot stopped instead)"
+    return head
 
 
 def add_show_parser(sub) -> None:
@@ -238,6 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
 #: Exit code after the reader of stdout went away (`lola list | head`): 128 + SIGPIPE, what
 #: the shell reports for a program that a closed pipe ends.
 CLOSED_PIPE_EXIT = 141
+#: Exit code of a run the user ended (Ctrl-C): 128 + SIGINT, as the shell reports it.
+INTERRUPTED_EXIT = 130
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -250,6 +278,9 @@ def main(argv: list[str] | None = None) -> int:
     except LolaError as err:
         print(f"lola: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("lola: interrupted (Ctrl-C)", file=sys.stderr)
+        return INTERRUPTED_EXIT
     except BrokenPipeError:
         # The reader closed the pipe: stop quietly. Point stdout at /dev/null so that the
         # interpreter's final flush does not raise (and print) the same error again.

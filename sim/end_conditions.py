@@ -14,6 +14,9 @@
   scene with moving obstacles a blocked way may open again, so the robot stands and plans
   again until the time limit instead.
 
+- `interrupted`: the user ended the run (Ctrl-C); summary.json is partial, marked
+  ``"interrupted": true``, with what happened up to then.
+
 - `search_limit`: the search from the robot's real stance, standing, ran out of its bound
   (the first plan's `first_plan_expansions` or `first_plan_time_s`) without reaching the
   goal: the goal was not shown unreachable (`unreachable` is reported only when the search
@@ -143,6 +146,11 @@ class EndConditions:
             and not obstacles_moving
         ):
             self._not_reached(plan.footsteps.reason, "")
+
+    def interrupted(self, t_s: float) -> None:
+        """The user ended the run (Ctrl-C) at sim time `t_s` [s]."""
+        self.stop_reason = "interrupted"
+        self.message = f"interrupted (Ctrl-C) at t = {t_s:.2f} s; summary.json is partial"
 
     def _not_reached(self, reason: str, where: str) -> None:
         """End `search_limit` when the standing search ran out (footstep reason "limit"),

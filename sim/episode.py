@@ -29,8 +29,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tqdm import tqdm
-
 from planner.footstep_plan import other_foot
 from scenes import Scene
 from sim.commands import CommandQueue, commands_in_time_order
@@ -38,6 +36,7 @@ from sim.end_conditions import EndConditions, default_time_limit_s
 from sim.episode_setup import EpisodeOptions, first_swing_foot, set_up_episode
 from sim.joint_monitor import JOINT_EXCESS_TOLERANCE_DEG
 from sim.progress import ProgressMonitor
+from sim.run_progress import RunProgress
 from sim.step_execution import run_ticks, touch_down
 from sim.step_planning import StepDetail, plan_step
 from sim.summary import EpisodeTrace, episode_summary, write_outputs
@@ -69,6 +68,12 @@ class EpisodeResult:
         return bool(s["reached_goal"])
 
 
+def standing_phase(setup, what: str) -> str:
+    """The progress status of a plan made standing: `what`, with the search's own limit."""
+    limit_s = setup.footsteps.standing_search_s
+    return f"{what}, standing" + (f" (search up to {limit_s:g} s)" if limit_s > 0 else "")
+
+
 def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     """Run one episode of `scene` and write summary.json (and recording, video)."""
     wall0 = time.perf_counter()
@@ -79,43 +84,46 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     commands = CommandQueue(scene)  # pending in time order; the first plan uses those at t = 0
     state, goal = setup.initial_state, scene.goal
     swing_foot = first_swing_foot(scene, commands.first_goal())
-    bar = tqdm(
-        total=round(setup.time_limit_s, 1),
-        unit="sim s",
-        disable=not options.progress,
-        desc=scene.name,
-        leave=False,
-        bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s",
-    )
+    bar = RunProgress(scene.name, options.progress)
+    bar.status(standing_phase(setup, "first plan"))
     step_index = 0
     standing = True  # no step executing: the first plan, and the first after a stop
     progress = ProgressMonitor()
-    while ends.stop_reason is None:
-        goal = commands.apply_due(data.time, step_index, goal, setup.unit)
-        if progress.stalled(state.feet, goal, motion.active) and not commands.pending:
-            # stepping without getting closer: stop safely, the goal is unreachable
-            plan = setup.unit.stop(state, "no_progress")
-            pattern = plan.pattern
-        else:
-            plan, pattern = plan_step(setup, trace, state, swing_foot, goal, step_index, standing)
-            progress.planned(plan.footsteps.reason)
-        if not plan.is_stop:
-            ends.walking()
-        standing = plan.is_stop
-        shift = run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))
-        bar.update(round(data.time - bar.n, 2))
-        if ends.stop_reason is not None:
-            break
-        if plan.is_stop:
-            state = pattern.end_state()
-            ends.after_stop(plan, bool(commands.pending), motion.active)
-        else:
-            state = touch_down(setup, trace, plan, pattern, shift)
-            swing_foot = other_foot(plan.params[0].foothold.foot)
-            step_index += 1
-    bar.close()
+    try:
+        while ends.stop_reason is None:
+            goal = commands.apply_due(data.time, step_index, goal, setup.unit)
+            if progress.stalled(state.feet, goal, motion.active) and not commands.pending:
+                # stepping without getting closer: stop safely, the goal is unreachable
+                plan = setup.unit.stop(state, "no_progress")
+                pattern = plan.pattern
+            else:
+                plan, pattern = plan_step(
+                    setup, trace, state, swing_foot, goal, step_index, standing, bar.status
+                )
+                progress.planned(plan.footsteps.reason)
+                bar.planned(step_index, plan.footsteps.steps_to_goal)
+            if not plan.is_stop:
+                ends.walking()
+            bar.status(f"walking step {step_index}" if not plan.is_stop else "standing")
+            standing = plan.is_stop
+            shift = run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))
+            if ends.stop_reason is not None:
+                break
+            if plan.is_stop:
+                state = pattern.end_state()
+                ends.after_stop(plan, bool(commands.pending), motion.active)
+                if ends.stop_reason is None:
+                    bar.status(standing_phase(setup, "planning again"))
+            else:
+                state = touch_down(setup, trace, plan, pattern, shift)
+                swing_foot = other_foot(plan.params[0].foothold.foot)
+                step_index += 1
+                bar.walked(step_index, float(data.time))
+    except KeyboardInterrupt:
+        ends.interrupted(float(data.time))
     applied = commands.summary(len(trace.steps))
     summary = episode_summary(setup, trace, ends, applied, goal, time.perf_counter() - wall0)
+    bar.finish(step_index, float(data.time), summary["reached_goal"], summary["stop_reason"])
     files = write_outputs(setup, trace, summary)
     return EpisodeResult(summary, setup.out_dir, files, trace.step_details)
 

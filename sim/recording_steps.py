@@ -270,9 +270,12 @@ class CollisionLog:
 
 
 def step_scalars(record: dict) -> dict[str, float]:
-    """The numbers of a summary.json step record plotted at `plots/step/<key>`."""
+    """The numbers of a summary.json step record plotted at `plots/step/<key>`; a step
+    planned standing plots its planning time apart (`standing_plan_time_s`): its search has
+    its own limit, not the step's budget."""
+    plan_key = "standing_plan_time_s" if record.get("standing") else "plan_time_s"
     out = {
-        "plan_time_s": record["plan_time_s"],
+        plan_key: record["plan_time_s"],
         "budget_s": record["budget_s"],
         "step_time_s": record["step_time_s"],
     }
@@ -294,10 +297,18 @@ def step_text(record: dict) -> str:
             for k, v in p.items()
         )
 
+    if record.get("standing"):
+        # planned while the robot stands: the search has its own limit (the first plan's),
+        # the optimisation the step's budget after it; not a walking step's budget
+        plan = (
+            f"planned standing in {record['plan_time_s']:.3f} s (search with its own limit, "
+            f"then optimisation within {record['budget_s']:.3f} s)"
+        )
+    else:
+        plan = f"plan {record['plan_time_s']:.3f} s of its budget {record['budget_s']:.3f} s"
     text = (
         f"{record['swing_foot']} foot to ({f[0]:.3f}, {f[1]:.3f}) m, yaw {f[3]:.3f} rad; "
-        f"T_step {record['step_time_s']:.3f} s; plan {record['plan_time_s']:.3f} s of "
-        f"{record['budget_s']:.3f} s"
+        f"T_step {record['step_time_s']:.3f} s; {plan}"
     )
     if "search_expansions" in record:
         text += f"; A* {record['search_expansions']} expansions"
@@ -310,4 +321,6 @@ def step_text(record: dict) -> str:
             f"{record['feasible_ref']} ({record['reason_ref']}), reinit {record['reinit']}, "
             f"accepted {record['accepted_steps']}"
         )
+        if "reason_opt" in record:
+            text += f", feasible_opt {record['feasible_opt']} ({record['reason_opt']})"
     return text

@@ -22,6 +22,7 @@ footholds, prediction and numbers to the recording.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,10 +85,13 @@ def plan_step(
     goal: Pose2D,
     step_index: int,
     standing: bool = False,
+    status: Callable[[str], None] = lambda phase: None,
 ) -> tuple[object, StepPattern]:
     """Plan the next step from `state` (the planned state at the step boundary) towards
     `goal`, swinging `swing_foot`; record it. `standing`: the robot stands (no step is
-    executing: the first plan, or the first after a stop; `sim.planning_budget`). Returns
+    executing: the first plan, or the first after a stop; `sim.planning_budget`). `status`
+    is told each phase (the progress bar, `sim.run_progress`; the caller names a standing
+    plan's search). Returns
     the planning unit's StepPlan (a stop pattern when the plan has no step) and the pattern
     to execute."""
     footsteps, data, budget = setup.footsteps, setup.data, setup.planning_budget
@@ -97,6 +101,8 @@ def plan_step(
         if setup.step_optimizer is not None:
             setup.motion.move(data, float(data.time), (setup.step_optimizer.law.collision,))
     t_planning = budget.clock()
+    if not standing:
+        status(f"planning step {step_index}")
     limit = None
     if not standing and footsteps.replan_search_s > 0:
         # the reference prediction of the step must still fit after the search
@@ -121,9 +127,11 @@ def plan_step(
         if setup.step_optimizer is not None:
             # standing, no step is executing: the optimisation has the whole budget
             start = budget.clock() if standing else t_planning
+            optimising = setup.options.optimizer.optimize
+            status(f"{'optimising' if optimising else 'predicting'} step {step_index}")
             chosen, pattern = _optimise_step(
                 setup, trace, plan, state, swing_foot, goal, step_index, record, t_planning,
-                start,
+                start, status,
             )  # fmt: skip
             if chosen is not plan:
                 plan, stats = chosen, footsteps.last_stats
@@ -152,6 +160,7 @@ def _optimise_step(
     record: dict,
     t_planning: float,
     start_s: float,
+    status: Callable[[str], None],
 ) -> tuple[object, StepPattern]:
     """Predict and optimise the step of `plan`, replanning while it stays infeasible (module
     docstring); completes `record` and adds the step's detail to `trace`. Returns the plan
@@ -167,6 +176,7 @@ def _optimise_step(
     searches = footsteps.replan_search_s > 0  # 0: bounded by a count, no time limit
 
     def replan(asked):
+        status(f"re-planning step {step_index}")
         footsteps.exclude((state.feet[other_foot(foot)], asked.params[0].foothold))
         limit = None
         if searches:  # the alternative's two predictions must still fit after its search
@@ -273,6 +283,7 @@ def _optimisation_fields(opt, plan_time_s: float) -> dict:
         "feasible_ref": r.feasible_ref,
         "reason_ref": r.reason_ref,
         "feasible_opt": r.feasible_opt,
+        "reason_opt": r.reason_opt,
         "reinit": r.reinit,
         "predict_time_s": r.predict_time_s,
         "integrations": r.integrations,

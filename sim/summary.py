@@ -89,6 +89,8 @@ def episode_summary(
         "fell": ends.fell,
         "stop_reason": ends.stop_reason,
         "stop_message": ends.message,
+        # the user ended the run (Ctrl-C): what follows is partial
+        "interrupted": ends.stop_reason == "interrupted",
         "expect": setup.scene.expect,
         "collisions": collisions,
         "steps": trace.steps,
@@ -116,7 +118,21 @@ def _metrics(setup: EpisodeSetup, trace: EpisodeTrace, wall_s: float) -> dict:
         # the largest excursion of a MuJoCo joint past its margined range (<= 0: inside)
         "joint_limit_excess_deg": setup.joints.worst(),
         "budget_overruns": _budget_overruns(setup, trace),
+        "executed_infeasible_steps": executed_infeasible(trace.steps),
     }
+
+
+def executed_infeasible(steps: list[dict]) -> list[dict]:
+    """The executed steps (summary.json records) whose predicted set was infeasible, each
+    {"index", "reason"}: the prediction's reason (`joint_limit`, `collision`, ...) of the set
+    executed (`feasible_opt`: the optimised one, also with `--no-optimize`, where it is the
+    reference)."""
+    out = []
+    for s in steps:
+        if s.get("feasible_opt") is False:
+            reason = s.get("reason_opt", s.get("reason_ref", ""))
+            out.append({"index": s["index"], "reason": reason})
+    return out
 
 
 def _budget_overruns(setup: EpisodeSetup, trace: EpisodeTrace) -> int | None:

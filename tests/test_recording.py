@@ -435,7 +435,11 @@ def test_an_episode_recording_holds_every_layer(tmp_path):
         assert path in e and e[path].rows > 0, f"{path} missing; recorded: {sorted(e)}"
     # one point per step for the per-step plots (+ the static series style) and one line
     # per step in the text log
-    assert e["plots/step/plan_time_s"].rows == len(steps) + 1
+    # (the step planned standing, the first, plots its planning time apart: its own limit)
+    standing = sum(bool(s["standing"]) for s in steps)
+    assert standing >= 1
+    assert e["plots/step/plan_time_s"].rows == len(steps) - standing + 1
+    assert e["plots/step/standing_plan_time_s"].rows == standing + 1
     assert e["log/steps"].rows == len(steps)
     assert {"sim_time", "step"} <= e["plots/step/budget_s"].timelines
     assert all(s["budget_s"] == s["step_time_s"] and "search_expansions" in s for s in steps)
