@@ -28,7 +28,8 @@ run in this process, one after another.
   V_ref), optimized mode only; steps without a finite positive ``cost_ref`` are left out;
 - ``plan_time_ms_median``, ``plan_time_ms_max``: the planning (and optimisation) wall time
   per step over all steps; ``budget_ratio_max``: the largest ``plan_time_s / step_time_s``
-  (the budget is the step's own time);
+  over the walking steps (the budget is the step's own time; a step planned standing, the
+  first plan, has its search's own limit and is left out);
 - ``real_time_factor``: mean over the episodes of sim time over wall time.
 
 An episode that cannot run (the scene does not load, or any exception inside the episode)
@@ -158,6 +159,7 @@ def aggregate_row(scene: str, mode: str, records: Sequence[dict]) -> dict:
         s["plan_time_s"] / s["step_time_s"]
         for s in steps
         if _finite(s.get("plan_time_s")) and _finite(s.get("step_time_s")) and s["step_time_s"] > 0
+        and not s.get("standing")
     ]
     ratios = [
         s["cost_opt"] / s["cost_ref"]

@@ -150,3 +150,16 @@ def test_tiny_scene_in_both_modes(tmp_path, capsys, steps_in_place_toml):
     assert rows["tiny", "heuristic"]["mean_cost_ratio"] is None
     assert "error: SceneError" in (out / "suite.md").read_text()
     assert "heuristic: 1/1 goals" in capsys.readouterr().out
+
+
+def test_the_budget_ratio_leaves_out_the_step_planned_standing():
+    """The first plan, made standing, has its search's own limit: a 3.5 s first plan of a
+    0.8 s step is not a walking step over its budget."""
+    recs = records()
+    for rec in recs:
+        if "summary" in rec:
+            first = {"index": -1, "step_time_s": 0.8, "plan_time_s": 3.5, "standing": True}
+            rec["summary"]["steps"].insert(0, first)
+    rows = {(r["scene"], r["mode"]): r for r in suite.aggregate(recs)["rows"]}
+    assert rows["a", "optimized"]["budget_ratio_max"] == pytest.approx(1.5)
+    assert rows["a", "optimized"]["plan_time_ms_max"] == pytest.approx(3500.0)
