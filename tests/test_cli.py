@@ -135,10 +135,22 @@ def test_main_lets_other_exceptions_through_as_bugs(monkeypatch, error):
         cli.main(["list"])
 
 
-@pytest.mark.parametrize("command", [["list"], ["--help"], ["run", "--help"]])
-def test_a_closed_pipe_ends_a_command_quietly(command):
+QUICK_COMMANDS = [
+    ["list"],
+    ["--help"],
+    ["--version"],
+    *[[name, "--help"] for name in ("list", "show", "run", "report", "bench", "suite", "generate")],
+    ["show", "flat", "--out", "OUT/flat.png", "--width", "64", "--height", "48"],
+    ["generate", "--seed", "5", "--difficulty", "easy", "--count", "1", "--out", "OUT"],
+]
+
+
+@pytest.mark.parametrize("command", QUICK_COMMANDS, ids=" ".join)
+def test_a_closed_pipe_ends_a_command_quietly(command, tmp_path):
     """`lola list | head`: the reader goes away before the command writes; no traceback,
-    exit code 141 (128 + SIGPIPE) when a write failed, 0 if everything was written."""
+    exit code 141 (128 + SIGPIPE) when a write failed, 0 if everything was written. Every
+    command that ends quickly (the long ones print through the same `main`)."""
+    command = [a.replace("OUT", str(tmp_path / "out")) for a in command]
     proc = subprocess.Popen(
         [sys.executable, "-m", "scripts.cli", *command],
         stdout=subprocess.PIPE,
