@@ -53,3 +53,43 @@ def brief_flat_summary():
         return json.loads((out_dir / "summary.json").read_text())
 
     return run
+
+
+#: What the test suite may leave in the checkout: caches (Python's and numba's
+#: __pycache__, pytest's, ruff's, hypothesis' example database) and the install's egg-info.
+_CACHES = ("__pycache__", ".pytest_cache", ".ruff_cache", ".hypothesis", ".egg-info")
+
+
+def _checkout_status(root) -> set[str] | None:
+    """`git status --porcelain --ignored` of the checkout as a set of lines, None outside a
+    git checkout."""
+    import subprocess
+
+    try:
+        r = subprocess.run(
+            ["git", "status", "--porcelain", "--ignored", "--untracked-files=all"],
+            cwd=root, capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return set(r.stdout.splitlines()) if r.returncode == 0 else None
+
+
+@pytest.fixture(scope="session", autouse=True)
+def the_checkout_is_left_as_it_was():
+    """Tests write only into temporary folders: after the session nothing is new or changed
+    in the checkout but caches (`_CACHES`); else the session ends with an error naming the
+    files."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    before = _checkout_status(root)
+    yield
+    after = _checkout_status(root)
+    if before is None or after is None:
+        return  # not a git checkout (e.g. an unpacked sdist): nothing to compare
+    new = sorted(
+        line for line in after - before if not any(c in line for c in _CACHES)
+    )
+    if new:
+        pytest.fail(f"the tests wrote into the checkout: {new[:10]}", pytrace=False)
