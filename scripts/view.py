@@ -38,6 +38,8 @@ RRD_MAGIC = b"RRF"
 DEFAULT_WEB_PORT = 9090
 #: The only interface the servers listen on.
 LOOPBACK = "127.0.0.1"
+#: At most this many run folders and .rrd files are named in a folder's error message.
+MAX_LISTED = 10
 #: How long rerun may take to start listening on both ports [s].
 START_TIMEOUT_S = 30.0
 #: How long rerun may take to exit after SIGTERM before it is killed [s].
@@ -111,11 +113,11 @@ def _folder_contents(folder: Path) -> str:
     runs = sorted(d.name for d in folder.iterdir() if (d / RECORDING_NAME).is_file())
     files = sorted(f.name for f in folder.glob("*.rrd") if f.is_file())
     parts = []
-    if runs:
-        parts.append(f"run folders in it: {runs}")
-    if files:
-        parts.append(f".rrd files in it: {files}")
-    return "".join(f"{p}; " for p in parts)
+    for what, names in (("run folders", runs), (".rrd files", files)):
+        if names:
+            more = f" and {len(names) - MAX_LISTED} more" if len(names) > MAX_LISTED else ""
+            parts.append(f"{what} in it: {names[:MAX_LISTED]}{more}; ")
+    return "".join(parts)
 
 
 def has_display() -> bool:

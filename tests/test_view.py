@@ -342,3 +342,13 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, recording, make, args, needl
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
     for needle in needles:
         assert needle in r.stderr, r.stderr
+
+
+def test_a_folder_of_many_runs_names_ten_and_counts_the_rest(tmp_path, recording):
+    runs = tmp_path / "outputs"
+    for k in range(12):
+        (runs / f"run_{k:02d}").mkdir(parents=True)
+        (runs / f"run_{k:02d}" / "recording.rrd").write_bytes(b"RRF2")
+    r = lola("view", runs, env=_no_display_env())
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "'run_09'] and 2 more;" in r.stderr and "run_10" not in r.stderr
