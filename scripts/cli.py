@@ -184,7 +184,11 @@ def add_run_parser(sub) -> None:
     p.add_argument("--seed", type=non_negative_int, help="overrides the scene's seed")
     p.add_argument("--video", action="store_true", help="write video.mp4 (tracking camera)")
     p.add_argument(
-        "--check", action="store_true", help="exit 1 if the robot fell, collided or missed the goal"
+        "--check",
+        action="store_true",
+        help="exit 1 if the robot fell, collided, missed the expected outcome (the goal, or "
+        "the unreachable stop of an expect = \"unreachable\" scene) or moved a MuJoCo joint "
+        "more than 1 degree past its margined range"
     )
     p.add_argument("--no-stabilizer", action="store_true", help="switch the stabiliser off")
     p.add_argument(
