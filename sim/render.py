@@ -1,8 +1,9 @@
 """Offscreen rendering of scenes (no window): pictures and videos.
 
 Set `MUJOCO_GL=egl` before mujoco is imported (the `lola` command does); on a CPU-only
-machine that is Mesa's software renderer. Shadows, reflections, the skybox and
-multisampling are off, which makes a frame about 7x cheaper there.
+machine that is Mesa's software renderer. Shadows, reflections and multisampling are off,
+which makes a frame about 7x cheaper there; the scene's gradient sky
+(`sim.scene_builder.SKY_TEXTURE`) is drawn (about 1 ms a 640x480 frame).
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ class SceneRenderer:
         self._renderer.update_scene(data, camera=cam, scene_option=self._option)
         flags = self._renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-        flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
+        flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 1
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         if depth:
             self._renderer.enable_depth_rendering()

@@ -32,6 +32,12 @@ ROBOT_PREFIX = "lola/"
 FLOOR_GEOM = "floor"
 OBSTACLE_RGBA = (0.95, 0.55, 0.15, 1.0)
 OFFSCREEN_SIZE = (1920, 1080)
+#: The sky: a gradient skybox texture (visual only: no body, geom or physics parameter), from
+#: light blue at the zenith (rgb1) to a pale haze at the nadir (rgb2), hidden below the
+#: horizon by the floor. 64 px a cube face: it compiles in about a millisecond.
+SKY_TEXTURE = "sky"
+SKY_RGB_ZENITH = (0.62, 0.76, 0.92)
+SKY_RGB_NADIR = (0.93, 0.95, 0.97)
 
 
 def _add_obstacle(arena: mjcf.RootElement, obstacle: Obstacle) -> None:
@@ -67,6 +73,16 @@ def _arena(scene: Scene) -> mjcf.RootElement:
     arena.visual.headlight.ambient = [0.45, 0.45, 0.45]
     arena.visual.headlight.diffuse = [0.5, 0.5, 0.5]
     arena.visual.map.znear = 0.01
+    arena.asset.add(
+        "texture",
+        name=SKY_TEXTURE,
+        type="skybox",
+        builtin="gradient",
+        rgb1=list(SKY_RGB_ZENITH),
+        rgb2=list(SKY_RGB_NADIR),
+        width=64,
+        height=6 * 64,
+    )
     arena.asset.add(
         "texture",
         name="grid",
