@@ -15,6 +15,7 @@ import numpy as np
 
 from robot.model import TRACKING_CAMERA
 from sim.exceptions import SimulationError
+from sim.plan_decorations import PlanDecorations, draw_decorations
 from sim.scene_builder import ROBOT_PREFIX
 
 #: Geom groups drawn: 0 = floor and obstacles, 2 = the robot's visual geoms.
@@ -45,12 +46,16 @@ class SceneRenderer:
         ]
         return ["free"] + [n.removeprefix(ROBOT_PREFIX) for n in names]
 
-    def _camera(self, name: str, data: mujoco.MjData) -> int | mujoco.MjvCamera:
+    def _camera(
+        self, name: str, data: mujoco.MjData, decorations: PlanDecorations | None = None
+    ) -> int | mujoco.MjvCamera:
         if name == "free":
             cam = mujoco.MjvCamera()
             cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-            # Look at the middle of the scene's extent (robot and obstacles) from the side.
-            pts = np.vstack([data.xpos[1:], data.subtree_com[1:2]])
+            # Look at the middle of the scene's extent (robot, obstacles, goal and planned
+            # footholds) from the side.
+            extra = np.zeros((0, 3)) if decorations is None else decorations.points_m()
+            pts = np.vstack([data.xpos[1:], data.subtree_com[1:2], extra])
             lo, hi = pts.min(axis=0), pts.max(axis=0)
             cam.lookat[:] = 0.5 * (lo + hi)
             cam.lookat[2] = 0.6
@@ -66,11 +71,19 @@ class SceneRenderer:
         )
 
     def render(
-        self, data: mujoco.MjData, camera: str = TRACKING_CAMERA, depth: bool = False
+        self,
+        data: mujoco.MjData,
+        camera: str = TRACKING_CAMERA,
+        depth: bool = False,
+        decorations: PlanDecorations | None = None,
     ) -> np.ndarray:
-        """An RGB image (h, w, 3) uint8, or with `depth` a depth image (h, w) in [m]."""
-        cam = self._camera(camera, data)
+        """An RGB image (h, w, 3) uint8, or with `depth` a depth image (h, w) in [m];
+        `decorations`: the goal and planned footholds drawn into it (`sim.plan_decorations`:
+        in the picture only, not in the model)."""
+        cam = self._camera(camera, data, decorations)
         self._renderer.update_scene(data, camera=cam, scene_option=self._option)
+        if decorations is not None:
+            draw_decorations(self._renderer.scene, decorations)
         flags = self._renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 1
