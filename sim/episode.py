@@ -15,7 +15,8 @@ The episode in its parts, one module each:
 - the tick loop and the touch-down (`sim.step_execution`): the step executed at 1.5 ms,
   moving obstacles moved every tick, localisation at touch-down;
 - end conditions (`sim.end_conditions`): goal, fell, time_limit, unreachable;
-- the summary (`sim.summary`): summary.json, the recording's collisions, the video.
+- the summary (`sim.summary`): summary.json, the recording's collisions, the video (its
+  frames with the goal, the planned footholds and a caption: `sim.episode_video`).
 
 Moving obstacles (`velocity` on an obstacle): every control tick the obstacle's MuJoCo
 mocap body is put at pos + v t and the controller's collision model is told the same pose;
@@ -102,6 +103,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         if not plan.is_stop:
             ends.walking()
         standing = plan.is_stop
+        if setup.renderer is not None:
+            setup.renderer.start_step(plan, pattern, goal, trace.steps)
         shift = run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))
         bar.update(round(data.time - bar.n, 2))
         if ends.stop_reason is not None:

@@ -98,7 +98,7 @@ class EpisodeSetup:
     monitor: CollisionMonitor
     motion: ObstacleMotion  # moving obstacles: mocap bodies driven to pos + v t
     recorder: object | None  # sim.recording.EpisodeRecorder
-    renderer: object | None  # sim.render.SceneRenderer
+    renderer: object | None  # sim.episode_video.EpisodeVideo
     torso: int  # MuJoCo body id of the upper body
     sole_sites: list[int]  # MuJoCo site ids of the left and right sole
     joints: JointRangeMonitor  # MuJoCo's joints against their margined ranges
@@ -229,9 +229,9 @@ def _outputs(out: Path, sm: SceneModel, options: EpisodeOptions) -> tuple[object
         recorder = EpisodeRecorder(out / "recording.rrd", sm)
         recorder.log_static()
     if options.video:
-        from sim.render import SceneRenderer
+        from sim.episode_video import EpisodeVideo
 
-        renderer = SceneRenderer(sm.model, *VIDEO_SIZE)
+        renderer = EpisodeVideo(sm.model, *VIDEO_SIZE)
     return recorder, renderer
 
 
