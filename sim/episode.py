@@ -13,7 +13,8 @@ The episode in its parts, one module each:
 - per-step planning (`sim.step_planning`): footsteps, pattern, prediction and
   optimisation, with the obstacles as a snapshot at planning time;
 - the tick loop and the touch-down (`sim.step_execution`): the step executed at 1.5 ms,
-  moving obstacles moved every tick, localisation at touch-down;
+  moving obstacles moved every tick, the head turned to the ground ahead on the plan
+  (`sim.head_gaze`, aimed once per step), localisation at touch-down;
 - end conditions (`sim.end_conditions`): goal, fell, time_limit, unreachable;
 - the summary (`sim.summary`): summary.json, the recording's collisions, the video (its
   frames with the goal, the planned footholds and a caption: `sim.episode_video`).
@@ -103,6 +104,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
         if not plan.is_stop:
             ends.walking()
         standing = plan.is_stop
+        if setup.head is not None:
+            setup.head.aim(pattern, goal)
         if setup.renderer is not None:
             setup.renderer.start_step(plan, pattern, goal, trace.steps)
         shift = run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))

@@ -6,8 +6,9 @@ robot's software: the ideal model and its control law (eq. 10) with the collisio
 (eqs. 11-12), the footstep planner the scene asks for (its explicit footsteps; A* among
 obstacles; free space otherwise), the planning unit (eq. 9, the walking pattern), the
 whole-body controller at `robot.model.CONTROL_PERIOD_S`, the stabiliser and, unless
-switched off, the step optimiser with its own control law for the prediction. The outputs:
-the recording and the video renderer, if asked for.
+switched off, the step optimiser with its own control law for the prediction. The head's
+gaze at the ground ahead (`sim.head_gaze`). The outputs: the recording and the video, if
+asked for.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from scenes import Pose2D, Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.controller import WholeBodyController
 from sim.end_conditions import default_time_limit_s
+from sim.head_gaze import HeadGaze, HeadGazeConfig
 from sim.joint_monitor import JointRangeMonitor
 from sim.planning_budget import PlanningBudget
 from sim.scene_builder import ObstacleMotion, SceneModel, compile_scene, reset
@@ -68,6 +70,9 @@ class EpisodeOptions:
     walking: WalkingConfig = field(default_factory=WalkingConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     stabilizer_config: StabilizerConfig = field(default_factory=StabilizerConfig)
+    #: The head looks at the ground ahead on the plan (`sim.head_gaze`); None: it is held
+    #: where `home` has it (looking at the horizon).
+    head_gaze: HeadGazeConfig | None = field(default_factory=HeadGazeConfig)
     #: Prediction and optimisation before every step; None: neither (pattern as planned).
     optimizer: StepOptimizerConfig | None = field(default_factory=StepOptimizerConfig)
     #: The planning's wall clock [s]: the search's time limits, the budgets, `plan_time_s`
@@ -89,6 +94,7 @@ class EpisodeSetup:
     n_sub: int  # MuJoCo steps per control tick
     law: ControlLaw
     controller: WholeBodyController
+    head: HeadGaze | None  # moves the ideal model's head joints; None: head held
     footsteps: FootstepPlanner  # ExplicitFootsteps, FreeSpaceFootsteps or AStarFootsteps
     unit: PlanningUnit
     step_optimizer: StepOptimizer | None
@@ -165,6 +171,7 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         n_sub=n_sub,
         law=law,
         controller=controller,
+        head=None if options.head_gaze is None else HeadGaze(options.head_gaze, CONTROL_PERIOD_S),
         footsteps=footsteps,
         unit=unit,
         step_optimizer=step_optimizer,

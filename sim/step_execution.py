@@ -4,9 +4,10 @@ Every control tick (`robot.model.CONTROL_PERIOD_S`, 1.5 ms): the pattern's sampl
 task reference; the stabiliser modifies it from the simulated sensors; the moving
 obstacles' mocap bodies go to pos + v t (t: the sim time at the start of the tick) and the
 controller's collision model is told the same pose, so the whole-body avoidance and the
-collision monitor (which reads MuJoCo's geometry) see where the obstacle is; the
-controller integrates eq. (10) on the ideal model and sets the servo targets; the scene's
-pushes act on the upper body; MuJoCo takes its physics steps; the collision monitor, the
+collision monitor (which reads MuJoCo's geometry) see where the obstacle is; the head's
+gaze (`sim.head_gaze`) sets the ideal model's head joints; the controller integrates
+eq. (10) on the ideal model and sets the servo targets; the scene's pushes act on the upper
+body; MuJoCo takes its physics steps; the collision monitor, the
 recording and the video look at the result; the end conditions decide whether the ticks
 go on. This is the hot loop: it allocates nothing new and binds what it uses once per step.
 
@@ -55,6 +56,7 @@ def run_ticks(
     sensors, stabilizer, monitor = setup.sensors, setup.stabilizer, setup.monitor
     motion = setup.motion
     recorder, renderer, torso, pushes = setup.recorder, setup.renderer, setup.torso, setup.pushes
+    head = setup.head
     tick_times, com_err2 = trace.tick_times, trace.com_err2
     obstacles_moving = motion.active
     times = pattern.control_times(CONTROL_PERIOD_S)
@@ -80,6 +82,8 @@ def run_ticks(
         stabilizer.update(t, ref, samples, i, readings)
         # moving obstacles to where they are at this tick (MuJoCo and the controller)
         motion.move(data, float(data.time), (law.collision,))
+        if head is not None:  # the head's joints in the ideal model, outside the law's solve
+            head.point(controller.q, t)
         w0 = time.perf_counter()
         ctrl = controller.tick(ref)
         tick_times.append(time.perf_counter() - w0)
