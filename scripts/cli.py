@@ -53,30 +53,27 @@ def check_image_size(model, width: int, height: int) -> None:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    import mujoco
-
     from scenes import load_scene, resolve_scene
-    from sim.render import SceneRenderer, save_png
-    from sim.scene_builder import compile_scene, reset
+    from sim.render import save_png
+    from sim.scene_builder import compile_scene
+    from sim.scene_picture import scene_picture
 
     scene = load_scene(resolve_scene(args.scene))
-    out = Path(args.out)
+    out = Path(args.out) if args.out else Path("outputs") / f"{scene.name}.png"
     if out.suffix.lower() != ".png":
         raise UsageError(f"--out must name a .png file, got '{out}'")
     sm = compile_scene(scene)
-    data = mujoco.MjData(sm.model)
-    reset(sm, data)
     check_image_size(sm.model, args.width, args.height)
-    renderer = SceneRenderer(sm.model, width=args.width, height=args.height)
-    try:
-        cameras = renderer.camera_names()
-        if args.camera not in cameras:
-            raise UsageError(f"camera '{args.camera}' does not exist; available cameras: {cameras}")
-        image = renderer.render(data, camera=args.camera)
-    finally:
-        renderer.close()
-    save_png(image, out)
-    print(f"wrote {out} ({args.width}x{args.height}, camera '{args.camera}', scene '{scene.name}')")
+    picture = scene_picture(sm, args.camera, args.width, args.height, plan=not args.no_plan)
+    save_png(picture.image, out)
+    plan = picture.plan
+    planned = "no plan" if plan is None else (
+        f"{len(plan.footholds)} planned footsteps ({plan.reason}, {picture.plan_time_s:.2f} s)"
+    )
+    print(
+        f"wrote {out} ({args.width}x{args.height}, camera '{args.camera}', scene "
+        f"'{scene.name}', {planned})"
+    )
     return 0
 
 
@@ -135,9 +132,16 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def add_show_parser(sub) -> None:
     """Add `lola show` to the `lola` sub-command parsers."""
-    p = sub.add_parser("show", help="render a scene offscreen to a PNG")
+    p = sub.add_parser(
+        "show", help="render a scene offscreen to a PNG, with the goal and the footstep plan"
+    )
     p.add_argument("scene", metavar="SCENE", help="a scene file, or a scene name from scenes/")
-    p.add_argument("--out", required=True, help="the PNG to write")
+    p.add_argument("--out", help="the PNG to write (default: outputs/<scene name>.png)")
+    p.add_argument(
+        "--no-plan",
+        action="store_true",
+        help="draw the goal only: no footstep planning (A* can take a second)",
+    )
     p.add_argument(
         "--camera",
         default="free",

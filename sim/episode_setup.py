@@ -134,7 +134,8 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     law.kinematics(q0)
     feet = _sole_footholds(law)
     masses = mass_model_from_robot(law.model)
-    footsteps = _footstep_planner(scene, options)
+    deterministic = options.optimizer is not None and options.optimizer.deterministic
+    footsteps = footstep_planner(scene, deterministic, options.clock)
     unit = PlanningUnit(
         footsteps,
         options.walking,
@@ -215,15 +216,16 @@ def _planning_budget(scene: Scene, options: EpisodeOptions, step_optimizer) -> P
     return PlanningBudget(options.clock, shortest_step_s, costs)
 
 
-def _footstep_planner(scene: Scene, options: EpisodeOptions):
+def footstep_planner(
+    scene: Scene, deterministic: bool = False, clock: Callable[[], float] = time.perf_counter
+) -> FootstepPlanner:
     """The scene's explicit footsteps if it lists any; else A* among its obstacles (bounded
-    by expansions only with a deterministic optimiser); else free-space footsteps."""
-    deterministic = options.optimizer is not None and options.optimizer.deterministic
+    by expansions only if `deterministic`, timed by `clock`); else free-space footsteps."""
     if scene.footsteps:
         return ExplicitFootsteps(scene.footsteps, floor_z=0.0)
     if scene.obstacles:
         config = AStarConfig(deterministic=deterministic)
-        return AStarFootsteps(scene.obstacles, config=config, clock=options.clock)
+        return AStarFootsteps(scene.obstacles, config=config, clock=clock)
     return FreeSpaceFootsteps()
 
 

@@ -46,6 +46,12 @@ class SceneRenderer:
         ]
         return ["free"] + [n.removeprefix(ROBOT_PREFIX) for n in names]
 
+    def check_camera(self, name: str) -> None:
+        """Raise SimulationError unless `name` is one of :meth:`camera_names`."""
+        cameras = self.camera_names()
+        if name not in cameras:
+            raise SimulationError(f"camera '{name}' does not exist; available cameras: {cameras}")
+
     def _camera(
         self, name: str, data: mujoco.MjData, decorations: PlanDecorations | None = None
     ) -> int | mujoco.MjvCamera:

@@ -1,5 +1,6 @@
 """The `lola` command as a user runs it: a subprocess, exit codes, one-line errors."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -59,6 +60,31 @@ def test_show_renders_robot_and_obstacles(tmp_path):
     orange = (img[..., 0] > 180) & (img[..., 1] > 80) & (img[..., 1] < 170) & (img[..., 2] < 90)
     grey = (img[..., 0] > 170) & (np.abs(img[..., 0].astype(int) - img[..., 2]) < 25)
     assert orange.sum() > 100 and grey.sum() > 100
+
+
+def test_show_writes_outputs_scene_png_with_the_plan_unless_told_not_to(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}  # this checkout's code, from another folder
+    size = ["--width", "320", "--height", "240"]
+    runs = {}
+    for flag in ([], ["--no-plan"]):
+        cwd = tmp_path / ("plain" if flag else "planned")
+        cwd.mkdir()
+        r = subprocess.run(
+            [sys.executable, "-m", "scripts.cli", "show", "flat", *size, *flag],
+            capture_output=True, text=True, cwd=cwd, env=env, timeout=300,
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        assert [p.relative_to(cwd).as_posix() for p in cwd.rglob("*.png")] == ["outputs/flat.png"]
+        runs[bool(flag)] = (r.stdout, np.asarray(Image.open(cwd / "outputs" / "flat.png")))
+    (planned_out, planned), (plain_out, plain) = runs[False], runs[True]
+    assert "planned footsteps (goal" in planned_out and "no plan" in plain_out
+    assert left_foothold_pixels(planned).sum() > 100 and not left_foothold_pixels(plain).any()
+
+
+def left_foothold_pixels(image: np.ndarray) -> np.ndarray:
+    """The blue of the left footholds drawn by `lola show` (lit or in shade)."""
+    r, g, b = (image[..., k].astype(int) for k in range(3))
+    return (b > 170) & (r < 110) & (b - g > 60)
 
 
 @pytest.mark.parametrize(
