@@ -6,8 +6,9 @@ robot's software: the ideal model and its control law (eq. 10) with the collisio
 (eqs. 11-12), the footstep planner the scene asks for (its explicit footsteps; A* among
 obstacles; free space otherwise), the planning unit (eq. 9, the walking pattern), the
 whole-body controller at `robot.model.CONTROL_PERIOD_S`, the stabiliser and, unless
-switched off, the step optimiser with its own control law for the prediction. The outputs:
-the recording and the video renderer, if asked for.
+switched off, the step optimiser with its own control law for the prediction. The head's
+gaze at the ground ahead (`sim.head_gaze`). The outputs: the recording and the video, if
+asked for.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from scenes import Pose2D, Scene
 from sim.collision_monitor import CollisionMonitor
 from sim.controller import WholeBodyController
 from sim.end_conditions import default_time_limit_s
+from sim.head_gaze import HeadGaze, HeadGazeConfig
 from sim.joint_monitor import JointRangeMonitor
 from sim.planning_budget import PlanningBudget
 from sim.scene_builder import ObstacleMotion, SceneModel, compile_scene, reset
@@ -68,6 +70,9 @@ class EpisodeOptions:
     walking: WalkingConfig = field(default_factory=WalkingConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
     stabilizer_config: StabilizerConfig = field(default_factory=StabilizerConfig)
+    #: The head looks at the ground ahead on the plan (`sim.head_gaze`); None: it is held
+    #: where `home` has it (looking at the horizon).
+    head_gaze: HeadGazeConfig | None = field(default_factory=HeadGazeConfig)
     #: Prediction and optimisation before every step; None: neither (pattern as planned).
     optimizer: StepOptimizerConfig | None = field(default_factory=StepOptimizerConfig)
     #: The planning's wall clock [s]: the search's time limits, the budgets, `plan_time_s`
@@ -89,6 +94,7 @@ class EpisodeSetup:
     n_sub: int  # MuJoCo steps per control tick
     law: ControlLaw
     controller: WholeBodyController
+    head: HeadGaze | None  # moves the ideal model's head joints; None: head held
     footsteps: FootstepPlanner  # ExplicitFootsteps, FreeSpaceFootsteps or AStarFootsteps
     unit: PlanningUnit
     step_optimizer: StepOptimizer | None
@@ -98,7 +104,7 @@ class EpisodeSetup:
     monitor: CollisionMonitor
     motion: ObstacleMotion  # moving obstacles: mocap bodies driven to pos + v t
     recorder: object | None  # sim.recording.EpisodeRecorder
-    renderer: object | None  # sim.render.SceneRenderer
+    renderer: object | None  # sim.episode_video.EpisodeVideo
     torso: int  # MuJoCo body id of the upper body
     sole_sites: list[int]  # MuJoCo site ids of the left and right sole
     joints: JointRangeMonitor  # MuJoCo's joints against their margined ranges
@@ -128,7 +134,8 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     law.kinematics(q0)
     feet = _sole_footholds(law)
     masses = mass_model_from_robot(law.model)
-    footsteps = _footstep_planner(scene, options)
+    deterministic = options.optimizer is not None and options.optimizer.deterministic
+    footsteps = footstep_planner(scene, deterministic, options.clock)
     unit = PlanningUnit(
         footsteps,
         options.walking,
@@ -165,6 +172,7 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         n_sub=n_sub,
         law=law,
         controller=controller,
+        head=None if options.head_gaze is None else HeadGaze(options.head_gaze, CONTROL_PERIOD_S),
         footsteps=footsteps,
         unit=unit,
         step_optimizer=step_optimizer,
@@ -208,15 +216,16 @@ def _planning_budget(scene: Scene, options: EpisodeOptions, step_optimizer) -> P
     return PlanningBudget(options.clock, shortest_step_s, costs)
 
 
-def _footstep_planner(scene: Scene, options: EpisodeOptions):
+def footstep_planner(
+    scene: Scene, deterministic: bool = False, clock: Callable[[], float] = time.perf_counter
+) -> FootstepPlanner:
     """The scene's explicit footsteps if it lists any; else A* among its obstacles (bounded
-    by expansions only with a deterministic optimiser); else free-space footsteps."""
-    deterministic = options.optimizer is not None and options.optimizer.deterministic
+    by expansions only if `deterministic`, timed by `clock`); else free-space footsteps."""
     if scene.footsteps:
         return ExplicitFootsteps(scene.footsteps, floor_z=0.0)
     if scene.obstacles:
         config = AStarConfig(deterministic=deterministic)
-        return AStarFootsteps(scene.obstacles, config=config, clock=options.clock)
+        return AStarFootsteps(scene.obstacles, config=config, clock=clock)
     return FreeSpaceFootsteps()
 
 
@@ -229,9 +238,9 @@ def _outputs(out: Path, sm: SceneModel, options: EpisodeOptions) -> tuple[object
         recorder = EpisodeRecorder(out / "recording.rrd", sm)
         recorder.log_static()
     if options.video:
-        from sim.render import SceneRenderer
+        from sim.episode_video import EpisodeVideo
 
-        renderer = SceneRenderer(sm.model, *VIDEO_SIZE)
+        renderer = EpisodeVideo(sm.model, *VIDEO_SIZE)
     return recorder, renderer
 
 
