@@ -103,6 +103,21 @@ class ExplicitFootsteps(FixedFootstepsMixin):
         """The next step was executed: :meth:`consume` it."""
         self.consume()
 
+    def check_first_swing(self, swing_foot: str) -> None:
+        """The check of the first :meth:`plan`, made before it (`lola validate`, the
+        episode's set-up): the list's first step must use `swing_foot`, the foot that the
+        first step swings.
+
+        Raises:
+            PlanningError: The list starts with the other foot.
+        """
+        if self._footholds and self._footholds[0].foot != swing_foot:
+            raise PlanningError(
+                f"footsteps[0] is for the {self._footholds[0].foot} foot, but the first step "
+                f"must use the swing foot ({swing_foot}); start the list with a "
+                f"{swing_foot} step"
+            )
+
     def plan(self, stance: Foothold, swing: Foothold, goal: Pose2D, max_steps: int) -> FootstepPlan:
         """The remaining steps, at most ``max_steps``.
 
@@ -123,18 +138,14 @@ class ExplicitFootsteps(FixedFootstepsMixin):
         if remaining and remaining[0].foot != swing.foot:
             i = self._consumed
             if i == 0 and not self._planned:
-                problem = (
-                    f"footsteps[0] is for the {remaining[0].foot} foot, but the first step "
-                    f"must use the swing foot ({swing.foot}); start the list with a "
-                    f"{swing.foot} step"
-                )
+                self.check_first_swing(swing.foot)
             else:
                 problem = (
                     f"footsteps[{i}] is for the {remaining[0].foot} foot, but the swing foot "
                     f"is {swing.foot}; was consume() called once after each executed step? "
                     f"({i} of {len(self._footholds)} consumed)"
                 )
-            raise PlanningError(problem)
+                raise PlanningError(problem)
         self._planned = True
         if len(remaining) > max_steps:
             return FootstepPlan(remaining[:max_steps], False, "horizon")

@@ -28,6 +28,7 @@ from scripts.exceptions import UsageError  # noqa: E402
 from scripts.generate import add_generate_parser  # noqa: E402
 from scripts.report import add_report_parser  # noqa: E402
 from scripts.suite import add_suite_parser  # noqa: E402
+from scripts.validate import add_validate_parser  # noqa: E402
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -232,6 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_bench_parser(sub)
     add_suite_parser(sub)
     add_generate_parser(sub)
+    add_validate_parser(sub)
     return parser
 
 

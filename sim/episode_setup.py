@@ -35,6 +35,7 @@ from robot.kinematics import load_pin_model, mj_to_pin_q
 from robot.model import CONTROL_PERIOD_S, UPPER_BODY_BODIES
 from scenes import Pose2D, Scene
 from sim.collision_monitor import CollisionMonitor
+from sim.commands import CommandQueue
 from sim.controller import WholeBodyController
 from sim.end_conditions import default_time_limit_s
 from sim.joint_monitor import JointRangeMonitor
@@ -115,9 +116,8 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     rng = np.random.default_rng(seed)
     out = Path(options.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    sm = compile_scene(scene)
+    sm = check_scene(scene)
     model = sm.model
-    _apply_model_error(model, scene)
     data = mujoco.MjData(model)
     reset(sm, data)
     n_sub = int(round(CONTROL_PERIOD_S / model.opt.timestep))
@@ -186,6 +186,28 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         ref=TaskReference.zeros(),
         initial_state=standing_state(0.0, law.com_m.copy(), feet, options.walking),
     )
+
+
+def check_scene(scene: Scene) -> SceneModel:
+    """The checks of `scene` that an episode makes before its first tick, beyond the
+    parser's (`lola validate` makes the same, without planning or ticks): MuJoCo compiles
+    the scene (obstacle names clear of the robot's geoms), with the scene's model error
+    applied; explicit footsteps alternate and start with the foot that the first step
+    swings (`first_swing_foot` toward the first plan's goal, a command at t = 0 included).
+
+    Returns:
+        The compiled scene, the model error applied.
+
+    Raises:
+        SceneError: MuJoCo cannot compile the scene.
+        PlanningError: The explicit footsteps do not alternate or start with the other foot.
+    """
+    sm = compile_scene(scene)
+    _apply_model_error(sm.model, scene)
+    if scene.footsteps:
+        first_goal = CommandQueue(scene).first_goal()
+        ExplicitFootsteps(scene.footsteps).check_first_swing(first_swing_foot(scene, first_goal))
+    return sm
 
 
 def _sole_footholds(law: ControlLaw) -> dict[str, Foothold]:
