@@ -35,7 +35,10 @@ from scenes.limits import (
 
 SHAPES = ("box", "cylinder", "sphere", "capsule", "mesh")
 FEET = ("left", "right")
-RESERVED_OBSTACLE_NAMES = ("floor",)
+#: "floor" is the floor's geom, "world" MuJoCo's world body.
+RESERVED_OBSTACLE_NAMES = ("floor", "world")
+#: Not in an obstacle's name: MuJoCo's (dm_control's) and the recording's name scopes.
+NAME_SCOPE_SEPARATOR = "/"
 EXPECTATIONS = ("reached", "unreachable")
 
 # Optional Obstacle fields that each shape needs (all others must stay None).
@@ -116,6 +119,8 @@ class Obstacle(ObstacleGeometry):
         owner = f"Obstacle {self.name!r}"
         if not isinstance(self.name, str) or not self.name:
             raise SceneError(f"{owner}: name must be a non-empty string")
+        if NAME_SCOPE_SEPARATOR in self.name:
+            raise SceneError(f"{owner}: name must not contain {NAME_SCOPE_SEPARATOR!r}")
         if self.shape not in SHAPES:
             raise SceneError(f"{owner}: unknown shape {self.shape!r}; valid shapes: {SHAPES}")
         set_ = object.__setattr__

@@ -38,6 +38,7 @@ from scenes.mesh import load_mesh
 from scenes.model import (
     EXPECTATIONS,
     FEET,
+    NAME_SCOPE_SEPARATOR,
     RESERVED_OBSTACLE_NAMES,
     SHAPES,
     Command,
@@ -330,6 +331,12 @@ class SceneParser:
             name = self.string(table["name"], f"{key}.name")
             if not name.strip():
                 self.fail(f"{key}.name", "must not be empty")
+            if NAME_SCOPE_SEPARATOR in name:
+                self.fail(
+                    f"{key}.name",
+                    f"obstacle name {name!r} contains {NAME_SCOPE_SEPARATOR!r}, which MuJoCo "
+                    "and the recording keep for their name scopes",
+                )
         fields: dict[str, Any] = {
             "name": name,
             "shape": shape,

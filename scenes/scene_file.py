@@ -14,7 +14,7 @@ is a :class:`SceneError` naming the file, the key path and the valid alternative
     [walking]                       # optional
     step_time = [0.7, 1.2]          # T_step,min, T_step,max [s]; 0 < min <= max <= 5
     [[obstacles]]
-    name = "bar"                    # optional; default "obstacle_<index>"
+    name = "bar"                    # optional; default "obstacle_<index>"; no "/", not floor|world
     shape = "box"                   # box | cylinder | sphere | capsule | mesh
     size = [0.1, 1.0, 0.12]         # box: full extents x, y, z [m]
     pos = [1.6, 0.0, 0.06]          # centre [m]

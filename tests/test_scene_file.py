@@ -754,6 +754,18 @@ def test_floor_is_reserved(tmp_path):
     )
 
 
+@pytest.mark.parametrize("name", ["world", "a/b", "lola/torso"])
+def test_names_mujoco_refuses_are_bad_input(tmp_path, name):
+    """dm_control raised a bare ValueError (a traceback) for these while composing the
+    scene; found by tests/test_validate_fuzz.py."""
+    obstacle_error(
+        tmp_path,
+        f'name = "{name}"\nshape = "box"\nsize = [1, 1, 1]\npos = [2, 0, -0.5]\n',
+        "obstacles[0].name",
+        f"{name!r}",
+    )
+
+
 def test_empty_obstacle_name(tmp_path):
     obstacle_error(
         tmp_path,
