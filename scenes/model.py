@@ -41,6 +41,18 @@ RESERVED_OBSTACLE_NAMES = ("floor", "world")
 NAME_SCOPE_SEPARATOR = "/"
 EXPECTATIONS = ("reached", "unreachable")
 
+
+def folder_name_problem(name: str) -> str | None:
+    """What keeps a scene's name from naming its output folder (`outputs/<name>/`, also
+    `lola suite`'s and `lola bench`'s), or None: the folder must stay inside."""
+    if "/" in name or name in (".", ".."):
+        return (
+            "must name a folder inside outputs/ (the default output folder "
+            "outputs/<name>/): no '/', not '.' or '..'"
+        )
+    return None
+
+
 # Optional Obstacle fields that each shape needs (all others must stay None).
 _SHAPE_FIELDS = {
     "box": ("size",),
@@ -325,6 +337,8 @@ class Scene:
             raise SceneError(f"Scene.expect must be one of {EXPECTATIONS}, got {self.expect!r}")
         if not isinstance(self.name, str) or not self.name:
             raise SceneError(f"Scene.name must be a non-empty string, got {self.name!r}")
+        if folder_name_problem(self.name):
+            raise SceneError(f"Scene.name {self.name!r}: {folder_name_problem(self.name)}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise SceneError(f"Scene.seed must be an integer >= 0, got {self.seed!r}")
         set_(

@@ -48,6 +48,7 @@ from scenes.model import (
     Pose2D,
     Push,
     Scene,
+    folder_name_problem,
 )
 
 TOP_LEVEL_KEYS = (
@@ -212,6 +213,8 @@ class SceneParser:
             name = self.string(data["name"], "name")
             if not name.strip():
                 self.fail("name", "must not be empty")
+            if folder_name_problem(name):
+                self.fail("name", f"{name!r} {folder_name_problem(name)}")
         description = self.string(data.get("description", ""), "description")
         if "\n" in description or "\r" in description:
             self.fail("description", "must be one line")

@@ -3,7 +3,7 @@
 A scene file is a contract that other tools write, so every key is checked and every error
 is a :class:`SceneError` naming the file, the key path and the valid alternatives::
 
-    name = "paper_simulation"      # optional; default: the file's stem
+    name = "paper_simulation"      # optional; default: the file's stem; no "/", not . or ..
     description = "one line"        # optional
     seed = 0                        # optional int >= 0 (a command line --seed overrides it)
     [start]

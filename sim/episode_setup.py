@@ -38,6 +38,7 @@ from sim.collision_monitor import CollisionMonitor
 from sim.commands import CommandQueue
 from sim.controller import WholeBodyController
 from sim.end_conditions import default_time_limit_s
+from sim.exceptions import SimulationError
 from sim.joint_monitor import JointRangeMonitor
 from sim.planning_budget import PlanningBudget
 from sim.scene_builder import ObstacleMotion, SceneModel, compile_scene, reset
@@ -114,9 +115,12 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     """The world, the robot's software and the outputs for one episode of `scene`."""
     seed = scene.seed if options.seed is None else options.seed
     rng = np.random.default_rng(seed)
+    sm = check_scene(scene)  # a bad scene leaves no output folder behind
     out = Path(options.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    sm = check_scene(scene)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise SimulationError(f"cannot create the output folder {out}: {err}") from err
     model = sm.model
     data = mujoco.MjData(model)
     reset(sm, data)

@@ -108,6 +108,17 @@ def test_every_command_answers_bad_input_with_one_line_and_exit_2(tmp_path, args
     assert not (tmp_path / "out").exists()
 
 
+def test_run_answers_an_output_folder_it_cannot_make_with_one_line(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    r = lola("run", "flat", "--out", str(blocker / "out"), "--time-limit", "0.01", "--quiet")
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [
+        f"lola: error: cannot create the output folder {blocker / 'out'}: [Errno 20] Not a "
+        f"directory: '{blocker / 'out'}'"
+    ]
+
+
 class _PlanningProblem(LolaError):
     """Stands for the errors other packages put under the base error (planning etc.)."""
 

@@ -754,6 +754,15 @@ def test_floor_is_reserved(tmp_path):
     )
 
 
+@pytest.mark.parametrize("name", ["a/b", "/tmp/elsewhere", "..", "."])
+def test_a_scene_name_must_name_a_folder_inside_outputs(tmp_path, name):
+    """The name is the default output folder (outputs/<name>/): "..", "/abs" or "a/b" would
+    write elsewhere."""
+    scene_error(write(tmp_path, f'name = "{name}"\n' + BASE), "name", f"{name!r}", "outputs/")
+    with pytest.raises(SceneError, match="folder inside outputs/"):
+        dataclasses.replace(load_scene(write(tmp_path, BASE)), name=name)
+
+
 @pytest.mark.parametrize("name", ["world", "a/b", "lola/torso"])
 def test_names_mujoco_refuses_are_bad_input(tmp_path, name):
     """dm_control raised a bare ValueError (a traceback) for these while composing the
