@@ -29,7 +29,9 @@ from planner.astar_swing import (
     upper_body_need,
 )
 from planner.connectivity import REGION_MARGIN_M
+from planner.exceptions import PlanningError
 from planner.foothold_validity import (
+    DEFAULT_CELL_M,
     FOOT_GAP_M,
     SOLE_CENTRE_FORWARD_M,
     SWING_FOOT_GAP_M,
@@ -49,6 +51,10 @@ from planner.footstep_plan import (
 from planner.swing_parameters import NOMINAL_DZ_M
 from scenes import Pose2D
 
+#: The longest side [m] of the box around a course's start, goals and obstacles' centres
+#: that the obstacle map covers (`check_search_area`): its cells of `DEFAULT_CELL_M` grow
+#: with the square of the side (50 m: about 1.4 GB for the whole run, 2 km: 75 GB).
+MAX_SEARCH_SIDE_M = 50.0
 SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
 
@@ -100,6 +106,25 @@ def search_region(feet, goal: Pose2D, obstacles, padding_m: float) -> tuple[floa
         ys.append(o.pos[1])
     pad = padding_m
     return (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)
+
+
+def check_search_area(start: Pose2D, goals, obstacles) -> None:
+    """Raise unless the box around `start`, the `goals` and the obstacles' centres (the
+    search areas of a course's plans, before their padding) fits the obstacle map: at most
+    `MAX_SEARCH_SIDE_M` on a side.
+
+    Raises:
+        PlanningError: A side is longer, naming both sides and the limit.
+    """
+    goals = list(goals)
+    x0, y0, x1, y1 = search_region([start, *goals[:-1]], goals[-1], obstacles, 0.0)
+    if max(x1 - x0, y1 - y0) > MAX_SEARCH_SIDE_M:
+        raise PlanningError(
+            f"the course is {x1 - x0:.4g} m x {y1 - y0:.4g} m (the box around the start, the "
+            f"goals and the obstacles' centres); the A* footstep planner maps at most "
+            f"{MAX_SEARCH_SIDE_M:g} m x {MAX_SEARCH_SIDE_M:g} m (in {DEFAULT_CELL_M * 100:g} cm "
+            "cells); bring the goal and the obstacles closer to the start"
+        )
 
 
 class Search:

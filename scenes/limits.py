@@ -16,6 +16,10 @@ DEFAULT_STEP_TIME_S = (0.7, 1.2)
 MAX_VELOCITY_MPS = 2.0
 MAX_STEP_TIME_S = 5.0
 MAX_OBSTACLE_SIZE_M = 100.0
+#: A scene's positions (poses' x and y, obstacles' centres) within this of the origin [m]:
+#: far beyond, floats lose the robot's scale (a start at 1e300 m fell at once) and the
+#: recording's floor grid and the step geometry overflow.
+MAX_COORDINATE_M = 1000.0
 MAX_CLEARANCE_M = 0.5
 MAX_PUSH_FORCE_N = 2000.0
 MAX_PUSH_DURATION_S = 5.0
@@ -53,6 +57,7 @@ class Range:
 
 
 ANY_NUMBER = Range()
+POSITION_RANGE = Range(-MAX_COORDINATE_M, MAX_COORDINATE_M, unit="m")
 SIZE_RANGE = Range(0.0, MAX_OBSTACLE_SIZE_M, lo_open=True, unit="m")
 SCALE_RANGE = Range(0.0, lo_open=True)
 VELOCITY_RANGE = Range(0.0, MAX_VELOCITY_MPS, lo_open=True, unit="m/s")

@@ -22,6 +22,7 @@ from scenes.limits import (
     DEFAULT_STEP_TIME_S,
     MASS_SCALE_RANGE,
     MAX_OBSTACLE_SPEED_MPS,
+    POSITION_RANGE,
     PUSH_DURATION_RANGE,
     PUSH_FORCE_RANGE,
     PUSH_TIME_RANGE,
@@ -357,6 +358,7 @@ class Scene:
         for command in self.commands:
             if not isinstance(command, Command):
                 raise SceneError(f"Scene.commands must hold Command objects, got {command!r}")
+        self._check_positions()
         names = [o.name for o in self.obstacles]
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
@@ -364,6 +366,21 @@ class Scene:
         reserved = sorted(set(names) & set(RESERVED_OBSTACLE_NAMES))
         if reserved:
             raise SceneError(f"Scene: obstacle names {reserved} are reserved")
+
+    def _check_positions(self) -> None:
+        """The scene's positions within `POSITION_RANGE` (not Pose2D's or Obstacle's own
+        check: the planner's poses and a moving obstacle's snapshots may go beyond)."""
+        poses = {"start": self.start, "goal": self.goal}
+        poses.update((f"footsteps[{i}].pose", f.pose) for i, f in enumerate(self.footsteps))
+        poses.update((f"commands[{i}].goal", c.goal) for i, c in enumerate(self.commands))
+        for owner, pose in poses.items():
+            if pose is not None:
+                check_number(f"Scene.{owner}", "x", pose.x, POSITION_RANGE)
+                check_number(f"Scene.{owner}", "y", pose.y, POSITION_RANGE)
+        for obstacle in self.obstacles:
+            check_vector(
+                f"Scene: obstacle {obstacle.name!r}", "pos", obstacle.pos, 3, POSITION_RANGE
+            )
 
     def obstacle(self, name: str) -> Obstacle:
         """The obstacle called ``name``."""

@@ -25,6 +25,7 @@ from scenes.limits import (
     MASS_SCALE_RANGE,
     MAX_OBSTACLE_SIZE_M,
     MAX_OBSTACLE_SPEED_MPS,
+    POSITION_RANGE,
     PUSH_DURATION_RANGE,
     PUSH_FORCE_RANGE,
     PUSH_TIME_RANGE,
@@ -172,6 +173,10 @@ class SceneParser:
 
     def pose(self, value: Any, key: str) -> Pose2D:
         x, y, yaw = self.vector(value, key, 3, "[x, y, yaw] in [m, m, rad]")
+        for i, v in enumerate((x, y)):
+            problem = POSITION_RANGE.problem(v)
+            if problem:
+                self.fail(f"{key}[{i}]", problem)
         return Pose2D(x, y, yaw)
 
     # Scene parts.
@@ -343,7 +348,7 @@ class SceneParser:
         fields: dict[str, Any] = {
             "name": name,
             "shape": shape,
-            "pos": self.vector(table["pos"], f"{key}.pos", 3, "[x, y, z] in [m]"),
+            "pos": self.vector(table["pos"], f"{key}.pos", 3, "[x, y, z] in [m]", POSITION_RANGE),
             "yaw": self.number(table.get("yaw", 0.0), f"{key}.yaw"),
         }
         if "velocity" in table:

@@ -6,7 +6,7 @@ is a :class:`SceneError` naming the file, the key path and the valid alternative
     name = "paper_simulation"      # optional; default: the file's stem; no "/", not . or ..
     description = "one line"        # optional
     seed = 0                        # optional int >= 0 (a command line --seed overrides it)
-    [start]
+    [start]                         # x, y of every pose, obstacles' pos: within +-1000 m
     pose = [0.0, 0.0, 0.0]          # x [m], y [m], yaw [rad] of the point between the feet
     [goal]
     pose = [4.0, 0.0, 0.0]          # x [m], y [m], yaw [rad]

@@ -23,6 +23,7 @@ import numpy as np
 
 from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
 from planner.astar_footsteps import AStarConfig, AStarFootsteps
+from planner.astar_search import check_search_area
 from planner.explicit_footsteps import ExplicitFootsteps
 from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import Foothold, FootstepPlanner
@@ -197,15 +198,20 @@ def check_scene(scene: Scene) -> SceneModel:
     parser's (`lola validate` makes the same, without planning or ticks): MuJoCo compiles
     the scene (obstacle names clear of the robot's geoms), with the scene's model error
     applied; explicit footsteps alternate and start with the foot that the first step
-    swings (`first_swing_foot` toward the first plan's goal, a command at t = 0 included).
+    swings (`first_swing_foot` toward the first plan's goal, a command at t = 0 included);
+    a course for the A* planner fits its obstacle map (`check_search_area`).
 
     Returns:
         The compiled scene, the model error applied.
 
     Raises:
         SceneError: MuJoCo cannot compile the scene.
-        PlanningError: The explicit footsteps do not alternate or start with the other foot.
+        PlanningError: The explicit footsteps do not alternate or start with the other
+            foot, or the course is larger than the A* planner maps.
     """
+    if _plans_with_astar(scene):
+        goals = [scene.goal] + [c.goal for c in scene.commands if c.goal is not None]
+        check_search_area(scene.start, goals, scene.obstacles)
     sm = compile_scene(scene)
     _apply_model_error(sm.model, scene)
     if scene.footsteps:
@@ -240,10 +246,15 @@ def _footstep_planner(scene: Scene, options: EpisodeOptions):
     deterministic = options.optimizer is not None and options.optimizer.deterministic
     if scene.footsteps:
         return ExplicitFootsteps(scene.footsteps, floor_z=0.0)
-    if scene.obstacles:
+    if _plans_with_astar(scene):
         config = AStarConfig(deterministic=deterministic)
         return AStarFootsteps(scene.obstacles, config=config, clock=options.clock)
     return FreeSpaceFootsteps()
+
+
+def _plans_with_astar(scene: Scene) -> bool:
+    """Whether `_footstep_planner` gives the scene the A* planner."""
+    return not scene.footsteps and bool(scene.obstacles)
 
 
 def _outputs(out: Path, sm: SceneModel, options: EpisodeOptions) -> tuple[object, object]:

@@ -246,6 +246,35 @@ def test_dataclasses_validate_on_construction():
     assert bar.axis == pytest.approx((0.6, 0.0, 0.8))
 
 
+@pytest.mark.parametrize(
+    "old, new, key",
+    [
+        ("pose = [0.0, 0.0, 0.0]", "pose = [1e300, 0.0, 0.0]", "start.pose[0]"),
+        ("pose = [4.0, 0.0, 0.0]", "pose = [4.0, -1000.5, 0.0]", "goal.pose[1]"),
+        ("velocity = 0.3", 'velocity = 0.3\n[[obstacles]]\nshape = "sphere"\nradius = 0.1\n'
+         "pos = [2, 0, 2e3]", "obstacles[0].pos[2]"),
+        ("velocity = 0.3", 'velocity = 0.3\n[[footsteps]]\nfoot = "left"\n'
+         "pose = [1001, 0, 0]", "footsteps[0].pose[0]"),
+        ("velocity = 0.3", "velocity = 0.3\n[[commands]]\ntime = 1\ngoal = [0, 1e9, 0]",
+         "commands[0].goal[1]"),
+    ],
+    ids=["start", "goal", "obstacle", "footstep", "command"],
+)  # fmt: skip
+def test_positions_beyond_1000_m_are_bad_input(tmp_path, old, new, key):
+    """Far positions crashed lola run (the floor grid, the step geometry overflowed; a start
+    at 1e300 m fell at once); found while fuzzing `lola validate` (tests/test_validate_fuzz.py)."""
+    scene_error(write(tmp_path, BASE.replace(old, new, 1)), key, "<= 1000 m")
+
+
+def test_a_scene_built_in_code_checks_its_positions(tmp_path):
+    scene = load_scene(write(tmp_path, BASE))
+    far = Pose2D(0.0, 1000.5, 0.0)  # a pose itself may be anywhere (the planner's are)
+    with pytest.raises(SceneError, match=r"Scene.goal.y must be >= -1000 m"):
+        dataclasses.replace(scene, goal=far)
+    with pytest.raises(SceneError, match=r"Scene.commands\[0\].goal.y must be >= -1000 m"):
+        dataclasses.replace(scene, commands=(Command(1.0, goal=far),))
+
+
 def test_scene_error_is_a_value_error_with_parts(tmp_path):
     path = write(tmp_path, BASE.replace("velocity = 0.3", "velocity = 0"))
     with pytest.raises(ValueError) as info:
@@ -603,7 +632,7 @@ def test_nan_in_obstacle_position(tmp_path):
         ('shape = "box"\nsize = [1, -1, 1]\npos = [2, 0, 0]\n', "obstacles[0].size[1]"),
         ('shape = "box"\nsize = [1, 1, 100.5]\npos = [2, 0, 0]\n', "obstacles[0].size[2]"),
         ('shape = "sphere"\nradius = 0\npos = [2, 0, 0]\n', "obstacles[0].radius"),
-        ('shape = "sphere"\nradius = 1e3\npos = [2000, 0, 0]\n', "obstacles[0].radius"),
+        ('shape = "sphere"\nradius = 1e3\npos = [1000, 0, 0]\n', "obstacles[0].radius"),
         ('shape = "cylinder"\nradius = -0.1\nlength = 1\npos = [2, 0, 0]\n', "obstacles[0].radius"),
         ('shape = "cylinder"\nradius = 0.1\nlength = 0\npos = [2, 0, 0]\n', "obstacles[0].length"),
         (
@@ -766,7 +795,7 @@ def test_a_scene_name_must_name_a_folder_inside_outputs(tmp_path, name):
 @pytest.mark.parametrize("name", ["world", "a/b", "lola/torso"])
 def test_names_mujoco_refuses_are_bad_input(tmp_path, name):
     """dm_control raised a bare ValueError (a traceback) for these while composing the
-    scene; found by tests/test_validate_fuzz.py."""
+    scene; found while fuzzing `lola validate` (tests/test_validate_fuzz.py)."""
     obstacle_error(
         tmp_path,
         f'name = "{name}"\nshape = "box"\nsize = [1, 1, 1]\npos = [2, 0, -0.5]\n',
@@ -879,7 +908,7 @@ def test_bad_mesh_scale(tmp_path, scale, expected):
     box_mesh(tmp_path)
     obstacle_error(
         tmp_path,
-        f'shape = "mesh"\nfile = "rock.stl"\npos = [2000, 0, 0]\nscale = {scale}\n',
+        f'shape = "mesh"\nfile = "rock.stl"\npos = [1000, 0, 0]\nscale = {scale}\n',
         "obstacles[0].scale",
         expected,
     )

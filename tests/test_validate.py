@@ -78,3 +78,21 @@ def test_validate_writes_nothing(tmp_path, capsys, monkeypatch):
     path = _write(tmp_path, "flat.toml", FLAT)
     assert cli.main(["validate", str(path)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["flat.toml"]
+
+
+def test_a_course_larger_than_the_astar_map_is_bad_as_run_finds(tmp_path, capsys):
+    """A 2 km course asked the A* planner for a 75 GB obstacle map (a MemoryError
+    traceback after a minute); found while fuzzing `lola validate` (tests/test_validate_fuzz.py)."""
+    box = '[[obstacles]]\nshape = "box"\nsize = [0.1, 1, 0.1]\npos = [2, 0, 0.05]\n'
+    wide = FLAT.replace("[4.0, 0.0, 0.0]", "[4.0, 51.0, 0.0]") + box
+    path = _write(tmp_path, "wide.toml", wide)
+    assert cli.main(["validate", str(path)]) == 2
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(f"bad {path}: the course is 4 m x 51 m (the box around the start,")
+    assert "the A* footstep planner maps at most 50 m x 50 m" in line
+    assert cli.main(["run", str(path), *RUN_ARGS, "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.strip() == f"lola: error: {line.removeprefix(f'bad {path}: ')}"
+    assert not (tmp_path / "out").exists()
+    # without obstacles the free-space planner walks it: nothing to map
+    path = _write(tmp_path, "wide_free.toml", FLAT.replace("[4.0, 0.0, 0.0]", "[4.0, 51.0, 0.0]"))
+    assert cli.main(["validate", str(path)]) == 0
