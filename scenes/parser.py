@@ -134,8 +134,9 @@ class SceneParser:
             self.fail(key, f"must be a table, got {_type_name(value)} {_short(value)}")
         for k in value:
             if k not in allowed:
+                name = k if str(k).isprintable() else repr(k)  # a line break stays one line
                 self.fail(
-                    f"{key}.{k}" if key else str(k),
+                    f"{key}.{name}" if key else name,
                     f"unknown key; allowed keys {what}: {', '.join(allowed)}",
                 )
         return dict(value)

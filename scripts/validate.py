@@ -41,8 +41,9 @@ def validate_scene(arg: str) -> tuple[bool, str]:
 
 
 def _problem(err: LolaError, path: Path | None) -> str:
-    """The error's message on one line, without the file's name that the line starts with."""
-    text = " ".join(str(err).split())
+    """The error's message (one line, as `lola run` prints it), without the file's name
+    that the line starts with."""
+    text = str(err)
     if path is not None:
         for prefix in {str(path), str(path.resolve())}:
             if text.startswith(prefix + ": "):

@@ -532,6 +532,15 @@ def test_unknown_key(tmp_path, text, key, allowed):
     assert message.index(key) < message.index("unknown key")
 
 
+@pytest.mark.parametrize("key", ["\\r", "\\n", "\\u00a0", "\\u2028"])
+def test_an_unknown_key_with_a_line_break_stays_one_line(tmp_path, key):
+    """lola run printed such a key as is, over two lines; found by tests/test_validate_fuzz.py."""
+    text = BASE.replace("velocity = 0.3", f'velocity = 0.3\n"{key}" = 1')
+    raw_key = key.encode().decode("unicode_escape")
+    message = scene_error(write(tmp_path, text), f"goal.{raw_key!r}: unknown key")
+    assert len(message.splitlines()) == 1
+
+
 def test_key_of_another_shape_names_the_shapes_keys(tmp_path):
     message = obstacle_error(
         tmp_path,
