@@ -22,6 +22,7 @@ from scenes.limits import (
     DEFAULT_STEP_TIME_S,
     MASS_SCALE_RANGE,
     MAX_OBSTACLE_SPEED_MPS,
+    POSITION_RANGE,
     PUSH_DURATION_RANGE,
     PUSH_FORCE_RANGE,
     PUSH_TIME_RANGE,
@@ -35,8 +36,23 @@ from scenes.limits import (
 
 SHAPES = ("box", "cylinder", "sphere", "capsule", "mesh")
 FEET = ("left", "right")
-RESERVED_OBSTACLE_NAMES = ("floor",)
+#: "floor" is the floor's geom, "world" MuJoCo's world body.
+RESERVED_OBSTACLE_NAMES = ("floor", "world")
+#: Not in an obstacle's name: MuJoCo's (dm_control's) and the recording's name scopes.
+NAME_SCOPE_SEPARATOR = "/"
 EXPECTATIONS = ("reached", "unreachable")
+
+
+def folder_name_problem(name: str) -> str | None:
+    """What keeps a scene's name from naming its output folder (`outputs/<name>/`, also
+    `lola suite`'s and `lola bench`'s), or None: the folder must stay inside."""
+    if "/" in name or name in (".", ".."):
+        return (
+            "must name a folder inside outputs/ (the default output folder "
+            "outputs/<name>/): no '/', not '.' or '..'"
+        )
+    return None
+
 
 # Optional Obstacle fields that each shape needs (all others must stay None).
 _SHAPE_FIELDS = {
@@ -116,6 +132,8 @@ class Obstacle(ObstacleGeometry):
         owner = f"Obstacle {self.name!r}"
         if not isinstance(self.name, str) or not self.name:
             raise SceneError(f"{owner}: name must be a non-empty string")
+        if NAME_SCOPE_SEPARATOR in self.name:
+            raise SceneError(f"{owner}: name must not contain {NAME_SCOPE_SEPARATOR!r}")
         if self.shape not in SHAPES:
             raise SceneError(f"{owner}: unknown shape {self.shape!r}; valid shapes: {SHAPES}")
         set_ = object.__setattr__
@@ -320,6 +338,8 @@ class Scene:
             raise SceneError(f"Scene.expect must be one of {EXPECTATIONS}, got {self.expect!r}")
         if not isinstance(self.name, str) or not self.name:
             raise SceneError(f"Scene.name must be a non-empty string, got {self.name!r}")
+        if folder_name_problem(self.name):
+            raise SceneError(f"Scene.name {self.name!r}: {folder_name_problem(self.name)}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise SceneError(f"Scene.seed must be an integer >= 0, got {self.seed!r}")
         set_(
@@ -338,6 +358,7 @@ class Scene:
         for command in self.commands:
             if not isinstance(command, Command):
                 raise SceneError(f"Scene.commands must hold Command objects, got {command!r}")
+        self._check_positions()
         names = [o.name for o in self.obstacles]
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:
@@ -345,6 +366,21 @@ class Scene:
         reserved = sorted(set(names) & set(RESERVED_OBSTACLE_NAMES))
         if reserved:
             raise SceneError(f"Scene: obstacle names {reserved} are reserved")
+
+    def _check_positions(self) -> None:
+        """The scene's positions within `POSITION_RANGE` (not Pose2D's or Obstacle's own
+        check: the planner's poses and a moving obstacle's snapshots may go beyond)."""
+        poses = {"start": self.start, "goal": self.goal}
+        poses.update((f"footsteps[{i}].pose", f.pose) for i, f in enumerate(self.footsteps))
+        poses.update((f"commands[{i}].goal", c.goal) for i, c in enumerate(self.commands))
+        for owner, pose in poses.items():
+            if pose is not None:
+                check_number(f"Scene.{owner}", "x", pose.x, POSITION_RANGE)
+                check_number(f"Scene.{owner}", "y", pose.y, POSITION_RANGE)
+        for obstacle in self.obstacles:
+            check_vector(
+                f"Scene: obstacle {obstacle.name!r}", "pos", obstacle.pos, 3, POSITION_RANGE
+            )
 
     def obstacle(self, name: str) -> Obstacle:
         """The obstacle called ``name``."""

@@ -25,6 +25,7 @@ from scenes.limits import (
     MASS_SCALE_RANGE,
     MAX_OBSTACLE_SIZE_M,
     MAX_OBSTACLE_SPEED_MPS,
+    POSITION_RANGE,
     PUSH_DURATION_RANGE,
     PUSH_FORCE_RANGE,
     PUSH_TIME_RANGE,
@@ -38,6 +39,7 @@ from scenes.mesh import load_mesh
 from scenes.model import (
     EXPECTATIONS,
     FEET,
+    NAME_SCOPE_SEPARATOR,
     RESERVED_OBSTACLE_NAMES,
     SHAPES,
     Command,
@@ -47,6 +49,7 @@ from scenes.model import (
     Pose2D,
     Push,
     Scene,
+    folder_name_problem,
 )
 
 TOP_LEVEL_KEYS = (
@@ -131,8 +134,9 @@ class SceneParser:
             self.fail(key, f"must be a table, got {_type_name(value)} {_short(value)}")
         for k in value:
             if k not in allowed:
+                name = k if str(k).isprintable() else repr(k)  # a line break stays one line
                 self.fail(
-                    f"{key}.{k}" if key else str(k),
+                    f"{key}.{name}" if key else name,
                     f"unknown key; allowed keys {what}: {', '.join(allowed)}",
                 )
         return dict(value)
@@ -170,6 +174,10 @@ class SceneParser:
 
     def pose(self, value: Any, key: str) -> Pose2D:
         x, y, yaw = self.vector(value, key, 3, "[x, y, yaw] in [m, m, rad]")
+        for i, v in enumerate((x, y)):
+            problem = POSITION_RANGE.problem(v)
+            if problem:
+                self.fail(f"{key}[{i}]", problem)
         return Pose2D(x, y, yaw)
 
     # Scene parts.
@@ -211,6 +219,8 @@ class SceneParser:
             name = self.string(data["name"], "name")
             if not name.strip():
                 self.fail("name", "must not be empty")
+            if folder_name_problem(name):
+                self.fail("name", f"{name!r} {folder_name_problem(name)}")
         description = self.string(data.get("description", ""), "description")
         if "\n" in description or "\r" in description:
             self.fail("description", "must be one line")
@@ -330,10 +340,16 @@ class SceneParser:
             name = self.string(table["name"], f"{key}.name")
             if not name.strip():
                 self.fail(f"{key}.name", "must not be empty")
+            if NAME_SCOPE_SEPARATOR in name:
+                self.fail(
+                    f"{key}.name",
+                    f"obstacle name {name!r} contains {NAME_SCOPE_SEPARATOR!r}, which MuJoCo "
+                    "and the recording keep for their name scopes",
+                )
         fields: dict[str, Any] = {
             "name": name,
             "shape": shape,
-            "pos": self.vector(table["pos"], f"{key}.pos", 3, "[x, y, z] in [m]"),
+            "pos": self.vector(table["pos"], f"{key}.pos", 3, "[x, y, z] in [m]", POSITION_RANGE),
             "yaw": self.number(table.get("yaw", 0.0), f"{key}.yaw"),
         }
         if "velocity" in table:

@@ -3,10 +3,10 @@
 A scene file is a contract that other tools write, so every key is checked and every error
 is a :class:`SceneError` naming the file, the key path and the valid alternatives::
 
-    name = "paper_simulation"      # optional; default: the file's stem
+    name = "paper_simulation"      # optional; default: the file's stem; no "/", not . or ..
     description = "one line"        # optional
     seed = 0                        # optional int >= 0 (a command line --seed overrides it)
-    [start]
+    [start]                         # x, y of every pose, obstacles' pos: within +-1000 m
     pose = [0.0, 0.0, 0.0]          # x [m], y [m], yaw [rad] of the point between the feet
     [goal]
     pose = [4.0, 0.0, 0.0]          # x [m], y [m], yaw [rad]
@@ -14,7 +14,7 @@ is a :class:`SceneError` naming the file, the key path and the valid alternative
     [walking]                       # optional
     step_time = [0.7, 1.2]          # T_step,min, T_step,max [s]; 0 < min <= max <= 5
     [[obstacles]]
-    name = "bar"                    # optional; default "obstacle_<index>"
+    name = "bar"                    # optional; default "obstacle_<index>"; no "/", not floor|world
     shape = "box"                   # box | cylinder | sphere | capsule | mesh
     size = [0.1, 1.0, 0.12]         # box: full extents x, y, z [m]
     pos = [1.6, 0.0, 0.06]          # centre [m]

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -34,21 +34,25 @@ def run_script(
 
 
 def writable_folder(path: Path, option: str = "--out") -> Path:
-    """`path`, made if missing, after checking that files can be written in it; else a
-    `UsageError` naming the folder and the reason (one line, exit 2)."""
+    """`path` after checking that it can be made and written, without making it (a bad
+    scene found later leaves no folder behind): the folder, or its nearest existing
+    ancestor, is a folder this process may write into; else a `UsageError` naming the
+    folder and the reason (one line, exit 2)."""
     from scripts.exceptions import UsageError
 
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=path):
-            pass
-    except OSError as err:
-        reason = err.strerror or type(err).__name__
-        raise UsageError(
-            f"{option} {path}: cannot write there ({reason}); give a folder you can write to, "
-            "e.g. outputs/<scene> (the default)"
-        ) from None
-    return path
+    base = path
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        reason = f"{base} is not a folder"
+    elif not os.access(base, os.W_OK | os.X_OK):
+        reason = f"no permission to write into {base}"
+    else:
+        return path
+    raise UsageError(
+        f"{option} {path}: cannot write there ({reason}); give a folder you can write to, "
+        "e.g. outputs/<scene> (the default)"
+    )
 
 
 def _whole_number(text: str, minimum: int, expected: str) -> int:

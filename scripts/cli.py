@@ -29,6 +29,7 @@ from scripts.exceptions import UsageError  # noqa: E402
 from scripts.generate import add_generate_parser  # noqa: E402
 from scripts.report import add_report_parser  # noqa: E402
 from scripts.suite import add_suite_parser  # noqa: E402
+from scripts.validate import add_validate_parser  # noqa: E402
 from scripts.view import add_view_parser  # noqa: E402
 
 
@@ -268,6 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_suite_parser(sub)
     add_generate_parser(sub)
     add_view_parser(sub)
+    add_validate_parser(sub)
     return parser
 
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from optimizer.step_optimizer import StepOptimizer, StepOptimizerConfig
 from planner.astar_footsteps import AStarConfig, AStarFootsteps
+from planner.astar_search import check_search_area
 from planner.explicit_footsteps import ExplicitFootsteps
 from planner.footstep_generator import FreeSpaceFootsteps
 from planner.footstep_plan import Foothold, FootstepPlanner
@@ -36,8 +37,10 @@ from robot.kinematics import load_pin_model, mj_to_pin_q
 from robot.model import CONTROL_PERIOD_S, UPPER_BODY_BODIES
 from scenes import Pose2D, Scene
 from sim.collision_monitor import CollisionMonitor
+from sim.commands import CommandQueue
 from sim.controller import WholeBodyController
 from sim.end_conditions import default_time_limit_s
+from sim.exceptions import SimulationError
 from sim.head_gaze import HeadGaze, HeadGazeConfig
 from sim.joint_monitor import JointRangeMonitor
 from sim.planning_budget import PlanningBudget
@@ -119,11 +122,13 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     """The world, the robot's software and the outputs for one episode of `scene`."""
     seed = scene.seed if options.seed is None else options.seed
     rng = np.random.default_rng(seed)
+    sm = check_scene(scene)  # a bad scene leaves no output folder behind
     out = Path(options.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    sm = compile_scene(scene)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise SimulationError(f"cannot create the output folder {out}: {err}") from err
     model = sm.model
-    _apply_model_error(model, scene)
     data = mujoco.MjData(model)
     reset(sm, data)
     n_sub = int(round(CONTROL_PERIOD_S / model.opt.timestep))
@@ -196,6 +201,33 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     )
 
 
+def check_scene(scene: Scene) -> SceneModel:
+    """The checks of `scene` that an episode makes before its first tick, beyond the
+    parser's (`lola validate` makes the same, without planning or ticks): MuJoCo compiles
+    the scene (obstacle names clear of the robot's geoms), with the scene's model error
+    applied; explicit footsteps alternate and start with the foot that the first step
+    swings (`first_swing_foot` toward the first plan's goal, a command at t = 0 included);
+    a course for the A* planner fits its obstacle map (`check_search_area`).
+
+    Returns:
+        The compiled scene, the model error applied.
+
+    Raises:
+        SceneError: MuJoCo cannot compile the scene.
+        PlanningError: The explicit footsteps do not alternate or start with the other
+            foot, or the course is larger than the A* planner maps.
+    """
+    if _plans_with_astar(scene):
+        goals = [scene.goal] + [c.goal for c in scene.commands if c.goal is not None]
+        check_search_area(scene.start, goals, scene.obstacles)
+    sm = compile_scene(scene)
+    _apply_model_error(sm.model, scene)
+    if scene.footsteps:
+        first_goal = CommandQueue(scene).first_goal()
+        ExplicitFootsteps(scene.footsteps).check_first_swing(first_swing_foot(scene, first_goal))
+    return sm
+
+
 def _sole_footholds(law: ControlLaw) -> dict[str, Foothold]:
     """The feet where the ideal model (after `law.kinematics`) has its sole frames."""
     feet = {}
@@ -223,10 +255,15 @@ def footstep_planner(
     by expansions only if `deterministic`, timed by `clock`); else free-space footsteps."""
     if scene.footsteps:
         return ExplicitFootsteps(scene.footsteps, floor_z=0.0)
-    if scene.obstacles:
+    if _plans_with_astar(scene):
         config = AStarConfig(deterministic=deterministic)
         return AStarFootsteps(scene.obstacles, config=config, clock=clock)
     return FreeSpaceFootsteps()
+
+
+def _plans_with_astar(scene: Scene) -> bool:
+    """Whether `_footstep_planner` gives the scene the A* planner."""
+    return not scene.footsteps and bool(scene.obstacles)
 
 
 def _outputs(out: Path, sm: SceneModel, options: EpisodeOptions) -> tuple[object, object]:
