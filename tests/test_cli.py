@@ -176,7 +176,12 @@ QUICK_COMMANDS = [
     ["list"],
     ["--help"],
     ["--version"],
-    *[[name, "--help"] for name in ("list", "show", "run", "report", "bench", "suite", "generate")],
+    *[
+        [name, "--help"]
+        for name in ("list", "show", "run", "validate", "view", "report", "bench", "suite",
+                     "generate")
+    ],  # fmt: skip
+    ["validate", "flat", "clutter", "paper_experiment"],
     ["show", "flat", "--out", "OUT/flat.png", "--width", "64", "--height", "48"],
     ["generate", "--seed", "5", "--difficulty", "easy", "--count", "1", "--out", "OUT"],
 ]
