@@ -21,11 +21,13 @@ test, `LOLA_FUZZ_RUNS` ok cases of numbers and strings changed in place (the val
 meets first) must start (exit 0, no traceback). The `@example`s are the bugs this found.
 
 Default: 1000 cases and 30 ok runs, derandomised (the same cases on every machine), about
-2.5 minutes on 2 cores. The longer run, with fresh random cases each time (setting
+80 s on 2 cores. The longer run, with fresh random cases each time (setting
 `LOLA_FUZZ_EXAMPLES` at all switches derandomisation off; a failure prints the
 `@reproduce_failure` to replay it):
 
     LOLA_FUZZ_EXAMPLES=20000 LOLA_FUZZ_RUNS=300 python3 -m pytest -q tests/test_validate_fuzz.py
+
+(5000 cases and 150 ok runs took 6 minutes.)
 """
 
 from __future__ import annotations
