@@ -57,15 +57,16 @@ def check_image_size(model, width: int, height: int) -> None:
 
 def cmd_show(args: argparse.Namespace) -> int:
     from scenes import load_scene, resolve_scene
+    from sim.episode_setup import check_scene
     from sim.render import save_png
-    from sim.scene_builder import compile_scene
     from sim.scene_picture import scene_picture
 
     scene = load_scene(resolve_scene(args.scene))
     out = Path(args.out) if args.out else Path("outputs") / f"{scene.name}.png"
     if out.suffix.lower() != ".png":
         raise UsageError(f"--out must name a .png file, got '{out}'")
-    sm = compile_scene(scene)
+    writable_folder(out.parent)
+    sm = check_scene(scene)  # lola run's checks, before its planner maps the course
     check_image_size(sm.model, args.width, args.height)
     picture = scene_picture(sm, args.camera, args.width, args.height, plan=not args.no_plan)
     save_png(picture.image, out)
@@ -84,7 +85,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from scenes import load_scene, resolve_scene
-    from sim.episode import EpisodeOptions, run_episode
+    from sim.episode import EpisodeInterrupted, EpisodeOptions, run_episode
 
     scene = load_scene(resolve_scene(args.scene))
     if args.seed is not None:
@@ -114,11 +115,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         optimizer=optimizer,
     )
-    result = run_episode(scene, options)
-    s = result.summary
-    if s["interrupted"]:
-        print(f"lola: {s['stop_message']}: {result.files['summary']}", file=sys.stderr)
+    try:
+        result = run_episode(scene, options)
+    except EpisodeInterrupted as stop:
+        s = stop.result.summary
+        print(f"lola: {s['stop_message']}: {stop.result.files['summary']}", file=sys.stderr)
         return INTERRUPTED_EXIT
+    s = result.summary
     m = s["metrics"]
     print(
         f"{s['scene']}: stop_reason={s['stop_reason']} reached_goal={s['reached_goal']} "

@@ -44,6 +44,16 @@ from sim.step_planning import StepDetail, plan_step
 from sim.summary import EpisodeTrace, episode_summary, write_outputs
 
 
+class EpisodeInterrupted(KeyboardInterrupt):
+    """Ctrl-C ended an episode; `result` holds its partial outputs (summary.json marked
+    ``"interrupted": true``). A KeyboardInterrupt still: a caller that does not catch it
+    (a suite, a report) stops as before."""
+
+    def __init__(self, result: EpisodeResult) -> None:
+        super().__init__(result.summary["stop_message"])
+        self.result = result
+
+
 @dataclass
 class EpisodeResult:
     """What `run_episode` returns: the summary (summary.json's content), the output folder,
@@ -131,10 +141,14 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
     summary = episode_summary(setup, trace, ends, applied, goal, time.perf_counter() - wall0)
     bar.finish(step_index, float(data.time), summary["reached_goal"], summary["stop_reason"])
     files = write_outputs(setup, trace, summary)
-    return EpisodeResult(summary, setup.out_dir, files, trace.step_details)
+    result = EpisodeResult(summary, setup.out_dir, files, trace.step_details)
+    if summary["interrupted"]:
+        raise EpisodeInterrupted(result)
+    return result
 
 
 __all__ = [
+    "EpisodeInterrupted",
     "EpisodeOptions",
     "EpisodeResult",
     "StepDetail",

@@ -262,7 +262,7 @@ def footstep_planner(
 
 
 def _plans_with_astar(scene: Scene) -> bool:
-    """Whether `_footstep_planner` gives the scene the A* planner."""
+    """Whether `footstep_planner` gives the scene the A* planner."""
     return not scene.footsteps and bool(scene.obstacles)
 
 

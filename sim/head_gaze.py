@@ -16,12 +16,12 @@ from the midpoint after the step (the path's first vertex) where it ends; over t
 point moves linearly in time between the two, so the look-ahead stays about constant as the
 body walks on.
 
-Per tick (:meth:`HeadGaze.point`, a few dozen float operations, nothing allocated): the
-pan and tilt that put the optical axis through the gaze point, from the ideal model's
-upper-body pose (the tilt pivot lies on the upper body's z axis, the camera on the head's x
-axis `camera_up_m` above the pivot), clamped to the ranges of `HeadGazeConfig` (inside the
-joints' margined ranges) and followed by a first-order lag of `time_constant_s` whose rate
-is limited to `max_rate_rad_s`.
+Per tick (:meth:`HeadGaze.point`, a few dozen operations on Python floats, no array
+allocated; about 6 us): the pan and tilt that put the optical axis through the gaze
+point, from the ideal model's upper-body pose (the tilt pivot lies on the upper body's z
+axis, the camera on the head's x axis `camera_up_m` above the pivot), clamped to the
+ranges of `HeadGazeConfig` (inside the joints' margined ranges) and followed by a
+first-order lag of `time_constant_s` whose rate is limited to `max_rate_rad_s`.
 """
 
 from __future__ import annotations

@@ -58,7 +58,7 @@ class RunProgress:
         steps to the goal (None: it does not)."""
         if steps_to_goal is None:
             return
-        self.total = max(step_index + steps_to_goal, step_index)
+        self.total = step_index + max(steps_to_goal, 0)
         if self.enabled:
             self.bar.total = self.total
             self.bar.bar_format = BAR_FORMAT
@@ -67,8 +67,12 @@ class RunProgress:
     def walked(self, steps: int, t_s: float) -> None:
         """`steps` steps executed by sim time `t_s` [s]."""
         self.t_s = t_s
+        if self.total is not None and steps > self.total:
+            self.total = steps  # walked past a total that a later plan did not renew
         if self.enabled:
             self.bar.n = steps
+            if self.total is not None:
+                self.bar.total = self.total
         self._show()
 
     def finish(self, steps: int, t_s: float, reached_goal: bool, stop_reason: str | None) -> str:

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from planner.footstep_plan import FootstepPlan, other_foot
+from sim.commands import CommandQueue
 from sim.episode_setup import first_swing_foot, footstep_planner
 from sim.head_gaze import (
     PAN_Q,
@@ -56,9 +57,10 @@ def first_plan(sm: SceneModel, data: mujoco.MjData) -> FootstepPlan:
     """The scene's footstep plan from where the robot stands in `data` to its goal."""
     scene = sm.scene
     feet = sole_footholds(data)
-    swing = first_swing_foot(scene)
+    goal = CommandQueue(scene).first_goal() or scene.goal  # a command at t = 0, as an episode
+    swing = first_swing_foot(scene, goal)
     planner = footstep_planner(scene)
-    return planner.plan(feet[other_foot(swing)], feet[swing], scene.goal, MAX_SHOWN_STEPS)
+    return planner.plan(feet[other_foot(swing)], feet[swing], goal, MAX_SHOWN_STEPS)
 
 
 def pose_head(

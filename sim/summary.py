@@ -160,6 +160,7 @@ def write_outputs(setup: EpisodeSetup, trace: EpisodeTrace, summary: dict) -> di
         import imageio.v3 as iio
 
         setup.renderer.close()
-        iio.imwrite(out / "video.mp4", np.stack(trace.frames), fps=VIDEO_FPS, codec="libx264")
-        files["video"] = out / "video.mp4"
+        if trace.frames:  # none when Ctrl-C came before the first tick
+            iio.imwrite(out / "video.mp4", np.stack(trace.frames), fps=VIDEO_FPS, codec="libx264")
+            files["video"] = out / "video.mp4"
     return files

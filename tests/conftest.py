@@ -72,7 +72,17 @@ def _checkout_status(root) -> set[str] | None:
         )  # fmt: skip
     except (OSError, subprocess.TimeoutExpired):
         return None
-    return set(r.stdout.splitlines()) if r.returncode == 0 else None
+    if r.returncode != 0:
+        return None
+    lines = set()
+    for line in r.stdout.splitlines():
+        path = root / line[3:]
+        if line.startswith("!!") and path.is_file():
+            # an ignored file that exists before and after may still have been rewritten
+            st = path.stat()
+            line += f" ({st.st_size} B, {st.st_mtime_ns})"
+        lines.add(line)
+    return lines
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -140,8 +140,8 @@ def test_run_answers_an_output_folder_it_cannot_make_with_one_line(tmp_path):
     r = lola("run", "flat", "--out", str(blocker / "out"), "--time-limit", "0.01", "--quiet")
     assert r.returncode == 2
     assert r.stderr.strip().splitlines() == [
-        f"lola: error: cannot create the output folder {blocker / 'out'}: [Errno 20] Not a "
-        f"directory: '{blocker / 'out'}'"
+        f"lola: error: --out {blocker / 'out'}: cannot write there ({blocker} is not a "
+        "folder); give a folder you can write to, e.g. outputs/<scene> (the default)"
     ]
 
 

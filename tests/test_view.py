@@ -26,7 +26,7 @@ from scripts.view import DEFAULT_WEB_PORT, rerun_executable
 
 ROOT = Path(__file__).resolve().parent.parent
 #: Bound on each wait below [s]; a test starts at most one viewer, so it stays under a minute.
-WAIT_S = 30.0
+WAIT_S = 60.0  # more than lola view's own START_TIMEOUT_S (30 s) and Python's start-up
 HTTP_TIMEOUT_S = 5.0
 
 
