@@ -123,11 +123,7 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
     seed = scene.seed if options.seed is None else options.seed
     rng = np.random.default_rng(seed)
     sm = check_scene(scene)  # a bad scene leaves no output folder behind
-    out = Path(options.out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise SimulationError(f"cannot create the output folder {out}: {err}") from err
+    out = _output_folder(Path(options.out_dir))
     model = sm.model
     data = mujoco.MjData(model)
     reset(sm, data)
@@ -199,6 +195,15 @@ def set_up_episode(scene: Scene, options: EpisodeOptions) -> EpisodeSetup:
         ref=TaskReference.zeros(),
         initial_state=standing_state(0.0, law.com_m.copy(), feet, options.walking),
     )
+
+
+def _output_folder(out: Path) -> Path:
+    """`out`, made if missing; one line (`SimulationError`) if it cannot be."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise SimulationError(f"cannot create the output folder {out}: {err}") from err
+    return out
 
 
 def check_scene(scene: Scene) -> SceneModel:
