@@ -64,20 +64,24 @@ def machine() -> dict:
 
 def bench_episode(scene, log=print, gradient: str = "fd"):
     """The optimised deterministic episode of `scene` (with the loop's `gradient`) and its
-    stepping-over step (the step whose predicted swing comes closest to an obstacle)."""
+    stepping-over step (the step whose predicted swing comes closest to an obstacle). The
+    episode's summary.json goes to a temporary folder: the bench's figures are its output."""
+    import tempfile
+
     from optimizer.step_optimizer import StepOptimizerConfig
     from sim.episode import EpisodeOptions, run_episode
 
     log(f"running {scene.name} (optimised, deterministic) ...")
-    result = run_episode(
-        scene,
-        EpisodeOptions(
-            out_dir=Path("outputs") / "bench" / scene.name,
-            progress=False,
-            record=False,
-            optimizer=StepOptimizerConfig(deterministic=True, gradient=gradient),
-        ),
-    )
+    with tempfile.TemporaryDirectory(prefix="lola_bench_") as tmp:
+        result = run_episode(
+            scene,
+            EpisodeOptions(
+                out_dir=Path(tmp) / scene.name,
+                progress=False,
+                record=False,
+                optimizer=StepOptimizerConfig(deterministic=True, gradient=gradient),
+            ),
+        )
     details = [d for d in result.step_details if d.plan is not None and not d.plan.is_stop]
     if not details:
         raise UsageError(f"{scene.name}: the episode planned no step to benchmark; choose a "
