@@ -97,6 +97,7 @@ def test_rows_totals_and_ratios():
             "repaired_steps": 4,
             "executed_infeasible_steps": 0,
             "joint_limit_excess_deg_max": pytest.approx(-0.4),
+            "over_budget": 4,  # step 2 plans 1.2 s of its 0.8 s
         }
 
 
@@ -105,7 +106,8 @@ def test_markdown_and_json_writers(tmp_path):
     md = (tmp_path / "suite.md").read_text()
     assert "| bad | heuristic | error: SceneError: broken |" in md
     assert (
-        "| a | optimized | 2/2 | 0 | 2 (1) | 0.020 | 2/6 | 0.750 | 400 / 1200 | 1.50 | 0.50 |" in md
+        "| a | optimized | 2/2 | 0 | 2 (1) | 0.020 | 2/6 | 0.750 | 400 / 1200 | 1.50 | 0.50 | "
+        "**2** (seed 0, 1) |" in md
     )
     assert "| u | heuristic | 1/1 (unreachable expected) |" in md
     assert "| heuristic | 4 | 3 | 1 | 2 | 1 | 1 |" in md
