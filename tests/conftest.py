@@ -93,3 +93,15 @@ def the_checkout_is_left_as_it_was():
     )
     if new:
         pytest.fail(f"the tests wrote into the checkout: {new[:10]}", pytrace=False)
+
+
+@pytest.fixture(scope="session")
+def ray_instance():
+    """One local Ray instance of 2 CPUs shared by the tests that need it (shut down after
+    the session); the tests skip when Ray, the [cluster] extra, is not installed."""
+    ray = pytest.importorskip(
+        "ray", reason="Ray is not installed (the [cluster] extra: pip install -e '.[cluster]')"
+    )
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    ray.shutdown()
