@@ -157,11 +157,12 @@ def run_local(
 
 
 def _died(exitcode: int | None, attempts: int) -> str:
-    how = (
-        f"killed by signal {signal.Signals(-exitcode).name}"
-        if exitcode is not None and exitcode < 0 and -exitcode in signal.Signals._value2member_map_
-        else f"exit code {exitcode}"
-    )
+    how = f"exit code {exitcode}"
+    if exitcode is not None and exitcode < 0:
+        try:
+            how = f"killed by signal {signal.Signals(-exitcode).name}"
+        except ValueError:
+            how = f"killed by signal {-exitcode}"
     return f"WorkerDied: the worker process died ({how}) in each of {attempts} attempts"
 
 
