@@ -30,6 +30,9 @@ ENGINES = ("local", "ray")
 ATTEMPTS = 2
 #: Seconds to wait for a worker process to end after it was asked to.
 JOIN_TIMEOUT_S = 5.0
+#: Ray: results collected per `ray.wait` call, and its longest wait [s] for fewer.
+WAIT_BATCH = 64
+WAIT_S = 0.5
 
 OnDone = Callable[[int, dict], None]
 #: ``on_start(index, job, attempt, pid)``: a local worker process `pid` took the episode.
@@ -231,7 +234,11 @@ def run_ray(
         }
         try:
             while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
+                # up to WAIT_BATCH results per call: one call per result would scan all
+                # pending references each time (quadratic in the suite's size)
+                done, _ = ray.wait(
+                    list(pending), num_returns=min(WAIT_BATCH, len(pending)), timeout=WAIT_S
+                )
                 for ref in done:
                     i = pending.pop(ref)
                     try:
