@@ -66,6 +66,7 @@ __all__ = [
     "optimizer_config",
     "one_line",
     "run_job",
+    "run_jobs",
     "run_suite",
     "suite_markdown",
     "write_suite",
@@ -147,6 +148,22 @@ def plan_jobs(
 def asdict_shallow(job: EpisodeJob) -> dict:
     """The job's fields, not converted (`dataclasses.asdict` turns tuples into lists)."""
     return {name: getattr(job, name) for name in job.__dataclass_fields__}
+
+
+def run_jobs(jobs: Sequence[EpisodeJob], workers: int, progress: bool = True) -> list[dict]:
+    """The records of `jobs` in job order, run by the local engine in `workers` processes
+    (no episode files: for scripts that make their own jobs, e.g. step_over_sweep.py)."""
+    from tqdm import tqdm
+
+    records: list[dict] = [{}] * len(jobs)
+    with tqdm(total=len(jobs), unit="episode", desc="suite", disable=not progress) as bar:
+
+        def done(i: int, record: dict) -> None:
+            records[i] = record
+            bar.update()
+
+        run_local(jobs, workers, done)
+    return records
 
 
 def _resumed(out_dir: Path, jobs: Sequence[EpisodeJob], keys: list[dict]) -> list[dict | None]:
@@ -271,7 +288,7 @@ def run_suite(
         "seeds": seeds,
         "engine": engine,
         "address": address,
-        "workers": workers,
+        "workers": (workers or 1) if engine == "local" else workers,
         "deterministic": deterministic,
         "record": record,
         "time_limit_s": time_limit_s,
