@@ -131,7 +131,7 @@ def plan_jobs(
             continue
         names[scene.name] = path.resolve()
         order.append(scene.name)
-        scenes.append((scene, path))
+        scenes.append((scene, path.resolve()))  # absolute: a worker's folder may differ
     jobs = []
     for mode, values in combos:
         for scene, path in scenes:
@@ -256,7 +256,7 @@ def run_suite(
 
     if engine not in ENGINES:
         raise UsageError(f"unknown engine {engine!r}; valid engines: {', '.join(ENGINES)}")
-    out_dir = Path(out_dir)
+    out_dir = Path(out_dir).resolve()  # absolute: a worker's folder may differ
     t0 = time.perf_counter()
     jobs, errors, order = plan_jobs(
         scene_args, modes, seeds, out_dir, deterministic, record, grid, time_limit_s
