@@ -212,13 +212,18 @@ def test_resume_skips_exact_matches_only(tmp_path, steps_in_place_toml, capsys):
     assert "resume: skipped 0 episode(s), ran 2" in resumed("--time-limit", "1.5")
 
 
+@pytest.mark.parametrize("engine", ["local", "ray"])
 def test_ctrl_c_leaves_a_valid_partial_suite_and_resume_runs_the_rest(
-    tmp_path, steps_in_place_toml
+    engine, tmp_path, steps_in_place_toml, request
 ):
+    """`lola suite` in its own process, SIGINT after the first episode file: exit 130, a
+    valid partial suite.json and suite.md; then (local engine) --resume runs the rest."""
+    if engine == "ray":
+        request.getfixturevalue("ray_instance")  # skips without Ray
     paths = tiny_scenes(tmp_path, steps_in_place_toml, ["p", "q", "r", "s"])
     out = tmp_path / "out"
     command = [sys.executable, "-m", "scripts.cli", "suite", *paths, "--workers", "2"]
-    command += ["--quiet", "--out", str(out)]
+    command += ["--quiet", "--out", str(out), "--engine", engine]
     env = {**os.environ, "MUJOCO_GL": "egl"}
     proc = subprocess.Popen(
         command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
@@ -236,6 +241,8 @@ def test_ctrl_c_leaves_a_valid_partial_suite_and_resume_runs_the_rest(
     finished = len(list(out.glob("episodes/*.json")))
     assert 1 <= len(content["episodes"]) == finished < 8
     assert "Interrupted (Ctrl-C)" in (out / "suite.md").read_text()
+    if engine == "ray":
+        return  # resuming is the same code for both engines: once is enough for CI's time
 
     resumed = subprocess.run(
         [*command, "--resume"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
