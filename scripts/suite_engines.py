@@ -193,7 +193,8 @@ def ray_task_name(job: EpisodeJob) -> str:
 @contextlib.contextmanager
 def ray_session(address: str | None, workers: int | None) -> Iterator[object]:
     """Ray connected: to `address`, else to the instance this process started already (the
-    tests'), else a new local instance of `workers` CPUs (all without). Shut down on exit
+    tests'), else as ``ray.init()`` does (RAY_ADDRESS, the instance of ``ray start`` on this
+    machine, or a new local instance of `workers` CPUs, all without). Shut down on exit
     only when started here."""
     ray = import_ray()
     started = False
@@ -204,6 +205,12 @@ def ray_session(address: str | None, workers: int | None) -> Iterator[object]:
                 ray.init(address=address, **kwargs)
             else:
                 ray.init(num_cpus=workers, **kwargs)
+        except ValueError as err:  # e.g. num_cpus given to the instance of `ray start`
+            raise UsageError(
+                f"Ray: {' '.join(str(err).split())}; without --address Ray joins RAY_ADDRESS "
+                "or the instance 'ray start' left on this machine: drop --workers, or stop it "
+                "('ray stop')"
+            ) from err
         except ConnectionError as err:
             raise UsageError(
                 f"--address {address}: cannot connect to a Ray cluster there ({err}); start "
