@@ -2,18 +2,13 @@
 
 from pathlib import Path
 
+from scene_texts import FLAT
+
 from scenes import list_scenes
 from scripts import cli
 
 RUN_ARGS = ["--time-limit", "0.01", "--no-optimize", "--deterministic", "--quiet"]
 
-FLAT = """
-[start]
-pose = [0.0, 0.0, 0.0]
-[goal]
-pose = [4.0, 0.0, 0.0]
-velocity = 0.3
-"""
 
 
 def _write(tmp_path: Path, name: str, text: str) -> Path:

@@ -49,6 +49,7 @@ import pytest
 from hypothesis import HealthCheck, assume, event, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.configuration import set_hypothesis_home_dir
+from scene_texts import FLAT
 
 from scenes import list_scenes, scenes_dir
 from scenes.parser import (
@@ -396,13 +397,6 @@ def _toml(text: str) -> tuple[str, bytes]:
     return "example", text.encode()
 
 
-FLAT = """
-[start]
-pose = [0.0, 0.0, 0.0]
-[goal]
-pose = [4.0, 0.0, 0.0]
-velocity = 0.3
-"""
 BOX = '[[obstacles]]\nname = "{name}"\nshape = "box"\nsize = [0.1, 1, 0.1]\npos = {pos}\n'
 
 
