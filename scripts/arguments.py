@@ -33,7 +33,7 @@ def run_script(
         return 2
 
 
-def writable_folder(path: Path, option: str = "--out") -> Path:
+def writable_folder(path: Path, option: str = "--out", default: str = "outputs/<scene>") -> Path:
     """`path` after checking that it can be made and written, without making it (a bad
     scene found later leaves no folder behind): the folder, or its nearest existing
     ancestor, is a folder this process may write into; else a `UsageError` naming the
@@ -51,7 +51,7 @@ def writable_folder(path: Path, option: str = "--out") -> Path:
         return path
     raise UsageError(
         f"{option} {path}: cannot write there ({reason}); give a folder you can write to, "
-        "e.g. outputs/<scene> (the default)"
+        f"e.g. {default} (the default)"
     )
 
 

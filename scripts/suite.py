@@ -29,19 +29,19 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
-from scripts.arguments import positive_float, positive_int
+from scripts.arguments import positive_float, positive_int, writable_folder
 from scripts.exceptions import UsageError
 from scripts.suite_engines import ENGINES, run_local, run_ray
 from scripts.suite_episode import (
     MODES,
     EpisodeJob,
     episode_key,
-    file_sha256,
     finished_record,
     one_line,
     optimizer_config,
     project_commit,
     run_job,
+    scene_hashes,
     write_episode,
 )
 from scripts.suite_grid import combination_name, combinations, parse_grid
@@ -101,7 +101,7 @@ def plan_jobs(
     from scenes import SceneError, list_scenes, load_scene, resolve_scene
 
     args = list(scene_args) or [str(p) for p in list_scenes()]
-    combos = [(mode, values) for mode in modes for values in combinations(grid or {})]
+    combos = [(mode, values) for mode in modes for values in combinations(grid or {}, mode)]
     scenes, errors, names, order = [], [], {}, []
     for arg in args:
         try:
@@ -194,11 +194,11 @@ def _in_order(records: list[dict], jobs: Sequence[EpisodeJob], modes, order) -> 
     )
 
 
-def _run_engine(jobs, done, engine, address, workers, on_start) -> bool:
-    """Run `jobs` on the engine; True if Ctrl-C ended it."""
+def _run_engine(jobs, done, engine, address, workers, on_start, info: dict) -> bool:
+    """Run `jobs` on the engine; True if Ctrl-C ended it. `info`: `run_ray`'s."""
     try:
         if engine == "ray":
-            run_ray(jobs, done, address=address, workers=workers)
+            run_ray(jobs, done, address=address, workers=workers, info=info)
         else:
             run_local(jobs, workers or 1, done, on_start=on_start)
     except KeyboardInterrupt:
@@ -262,7 +262,7 @@ def run_suite(
         scene_args, modes, seeds, out_dir, deterministic, record, grid, time_limit_s
     )
     commit = project_commit()
-    hashes = {path: file_sha256(path) for path in {j.scene_path for j in jobs}}
+    hashes = {path: scene_hashes(path) for path in {j.scene_path for j in jobs}}
     keys = [episode_key(j, hashes[j.scene_path], commit) for j in jobs]
     results = _resumed(out_dir, jobs, keys) if resume else [None] * len(jobs)
     todo = [i for i, r in enumerate(results) if r is None]
@@ -279,7 +279,9 @@ def run_suite(
             on_start(todo[k], job, attempt, pid)
 
     with bar:
-        interrupted = _run_engine([jobs[i] for i in todo], done, engine, address, workers, start)
+        info: dict = {}
+        todo_jobs = [jobs[i] for i in todo]
+        interrupted = _run_engine(todo_jobs, done, engine, address, workers, start, info)
     records = _in_order(errors + [r for r in results if r is not None], jobs, modes, order)
     finished = len(records) - len(errors)
     options = {
@@ -288,7 +290,8 @@ def run_suite(
         "seeds": seeds,
         "engine": engine,
         "address": address,
-        "workers": (workers or 1) if engine == "local" else workers,
+        # the most episodes at once: --workers, else (Ray) the CPUs of the instance joined
+        "workers": (workers or 1) if engine == "local" else (workers or info.get("cpus")),
         "deterministic": deterministic,
         "record": record,
         "time_limit_s": time_limit_s,
@@ -383,8 +386,7 @@ def check_engine_options(args: argparse.Namespace) -> None:
         )
     if args.address and args.workers:
         raise UsageError(
-            "--workers does not go with --address: the Ray cluster's CPUs decide; drop "
-            "--workers"
+            "--workers does not go with --address: the Ray cluster's CPUs decide; drop --workers"
         )
     if args.engine == "ray":
         from scripts.suite_engines import import_ray
@@ -396,7 +398,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
     modes = parse_modes(args.modes)
     grid = parse_grid(args.grid, args.deterministic)
     check_engine_options(args)
-    out = Path(args.out)
+    out = writable_folder(Path(args.out), default="outputs/suite")
     content = run_suite(
         args.scenes,
         out,

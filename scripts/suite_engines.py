@@ -23,7 +23,7 @@ from multiprocessing import get_context
 from multiprocessing.connection import wait
 
 from scripts.exceptions import UsageError
-from scripts.suite_episode import WORKER_ENV, EpisodeJob, interrupted, job_record, run_job
+from scripts.suite_episode import WORKER_ENV, EpisodeJob, job_record, run_job
 
 ENGINES = ("local", "ray")
 #: Attempts of an episode whose worker died: the first and one retry.
@@ -99,10 +99,7 @@ def run_local(
         for i, job in enumerate(jobs):
             if on_start is not None:
                 on_start(i, job, 1, os.getpid())
-            record = runner(job)
-            if interrupted(record):  # run_episode caught the Ctrl-C
-                raise KeyboardInterrupt
-            on_done(i, record)
+            on_done(i, runner(job))  # Ctrl-C: run_episode raises EpisodeInterrupted
         return
     ctx = get_context("spawn")
     queue = list(range(len(jobs)))[::-1]  # popped from the end: job order
@@ -230,9 +227,14 @@ def run_ray(
     on_done: OnDone,
     address: str | None = None,
     workers: int | None = None,
+    info: dict | None = None,
 ) -> None:
-    """Run each job as a Ray task (one CPU each, retried once if its worker dies)."""
+    """Run each job as a Ray task (one CPU each, retried once if its worker dies). `info`,
+    if given, receives ``cpus``: the CPUs of the Ray instance or cluster joined (the most
+    episodes that run at once)."""
     with ray_session(address, workers) as ray:
+        if info is not None:
+            info["cpus"] = int(ray.cluster_resources().get("CPU", 0))
         task = ray.remote(num_cpus=1, max_retries=ATTEMPTS - 1, retry_exceptions=False)(run_job)
         env = {"env_vars": {**WORKER_ENV, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}}
         pending = {

@@ -5,9 +5,10 @@ Every finished episode is written at once into
 (so under Ray, on the machine that ran ``lola suite``, whichever node ran the episode):
 
 - ``key``: what `--resume` matches exactly: the episode's ``options`` (mode, seed, grid
-  values, deterministic, time limit, record), the scene file's SHA-256 and the project's
-  commit (``<sha>``, ``<sha>+dirty`` when tracked files differ from it, ``unknown``
-  outside a git checkout);
+  values, deterministic, time limit, record), the scene file's SHA-256 (``scene_sha256``),
+  those of the mesh files it names (``mesh_sha256``) and the project's commit (``<sha>``,
+  ``<sha>+dirty.<digest>`` when the checkout differs from it, the digest covering the
+  diff and the untracked files; ``unknown`` outside a git checkout);
 - ``record``: the record of :func:`scripts.suite.aggregate` (``summary``: the episode's
   summary.json, or ``error``: one line).
 
@@ -139,11 +140,6 @@ def run_job(job: EpisodeJob) -> dict:
         return job_record(job, error=one_line(err))
 
 
-def interrupted(record: dict) -> bool:
-    """The episode ended by Ctrl-C (its summary is partial): not a finished episode."""
-    return bool(record.get("summary", {}).get("interrupted"))
-
-
 # --------------------------------------------------------------------------------------
 # The per-episode files
 
@@ -153,25 +149,59 @@ def file_sha256(path: str | Path) -> str:
 
 
 def project_commit(root: Path = ROOT) -> str:
-    """``<sha>``, ``<sha>+dirty`` (tracked files changed) or ``unknown`` (no git checkout)."""
+    """``<sha>``, ``<sha>+dirty.<digest>`` or ``unknown`` (no git checkout).
+
+    The digest (16 hex digits of a SHA-256) covers ``git diff HEAD`` and the path and bytes
+    of every untracked file git does not ignore, so two different uncommitted states of the
+    project never share a key (`--resume` would otherwise take one's episodes for the
+    other's)."""
+    def git(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(["git", *args], cwd=root, capture_output=True, timeout=60)
+
     try:
-        sha = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=30
-        )
+        sha = git("rev-parse", "HEAD")
         if sha.returncode != 0:
             return "unknown"
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=root, capture_output=True, text=True, timeout=60,
-        )  # fmt: skip
+        diff = git("diff", "HEAD", "--binary")
+        untracked = git("ls-files", "--others", "--exclude-standard", "-z")
+        if diff.returncode != 0 or untracked.returncode != 0:
+            return "unknown"
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
-    return sha.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    names = sorted(n for n in untracked.stdout.decode().split("\0") if n)
+    commit = sha.stdout.decode().strip()
+    if not diff.stdout and not names:
+        return commit
+    digest = hashlib.sha256(diff.stdout)
+    for name in names:
+        digest.update(b"\0" + name.encode() + b"\0")
+        try:
+            digest.update((root / name).read_bytes())
+        except OSError:  # vanished or unreadable: its name still counts
+            pass
+    return f"{commit}+dirty.{digest.hexdigest()[:16]}"
 
 
-def episode_key(job: EpisodeJob, scene_sha256: str, commit: str) -> dict:
-    """What `--resume` compares: the options, the scene file's hash, the commit."""
-    return {"options": job.options(), "scene_sha256": scene_sha256, "commit": commit}
+def scene_hashes(path: str | Path) -> dict:
+    """The key's hashes of a scene: ``scene_sha256`` (the file) and ``mesh_sha256`` (every
+    mesh file the scene names, by absolute path; a change to a mesh is a change to the
+    course). A scene that no longer loads keeps only its file's hash (it is an error row)."""
+    from scenes import SceneError, load_scene
+
+    hashes = {"scene_sha256": file_sha256(path), "mesh_sha256": {}}
+    try:
+        scene = load_scene(path)
+    except SceneError:
+        return hashes
+    meshes = {str(o.mesh_file) for o in scene.obstacles if o.mesh_file is not None}
+    hashes["mesh_sha256"] = {m: file_sha256(m) for m in sorted(meshes)}
+    return hashes
+
+
+def episode_key(job: EpisodeJob, hashes: dict, commit: str) -> dict:
+    """What `--resume` compares: the options, the scene's hashes (`scene_hashes`), the
+    commit."""
+    return {"options": job.options(), **hashes, "commit": commit}
 
 
 def episode_path(out_dir: Path, job: EpisodeJob) -> Path:

@@ -16,6 +16,14 @@ Keys (the `lola run` flag each one stands for):
 - ``avoidance``: ``on`` or ``off`` (``--no-avoidance``).
 
 The optimiser on/off is the ``--modes`` axis (``heuristic``, ``optimized``), not a key.
+``params`` and ``gradient`` shape only the optimiser's search, so the ``heuristic`` mode
+(which executes the planner's parameters) is not crossed with them: it runs once per value
+of the other keys, and its combination names leave them out. ``budget`` bounds the
+planning of both modes and is crossed with both.
+
+A number's name is its shortest form (``format(v, "g")``, e.g. ``budget=0.5``) when that
+reads back as the same number, else Python's round-trip ``repr`` (``budget=0.1234567``), so
+two values never share a name, a folder or an episode file.
 """
 
 from __future__ import annotations
@@ -34,6 +42,9 @@ KEYS: dict[str, tuple[str, ...] | None] = {
     "stabilizer": SWITCH,
     "avoidance": SWITCH,
 }
+
+#: The keys that only the ``optimized`` mode is crossed with (module docstring).
+OPTIMIZER_ONLY = ("params", "gradient")
 
 #: One combination's grid values: ``(("params", "n7"), ("budget", 0.5))``.
 GridValues = tuple[tuple[str, str | float], ...]
@@ -90,16 +101,25 @@ def parse_grid(items: Sequence[str], deterministic: bool) -> dict[str, tuple[str
     return grid
 
 
-def combinations(grid: dict[str, tuple[str | float, ...]]) -> list[GridValues]:
-    """The cross product of the grid's values, the first key slowest; ``[()]`` without one."""
+def combinations(
+    grid: dict[str, tuple[str | float, ...]], mode: str = "optimized"
+) -> list[GridValues]:
+    """The cross product of the grid's values for `mode`, the first key slowest; ``[()]``
+    without one. The ``heuristic`` mode leaves out the keys of `OPTIMIZER_ONLY`."""
     out: list[GridValues] = [()]
     for key, values in grid.items():
+        if mode == "heuristic" and key in OPTIMIZER_ONLY:
+            continue
         out = [(*c, (key, v)) for c in out for v in values]
     return out
 
 
 def _text(value: str | float) -> str:
-    return format(value, "g") if isinstance(value, float) else value
+    """The value's name: shortest when exact, else round-trip (module docstring)."""
+    if not isinstance(value, float):
+        return value
+    short = format(value, "g")
+    return short if float(short) == value else repr(value)
 
 
 def combination_name(mode: str, values: GridValues) -> str:

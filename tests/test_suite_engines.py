@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from scripts import suite
+from scripts import suite, suite_episode, suite_grid
 from scripts.cli import main
 from scripts.compare_summaries import without_wall_clock
 from scripts.exceptions import UsageError
@@ -212,6 +212,61 @@ def test_resume_skips_exact_matches_only(tmp_path, steps_in_place_toml, capsys):
     assert "resume: skipped 0 episode(s), ran 2" in resumed("--time-limit", "1.5")
 
 
+def test_resume_runs_again_when_a_mesh_the_scene_names_changed(tmp_path, capsys):
+    """The key holds the hash of every mesh file a scene names, not only the scene file's."""
+    import trimesh
+
+    (tmp_path / "stones").mkdir()
+    mesh = tmp_path / "stones" / "rock.stl"
+    shutil.copy(ROOT / "scenes" / "meshes" / "rock.stl", mesh)
+    scene = tmp_path / "outside.toml"
+    scene.write_text(_OUTSIDE)
+    argv = ["suite", str(scene), "--modes", "heuristic", "--time-limit", "0.3", "--quiet"]
+    argv += ["--out", str(tmp_path / "out")]
+    assert main(argv) == 0
+    stored = json.loads((tmp_path / "out" / "episodes" / "outside__heuristic__2.json").read_text())
+    assert list(stored["key"]["mesh_sha256"]) == [str(mesh.resolve())]
+    capsys.readouterr()
+    assert main([*argv, "--resume"]) == 0
+    assert "resume: skipped 1 episode(s), ran 0" in capsys.readouterr().out
+    trimesh.load(mesh).apply_scale(0.9).export(mesh)  # the same scene file, a smaller rock
+    assert main([*argv, "--resume"]) == 0
+    assert "resume: skipped 0 episode(s), ran 1" in capsys.readouterr().out
+
+
+def git_checkout(folder: Path) -> Path:
+    """A git checkout with one committed file, ``a.py``."""
+    folder.mkdir()
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=folder, check=True, capture_output=True)
+
+    git("init", "-q")
+    (folder / "a.py").write_text("x = 1\n")
+    (folder / ".gitignore").write_text("outputs/\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "one")
+    return folder
+
+
+def test_the_commit_of_the_key_tells_uncommitted_states_apart(tmp_path):
+    root = git_checkout(tmp_path / "repo")
+    clean = suite_episode.project_commit(root)
+    assert len(clean) == 40 and "+" not in clean
+    (root / "outputs").mkdir()
+    (root / "outputs" / "result.json").write_text("{}")  # ignored: still clean
+    assert suite_episode.project_commit(root) == clean
+    (root / "a.py").write_text("x = 2\n")
+    two = suite_episode.project_commit(root)
+    (root / "a.py").write_text("x = 3\n")
+    three = suite_episode.project_commit(root)
+    assert two.startswith(clean + "+dirty.") and three.startswith(clean + "+dirty.")
+    assert two != three  # two different edits: two keys
+    (root / "b.py").write_text("y = 1\n")  # an untracked source counts too
+    assert suite_episode.project_commit(root) not in (two, three)
+    assert suite_episode.project_commit(tmp_path) == "unknown"  # no checkout
+
+
 @pytest.mark.parametrize("engine", ["local", "ray"])
 def test_ctrl_c_leaves_a_valid_partial_suite_and_resume_runs_the_rest(
     engine, tmp_path, steps_in_place_toml, request
@@ -228,12 +283,17 @@ def test_ctrl_c_leaves_a_valid_partial_suite_and_resume_runs_the_rest(
     proc = subprocess.Popen(
         command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
-    deadline = time.monotonic() + 180
-    while not list(out.glob("episodes/*.json")) and time.monotonic() < deadline:
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
+    try:  # a failed assertion or a timeout must not leave the suite (and Ray) running
+        deadline = time.monotonic() + 180
+        while not list(out.glob("episodes/*.json")) and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130, (stdout, stderr)
     assert "interrupted" in stderr and "Traceback" not in stderr, stderr
     content = json.loads((out / "suite.json").read_text())
@@ -281,6 +341,27 @@ def test_the_grid_sets_the_episodes_options(tmp_path, steps_in_place_toml):
     assert md.index("| tiny | optimized,stabilizer=on,budget=0.3 |") < md.index(
         "| tiny | optimized,stabilizer=off,budget=0.45 |"
     )
+
+
+def test_grid_values_never_share_a_name():
+    grid = parse_grid(["budget=0.1234567,0.1234568,0.5,2"], False)
+    names = [suite.combination_name("optimized", c) for c in suite_grid.combinations(grid)]
+    assert names == [
+        "optimized,budget=0.1234567",
+        "optimized,budget=0.1234568",
+        "optimized,budget=0.5",
+        "optimized,budget=2",
+    ]
+
+
+def test_the_heuristic_mode_is_not_crossed_with_the_optimizers_keys(tmp_path, steps_in_place_toml):
+    (path,) = tiny_scenes(tmp_path, steps_in_place_toml, ["tiny"])
+    grid = parse_grid(["params=n3,n7", "gradient=fd,analytic", "budget=0.3,0.4"], False)
+    jobs, errors, _ = suite.plan_jobs([path], suite.MODES, None, tmp_path, False, False, grid)
+    names = [j.combination for j in jobs]
+    assert not errors and len(names) == len(set(names)) == 2 + 8
+    assert names[:2] == ["heuristic,budget=0.3", "heuristic,budget=0.4"]
+    assert "optimized,params=n7,gradient=analytic,budget=0.4" in names
 
 
 def test_the_grid_reaches_the_optimizer_config():
@@ -346,6 +427,39 @@ def test_bad_suite_options_are_one_line_and_exit_2(argv, message, capsys, tmp_pa
     err = capsys.readouterr().err.strip()
     assert message in err and "Traceback" not in err and len(err.splitlines()) == 1, err
     assert not (tmp_path / "suite.json").exists()
+
+
+@pytest.mark.parametrize("kind", ["file", "read-only"])
+def test_an_out_that_cannot_be_written_is_one_line_and_exit_2(kind, tmp_path, capsys):
+    out = tmp_path / "out"
+    if kind == "file":
+        out.write_text("not a folder")
+    else:
+        out.mkdir()
+        out.chmod(0o500)
+        if os.access(out, os.W_OK):  # root writes anyway: a file under it stands in
+            out.chmod(0o700)
+            out = out / "file"
+            out.write_text("")
+    try:
+        assert main(["suite", "flat", "--out", str(out / "suite"), "--quiet"]) == 2
+    finally:
+        (tmp_path / "out").chmod(0o700)
+    err = capsys.readouterr().err.strip()
+    assert "cannot write there" in err and "outputs/suite" in err, err
+    assert "Traceback" not in err and len(err.splitlines()) == 1
+
+
+def test_a_ray_suite_without_workers_records_the_instances_cpus(
+    tmp_path, steps_in_place_toml, ray_instance
+):
+    """suite.json's ``workers`` is what ran at once: the Ray instance's 2 CPUs."""
+    (path,) = tiny_scenes(tmp_path, steps_in_place_toml, ["tiny"])
+    content = suite.run_suite(
+        [path], tmp_path / "out", modes=("heuristic",), progress=False, engine="ray",
+        time_limit_s=0.3,
+    )  # fmt: skip
+    assert content["options"]["workers"] == 2 and "error" not in content["episodes"][0]
 
 
 def test_engine_ray_without_ray_names_the_extra(monkeypatch, capsys, tmp_path):
