@@ -25,6 +25,10 @@ MAX_PUSH_FORCE_N = 2000.0
 MAX_PUSH_DURATION_S = 5.0
 MAX_OBSTACLE_SPEED_MPS = 2.0
 UPPER_BODY_MASS_SCALE_RANGE = (0.5, 2.0)
+#: A stair's rise [m]: above it a step is a wall, not a stair.
+MAX_STAIR_RISE_M = 0.5
+#: Rises of one flight (its treads are one box each).
+MAX_STAIRS_STEPS = 100
 
 
 @dataclass(frozen=True)
@@ -67,6 +71,7 @@ PUSH_TIME_RANGE = Range(0.0, unit="s")
 COMMAND_TIME_RANGE = Range(0.0, unit="s")
 PUSH_FORCE_RANGE = Range(-MAX_PUSH_FORCE_N, MAX_PUSH_FORCE_N, unit="N")
 PUSH_DURATION_RANGE = Range(0.0, MAX_PUSH_DURATION_S, lo_open=True, unit="s")
+RISE_RANGE = Range(0.0, MAX_STAIR_RISE_M, lo_open=True, unit="m")
 MASS_SCALE_RANGE = Range(*UPPER_BODY_MASS_SCALE_RANGE)
 
 

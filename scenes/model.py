@@ -114,6 +114,10 @@ class Obstacle(ObstacleGeometry):
         scale: Per-axis scale of the mesh file's vertices (unitless).
         velocity: Constant horizontal velocity (vx, vy) in [m/s], world; (0, 0) is static;
             its magnitude is at most :data:`MAX_OBSTACLE_SPEED_MPS`.
+        walkable: The top face is a surface to stand on (a static box only; the treads and
+            landing of `scenes.stairs.Stairs`). It stays an obstacle for every other part of
+            the robot and for the swing; a sole resting on it is standing, not a collision
+            (`sim.collision_monitor`), which a sole on any other obstacle is.
     """
 
     name: str
@@ -127,6 +131,7 @@ class Obstacle(ObstacleGeometry):
     mesh_file: pathlib.Path | None = None
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     velocity: tuple[float, float] = (0.0, 0.0)
+    walkable: bool = False
 
     def __post_init__(self) -> None:
         owner = f"Obstacle {self.name!r}"
@@ -174,6 +179,20 @@ class Obstacle(ObstacleGeometry):
                 f"|v| must be <= {MAX_OBSTACLE_SPEED_MPS:g} m/s"
             )
         set_(self, "velocity", velocity)
+        if not isinstance(self.walkable, bool):
+            raise SceneError(f"{owner}: walkable must be true or false, got {self.walkable!r}")
+        if self.walkable and (self.shape != "box" or self.moving):
+            raise SceneError(
+                f"{owner}: only a static box (or the stairs shape) can be walkable, not a "
+                f"{'moving ' if self.moving else ''}{self.shape}"
+            )
+
+    @property
+    def top_z(self) -> float:
+        """Height of a box's top face [m] (walkable surfaces are boxes)."""
+        if self.size is None:
+            raise SceneError(f"Obstacle {self.name!r}: a {self.shape} has no flat top")
+        return self.pos[2] + 0.5 * self.size[2]
 
     @property
     def moving(self) -> bool:

@@ -25,10 +25,12 @@ from scenes.limits import (
     MASS_SCALE_RANGE,
     MAX_OBSTACLE_SIZE_M,
     MAX_OBSTACLE_SPEED_MPS,
+    MAX_STAIRS_STEPS,
     POSITION_RANGE,
     PUSH_DURATION_RANGE,
     PUSH_FORCE_RANGE,
     PUSH_TIME_RANGE,
+    RISE_RANGE,
     SCALE_RANGE,
     SIZE_RANGE,
     STEP_TIME_RANGE,
@@ -51,6 +53,7 @@ from scenes.model import (
     Scene,
     folder_name_problem,
 )
+from scenes.stairs import DEFAULT_LANDING_M, Stairs
 
 TOP_LEVEL_KEYS = (
     "name",
@@ -71,7 +74,7 @@ WALKING_KEYS = ("step_time",)
 OBSTACLE_COMMON_KEYS = ("name", "shape", "pos", "yaw")
 OBSTACLE_MOTION_KEYS = ("velocity",)  # any shape; listed after the shape's own keys
 SHAPE_KEYS = {
-    "box": ("size",),
+    "box": ("size", "walkable"),
     "cylinder": ("radius", "length", "axis"),
     "sphere": ("radius",),
     "capsule": ("radius", "length", "axis"),
@@ -84,6 +87,11 @@ SHAPE_REQUIRED_KEYS = {
     "capsule": ("radius", "length"),
     "mesh": ("file",),
 }
+#: The keys of a ``shape = "stairs"`` table (`scenes.stairs`); it does not move.
+STAIRS_KEYS = ("name", "shape", "pos", "yaw", "steps", "rise", "run", "width", "landing")
+STAIRS_REQUIRED_KEYS = ("steps", "rise", "run", "width", "pos")
+#: Every shape a scene file may name: the obstacles' and ``stairs`` (a flight of boxes).
+FILE_SHAPES = (*SHAPES, "stairs")
 FOOTSTEP_KEYS = ("foot", "pose", "clearance")
 PUSH_KEYS = ("time", "force", "duration")
 MODEL_ERROR_KEYS = ("upper_body_mass_scale",)
@@ -293,9 +301,15 @@ class SceneParser:
         obstacles: list[Obstacle] = []
         first_index: dict[str, int] = {}
         stance = footprint.stance_rectangle(start.x, start.y, start.yaw)
+        parts = []
         for i, item in enumerate(items):
             key = f"obstacles[{i}]"
-            obstacle = self.obstacle(item, key, default_name=f"obstacle_{i}")
+            if isinstance(item, Mapping) and item.get("shape") == "stairs":
+                parts += [(key, box) for box in self.stairs(item, key, f"obstacle_{i}").boxes()]
+            else:
+                parts.append((key, self.obstacle(item, key, default_name=f"obstacle_{i}")))
+        for key, obstacle in parts:
+            i = key
             if obstacle.name in RESERVED_OBSTACLE_NAMES:
                 self.fail(
                     f"{key}.name",
@@ -306,7 +320,7 @@ class SceneParser:
                 self.fail(
                     f"{key}.name",
                     f"duplicate obstacle name {obstacle.name!r}, "
-                    f"also used by obstacles[{first_index[obstacle.name]}]",
+                    f"also used by {first_index[obstacle.name]}",
                 )
             first_index[obstacle.name] = i
             if obstacle.intersects_vertical_prism(stance, 0.0, footprint.STANCE_HEIGHT_M):
@@ -324,7 +338,7 @@ class SceneParser:
     def obstacle(self, value: Any, key: str, default_name: str) -> Obstacle:
         if not isinstance(value, Mapping):
             self.fail(key, f"must be a table, got {_type_name(value)} {_short(value)}")
-        shapes = ", ".join(SHAPES)
+        shapes = ", ".join(FILE_SHAPES)
         if "shape" not in value:
             self.fail(f"{key}.shape", f"missing required key; one of: {shapes}")
         shape = self.string(value["shape"], f"{key}.shape")
@@ -335,17 +349,7 @@ class SceneParser:
         for name in SHAPE_REQUIRED_KEYS[shape] + ("pos",):
             self.required(table, key, name)
 
-        name = default_name
-        if "name" in table:
-            name = self.string(table["name"], f"{key}.name")
-            if not name.strip():
-                self.fail(f"{key}.name", "must not be empty")
-            if NAME_SCOPE_SEPARATOR in name:
-                self.fail(
-                    f"{key}.name",
-                    f"obstacle name {name!r} contains {NAME_SCOPE_SEPARATOR!r}, which MuJoCo "
-                    "and the recording keep for their name scopes",
-                )
+        name = self.obstacle_name(table, key, default_name)
         fields: dict[str, Any] = {
             "name": name,
             "shape": shape,
@@ -354,6 +358,10 @@ class SceneParser:
         }
         if "velocity" in table:
             fields["velocity"] = self.obstacle_velocity(table["velocity"], f"{key}.velocity")
+        if "walkable" in table:
+            fields["walkable"] = self.boolean(table["walkable"], f"{key}.walkable")
+            if fields["walkable"] and "velocity" in fields and any(fields["velocity"]):
+                self.fail(f"{key}.walkable", "a moving box cannot be walkable; drop velocity")
         if shape == "box":
             fields["size"] = self.vector(
                 table["size"], f"{key}.size", 3, "full extents [x, y, z] in [m]", SIZE_RANGE
@@ -383,6 +391,62 @@ class SceneParser:
                     f"{MAX_OBSTACLE_SIZE_M:g} m limit",
                 )
         return obstacle
+
+    def obstacle_name(self, table: dict, key: str, default_name: str) -> str:
+        if "name" not in table:
+            return default_name
+        name = self.string(table["name"], f"{key}.name")
+        if not name.strip():
+            self.fail(f"{key}.name", "must not be empty")
+        if NAME_SCOPE_SEPARATOR in name:
+            self.fail(
+                f"{key}.name",
+                f"obstacle name {name!r} contains {NAME_SCOPE_SEPARATOR!r}, which MuJoCo "
+                "and the recording keep for their name scopes",
+            )
+        return name
+
+    def boolean(self, value: Any, key: str) -> bool:
+        if not isinstance(value, bool):
+            self.fail(key, f"must be true or false, got {_type_name(value)} {_short(value)}")
+        return value
+
+    def stairs(self, value: dict, key: str, default_name: str) -> Stairs:
+        """A ``shape = "stairs"`` table (`scenes.stairs.Stairs`)."""
+        table = self.table(value, key, STAIRS_KEYS, "for stairs")
+        for name in STAIRS_REQUIRED_KEYS:
+            self.required(table, key, name)
+        name = self.obstacle_name(table, key, default_name)
+        steps = table["steps"]
+        if (
+            isinstance(steps, bool)
+            or not isinstance(steps, int)
+            or not 1 <= steps <= MAX_STAIRS_STEPS
+        ):
+            self.fail(
+                f"{key}.steps",
+                f"must be a whole number of steps from 1 to {MAX_STAIRS_STEPS}, "
+                f"got {_short(steps)}",
+            )
+        pos = self.vector(table["pos"], f"{key}.pos", 3, "[x, y, 0] in [m]", POSITION_RANGE)
+        if pos[2] != 0.0:
+            self.fail(
+                f"{key}.pos",
+                f"the bottom step's front edge stands on the floor: [x, y, 0], got z = {pos[2]:g}",
+            )
+        with self.at(key):
+            return Stairs(
+                name=name,
+                pos=pos,
+                yaw=self.number(table.get("yaw", 0.0), f"{key}.yaw"),
+                steps=steps,
+                rise_m=self.number(table["rise"], f"{key}.rise", RISE_RANGE),
+                run_m=self.number(table["run"], f"{key}.run", SIZE_RANGE),
+                width_m=self.number(table["width"], f"{key}.width", SIZE_RANGE),
+                landing_m=self.number(
+                    table.get("landing", DEFAULT_LANDING_M), f"{key}.landing", SIZE_RANGE
+                ),
+            )
 
     def obstacle_velocity(self, value: Any, key: str) -> tuple[float, float]:
         velocity = self.vector(value, key, 2, "[vx, vy] in [m/s]")

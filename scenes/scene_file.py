@@ -20,6 +20,16 @@ is a :class:`SceneError` naming the file, the key path and the valid alternative
     pos = [1.6, 0.0, 0.06]          # centre [m]
     yaw = 0.0                       # [rad], optional
     velocity = [0.0, 0.0]           # optional [vx, vy] [m/s], |v| <= 2; moves from t = 0
+    walkable = false                # optional, a static box only: its top can be stood on
+    [[obstacles]]
+    shape = "stairs"                # a flight of walkable boxes (scenes.stairs)
+    steps = 4                       # rises, 1 .. 100; the last one's top is the landing
+    rise = 0.14                     # [m], in (0, 0.5]
+    run = 0.30                      # tread depth [m]
+    width = 1.2                     # [m]
+    landing = 1.0                   # optional landing depth [m]
+    pos = [1.0, 0.0, 0.0]           # bottom step's front edge centre on the floor [m]
+    yaw = 0.0                       # direction of ascent [rad], optional
     [[footsteps]]                   # optional explicit footsteps
     foot = "left"                   # left | right
     pose = [0.3, 0.1, 0.0]          # x [m], y [m], yaw [rad]

@@ -15,14 +15,16 @@ What counts as a collision (a signed distance below zero at a tick):
   floor; these entries name the floor as `other_geom`.
 
 Exemption (a sole standing on something): a contact between a sole or toe geom
-(`FLOOR_CONTACT_GEOMS`) and an obstacle is not a collision when both hold:
+(`FLOOR_CONTACT_GEOMS`) and a walkable obstacle (:attr:`scenes.Obstacle.walkable`: a
+platform's top, a stair's tread or landing) is not a collision when both hold:
   1. the contact normal (from `mj_geomDistance`'s `fromto`) is within `stand_max_tilt_rad` of
      vertical, and
   2. the lowest point of the sole box is no lower than the obstacle's highest point minus
      `stand_tolerance_m`.
 So a sole resting on a platform's top face (penetrating it by up to the tolerance) is
 standing; a sole pushed into a platform's side, or sunk deeper than the tolerance into it, is
-a collision. For a penetration too shallow to give a normal (below 1e-9 m) only rule 2 is used.
+a collision, and so is a sole on top of any obstacle that is not walkable (a bar, a post).
+For a penetration too shallow to give a normal (below 1e-9 m) only rule 2 is used.
 
 Contact episodes: per pair, an episode starts at the first tick whose distance is below zero
 (and not exempt) and ends at the first tick where it is not. Each episode gives one
@@ -196,6 +198,7 @@ class CollisionMonitor:
         """
         model = self._model
         adjacent = adjacent_bodies(model, scene_model.robot_geom_ids)
+        walkable = [o.walkable for o in scene_model.scene.obstacles]  # scene order
         nr, no = len(robot), len(obstacles)
         nx = nr + no
         self._nr, self._no, self._nx = nr, no, nx
@@ -223,7 +226,7 @@ class CollisionMonitor:
                     self._cull[j, i] = max(margin, self._clearance_range_m)
                     self._distmax[f] = self._clearance_range_m
                     self._obstacle_of[f] = j - nr
-                    self._sole_vs_obstacle[f] = ga in soles
+                    self._sole_vs_obstacle[f] = ga in soles and walkable[j - nr]
             f = nx * nx + i
             self._g1[f], self._g2[f] = ga, self._floor
             self._names[f] = (scene_model.geom_name(ga), FLOOR_NAME)

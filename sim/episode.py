@@ -33,6 +33,7 @@ from pathlib import Path
 
 from planner.footstep_plan import other_foot
 from scenes import Scene
+from scenes.surfaces import surface_height_m
 from sim.commands import CommandQueue, commands_in_time_order
 from sim.end_conditions import EndConditions, default_time_limit_s
 from sim.episode_setup import EpisodeOptions, first_swing_foot, set_up_episode
@@ -121,7 +122,8 @@ def run_episode(scene: Scene, options: EpisodeOptions) -> EpisodeResult:
             if setup.head is not None:
                 setup.head.aim(pattern, goal)
             if setup.renderer is not None:
-                setup.renderer.start_step(plan, pattern, goal, trace.steps)
+                goal_z = surface_height_m(scene.obstacles, goal.x, goal.y)
+                setup.renderer.start_step(plan, pattern, goal, trace.steps, goal_z)
             shift = run_ticks(setup, trace, ends, plan, pattern, bool(commands.pending))
             if ends.stop_reason is not None:
                 break

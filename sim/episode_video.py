@@ -29,14 +29,17 @@ class EpisodeVideo:
         self.step_index: int | None = None
         self.verdict = "standing"
 
-    def start_step(self, plan, pattern: StepPattern, goal: Pose2D, steps: list[dict]) -> None:
+    def start_step(
+        self, plan, pattern: StepPattern, goal: Pose2D, steps: list[dict], goal_z_m: float = 0.0
+    ) -> None:
         """The step about to execute: the planning unit's StepPlan `plan` and its `pattern`,
-        the `goal` it walks to, and summary.json's step records so far (`steps`; a walking
-        step's own record is the last of them)."""
+        the `goal` it walks to (on the surface `goal_z_m` [m] high), and summary.json's step
+        records so far (`steps`; a walking step's own record is the last of them)."""
         record = None if plan.is_stop else steps[-1]
         self.step_index = None if record is None else record["index"]
         self.verdict = step_verdict(record, plan.footsteps.reason if plan.is_stop else "")
-        self.decorations = PlanDecorations(goal, tuple(s.foothold for s in pattern.steps))
+        footholds = tuple(s.foothold for s in pattern.steps)
+        self.decorations = PlanDecorations(goal, footholds, goal_z_m)
 
     def caption(self, t_s: float) -> str:
         """The caption of a frame at sim time `t_s` [s]."""

@@ -44,17 +44,19 @@ _IDENTITY = np.eye(3).reshape(-1)
 
 @dataclass(frozen=True)
 class PlanDecorations:
-    """What to draw: the `goal` (None: none) and the planned `footholds` in order."""
+    """What to draw: the `goal` (None: none) on the surface `goal_z_m` [m] high under it
+    (`scenes.surfaces`), and the planned `footholds` in order."""
 
     goal: Pose2D | None = None
     footholds: tuple[Foothold, ...] = ()
+    goal_z_m: float = 0.0
 
     def points_m(self) -> np.ndarray:
         """The goal's and the footholds' positions, world (n, 3) [m] (the free camera
         frames them with the robot and the obstacles)."""
         pts = [(f.x, f.y, f.z) for f in self.footholds]
         if self.goal is not None:
-            pts.append((self.goal.x, self.goal.y, 0.0))
+            pts.append((self.goal.x, self.goal.y, self.goal_z_m))
         return np.array(pts, dtype=float).reshape(-1, 3)
 
 
@@ -65,7 +67,7 @@ def draw_decorations(scene: mujoco.MjvScene, decorations: PlanDecorations) -> in
     for f in decorations.footholds:
         _draw_foothold(scene, f)
     if decorations.goal is not None:
-        _draw_goal(scene, decorations.goal)
+        _draw_goal(scene, decorations.goal, decorations.goal_z_m)
     return scene.ngeom - n0
 
 
@@ -123,9 +125,9 @@ def _draw_foothold(scene: mujoco.MjvScene, f: Foothold) -> None:
     _draw_geom(scene, box, size, pos, mat, FOOT_RGBA[f.foot])
 
 
-def _draw_goal(scene: mujoco.MjvScene, goal: Pose2D) -> None:
-    """The goal's disc and its yaw arrow."""
-    z = DECORATION_LIFT_M + PLATE_HALF_THICKNESS_M
+def _draw_goal(scene: mujoco.MjvScene, goal: Pose2D, surface_z_m: float) -> None:
+    """The goal's disc on the surface `surface_z_m` [m] high and its yaw arrow."""
+    z = surface_z_m + DECORATION_LIFT_M + PLATE_HALF_THICKNESS_M
     centre = np.array([goal.x, goal.y, z])
     size = np.array([GOAL_RADIUS_M, PLATE_HALF_THICKNESS_M, 0.0])
     _draw_geom(scene, mujoco.mjtGeom.mjGEOM_CYLINDER, size, centre, _IDENTITY, GOAL_RGBA)

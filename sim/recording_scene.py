@@ -25,6 +25,7 @@ from sim.recording_style import (
     ROBOT_LEFT_RGB,
     ROBOT_RGB,
     ROBOT_RIGHT_RGB,
+    WALKABLE_RGB,
 )
 
 #: The MuJoCo geom types the recording draws for the robot, by the name used below.
@@ -104,7 +105,8 @@ def log_static_scene(rec: rr.RecordingStream, scene: Scene) -> None:
 
 def obstacle_archetype(obstacle: Any) -> rr.AsComponents:
     """The rerun archetype of a scene obstacle (`scenes.Obstacle`), world frame [m]."""
-    common = {"colors": OBSTACLE_RGB, "fill_mode": "solid", "labels": obstacle.name}
+    rgb = WALKABLE_RGB if getattr(obstacle, "walkable", False) else OBSTACLE_RGB
+    common = {"colors": rgb, "fill_mode": "solid", "labels": obstacle.name}
     if obstacle.shape == "box":
         return rr.Boxes3D(
             centers=[obstacle.pos],

@@ -5,7 +5,7 @@ Colours are RGB (0-255); radii and lengths are in metres (see `sim.recording` fo
 
 from __future__ import annotations
 
-from sim.scene_builder import OBSTACLE_RGBA
+from sim.scene_builder import OBSTACLE_RGBA, WALKABLE_RGBA
 
 APPLICATION_ID = "lola"
 #: Timeline of everything that happens in the episode: a duration in simulated seconds.
@@ -22,6 +22,7 @@ LEFT_RGB = (40, 110, 255)
 RIGHT_RGB = (40, 200, 80)
 STEP_OVER_RGB = (255, 150, 0)
 OBSTACLE_RGB = tuple(round(255 * c) for c in OBSTACLE_RGBA[:3])
+WALKABLE_RGB = tuple(round(255 * c) for c in WALKABLE_RGBA[:3])
 ROBOT_RGB = (175, 180, 190)
 ROBOT_LEFT_RGB = (150, 175, 235)
 ROBOT_RIGHT_RGB = (150, 215, 160)

@@ -31,6 +31,8 @@ from scenes.orientation import obstacle_quat_wxyz, quat_mul_wxyz, yaw_quat_wxyz
 ROBOT_PREFIX = "lola/"
 FLOOR_GEOM = "floor"
 OBSTACLE_RGBA = (0.95, 0.55, 0.15, 1.0)
+#: Walkable obstacles (platforms, stairs): stone grey, to tell them from what to avoid.
+WALKABLE_RGBA = (0.62, 0.64, 0.70, 1.0)
 OFFSCREEN_SIZE = (1920, 1080)
 #: The sky: a gradient skybox texture (visual only: no body, geom or physics parameter), from
 #: light blue at the zenith (rgb1) to a pale haze at the nadir (rgb2), hidden below the
@@ -42,7 +44,8 @@ SKY_RGB_NADIR = (0.93, 0.95, 0.97)
 
 def _add_obstacle(arena: mjcf.RootElement, obstacle: Obstacle) -> None:
     body = arena.worldbody.add("body", name=obstacle.name, mocap=True)
-    common = dict(name=obstacle.name, rgba=OBSTACLE_RGBA, group=0)
+    rgba = WALKABLE_RGBA if obstacle.walkable else OBSTACLE_RGBA
+    common = dict(name=obstacle.name, rgba=rgba, group=0)
     if obstacle.shape == "mesh":
         # Vertices are given in world coordinates already (scaled, yawed, translated).
         verts = obstacle.vertices_world()

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from planner.footstep_plan import FootstepPlan, other_foot
+from scenes.surfaces import goal_height_m
 from sim.commands import CommandQueue
 from sim.episode_setup import first_swing_foot, footstep_planner
 from sim.head_gaze import (
@@ -100,7 +101,7 @@ def scene_picture(
         plan_time_s = time.perf_counter() - t0 if plan else 0.0
         footholds = () if footsteps is None else tuple(footsteps.footholds)
         pan, tilt = pose_head(sm, data, footholds)
-        decorations = PlanDecorations(sm.scene.goal, footholds)
+        decorations = PlanDecorations(sm.scene.goal, footholds, goal_height_m(sm.scene))
         image = renderer.render(data, camera=camera, decorations=decorations)
     finally:
         renderer.close()

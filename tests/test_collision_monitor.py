@@ -26,9 +26,10 @@ def _scene_with(*obstacles):
     )
 
 
-def _box(name="box", size=(0.08, 0.1, 0.1)):
+def _box(name="box", size=(0.08, 0.1, 0.1), walkable=False):
     # parked far from the robot; the tests move it with data.mocap_pos
-    return {"name": name, "shape": "box", "size": list(size), "pos": [3.0, 2.0, 0.5]}
+    box = {"name": name, "shape": "box", "size": list(size), "pos": [3.0, 2.0, 0.5]}
+    return {**box, "walkable": True} if walkable else box
 
 
 def _standing(sm):
@@ -255,8 +256,9 @@ def test_cull_misses_no_penetration_at_random_configurations():
 # ------------------------------------------------------------------ soles on obstacles
 
 
-def test_sole_standing_on_a_platform_top_is_not_a_collision():
-    sm = compile_scene(_scene_with(_box("platform", size=(0.3, 0.2, 0.02))))
+@pytest.mark.parametrize("walkable", [True, False])
+def test_sole_standing_on_a_platform_top_is_a_collision_unless_it_is_walkable(walkable):
+    sm = compile_scene(_scene_with(_box("platform", size=(0.3, 0.2, 0.02), walkable=walkable)))
     data = _standing(sm)
     foot, _, _ = _geom(sm, data, "right_foot")
     top = _sole_bottom_z(sm, data, "right_foot") + 0.001  # the sole sinks 1 mm into the top
@@ -273,6 +275,9 @@ def test_sole_standing_on_a_platform_top_is_not_a_collision():
     assert dist == pytest.approx(-0.001, abs=1e-4)
     monitor = CollisionMonitor(sm)
     monitor.update(0.0, data)
+    if not walkable:  # a sole on a bar's or a post's top is a collision
+        assert frozenset(("right_foot", "platform")) in _pairs(monitor.collisions)
+        return
     assert monitor.collisions == []
     assert monitor.min_clearance_m["platform"] == 0.0  # standing on it counts as touching
 
