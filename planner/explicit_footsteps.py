@@ -22,9 +22,35 @@ import math
 from collections.abc import Sequence
 
 from planner.exceptions import PlanningError
+from planner.foothold_support import EDGE_MARGIN_M, support_height_m, support_heights_m
 from planner.footstep_plan import FixedFootstepsMixin, Foothold, FootstepPlan, goal_reached
 from planner.swing_parameters import SwingParameters
-from scenes import Footstep, Pose2D
+from scenes import Footstep, Obstacle, Pose2D
+from scenes.surfaces import walkable_tops
+
+
+def _step_heights(steps, floor_z: float, surfaces: Sequence[Obstacle]) -> list[float]:
+    """Each step's sole height [m]: `floor_z` without walkable surfaces, else the surface
+    it stands on fully (`planner.foothold_support`)."""
+    if not walkable_tops(surfaces):
+        return [floor_z] * len(steps)
+    heights = []
+    for i, step in enumerate(steps):
+        z = support_height_m(surfaces, step.pose.x, step.pose.y, step.pose.yaw)
+        if z is None:
+            found = sorted(
+                {
+                    round(float(h), 4)
+                    for h in support_heights_m(surfaces, step.pose.x, step.pose.y, step.pose.yaw)
+                }
+            )
+            raise PlanningError(
+                f"footsteps[{i}] ({step.foot} at [{step.pose.x:g}, {step.pose.y:g}]) is not "
+                f"fully on one surface: its sole spans the heights {found} m; place the whole "
+                f"sole at least {EDGE_MARGIN_M:g} m inside a walkable top, or off every top"
+            )
+        heights.append(floor_z + z)
+    return heights
 
 
 class ExplicitFootsteps(FixedFootstepsMixin):
@@ -35,13 +61,21 @@ class ExplicitFootsteps(FixedFootstepsMixin):
             y [m], yaw [rad] in the world frame; optional ``clearance_m`` [m]: the
             swing's dz, see the module docstring).
         floor_z: Height of the floor under every step in [m].
+        surfaces: The scene's obstacles: a step on a walkable top
+            (`scenes.surfaces`) stands at its height above `floor_z`.
 
     Raises:
         PlanningError: A step is not a ``Footstep``, two consecutive steps use the same foot,
-            or ``floor_z`` is not finite.
+            a step is not fully on one surface (`planner.foothold_support`), or ``floor_z``
+            is not finite.
     """
 
-    def __init__(self, footsteps: Sequence[Footstep], floor_z: float = 0.0) -> None:
+    def __init__(
+        self,
+        footsteps: Sequence[Footstep],
+        floor_z: float = 0.0,
+        surfaces: Sequence[Obstacle] = (),
+    ) -> None:
         if not math.isfinite(floor_z):
             raise PlanningError(f"floor_z must be finite, got {floor_z!r}")
         steps = tuple(footsteps)
@@ -55,16 +89,17 @@ class ExplicitFootsteps(FixedFootstepsMixin):
                     f"footsteps[{i}] uses the {step.foot} foot like footsteps[{i - 1}]; "
                     "explicit footsteps must alternate between left and right"
                 )
+        heights = _step_heights(steps, float(floor_z), surfaces)
         self._footholds = tuple(
             Foothold(
                 foot=s.foot,
                 x=s.pose.x,
                 y=s.pose.y,
-                z=float(floor_z),
+                z=z,
                 yaw=s.pose.yaw,
                 swing=None if s.clearance_m is None else SwingParameters(dz_m=s.clearance_m),
             )
-            for s in steps
+            for s, z in zip(steps, heights, strict=True)
         )
         self._consumed = 0
         self._planned = False  # plan() has returned a plan since the last consume()

@@ -229,7 +229,8 @@ def check_scene(scene: Scene) -> SceneModel:
     _apply_model_error(sm.model, scene)
     if scene.footsteps:
         first_goal = CommandQueue(scene).first_goal()
-        ExplicitFootsteps(scene.footsteps).check_first_swing(first_swing_foot(scene, first_goal))
+        explicit = ExplicitFootsteps(scene.footsteps, surfaces=scene.obstacles)
+        explicit.check_first_swing(first_swing_foot(scene, first_goal))
     return sm
 
 
@@ -259,7 +260,7 @@ def footstep_planner(
     """The scene's explicit footsteps if it lists any; else A* among its obstacles (bounded
     by expansions only if `deterministic`, timed by `clock`); else free-space footsteps."""
     if scene.footsteps:
-        return ExplicitFootsteps(scene.footsteps, floor_z=0.0)
+        return ExplicitFootsteps(scene.footsteps, floor_z=0.0, surfaces=scene.obstacles)
     if _plans_with_astar(scene):
         config = AStarConfig(deterministic=deterministic)
         return AStarFootsteps(scene.obstacles, config=config, clock=clock)
