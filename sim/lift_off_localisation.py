@@ -72,12 +72,13 @@ def lift_off_index(samples: TaskSamples) -> int | None:
     return int(swing[0]) if swing.size else None
 
 
-def stands_flat(sole_xpos, sole_xmat) -> bool:
+def stands_flat(sole_xpos, sole_xmat, surface_z_m: float = 0.0) -> bool:
     """Whether a sole (its site's world position (3,), rotation matrix (9,)) stands flat on
-    the floor (:data:`FLAT_HEIGHT_M`, :data:`FLAT_TILT_RAD`)."""
-    return abs(float(sole_xpos[2])) <= FLAT_HEIGHT_M and float(sole_xmat[8]) >= math.cos(
-        FLAT_TILT_RAD
-    )
+    the surface `surface_z_m` [m] high that its foothold is on (the floor's 0, or a
+    walkable top's; :data:`FLAT_HEIGHT_M`, :data:`FLAT_TILT_RAD`)."""
+    return abs(float(sole_xpos[2]) - surface_z_m) <= FLAT_HEIGHT_M and float(
+        sole_xmat[8]
+    ) >= math.cos(FLAT_TILT_RAD)
 
 
 def measure_shift(samples: TaskSamples, i: int, sole_xpos, sole_xmat) -> LiftOffShift:

@@ -68,9 +68,12 @@ def run_ticks(
     for i in range(times.size):
         t = float(times[i])
         if i == i_lift:
-            stance = setup.sole_sites[1 - int(samples.swing_foot[i])]
-            xpos, xmat = data.site_xpos[stance], data.site_xmat[stance]
-            if stands_flat(xpos, xmat):
+            foot = 1 - int(samples.swing_foot[i])
+            xpos, xmat = (
+                data.site_xpos[setup.sole_sites[foot]],
+                data.site_xmat[setup.sole_sites[foot]],
+            )
+            if stands_flat(xpos, xmat, float(samples.foot_pos_m[i, foot, 2])):
                 shift = measure_shift(samples, i, xpos, xmat)
                 controller.re_anchor(shift.yaw_rad, shift.t_xy_m)
                 shift_samples(samples, i, shift)

@@ -155,3 +155,7 @@ def test_only_a_flat_standing_sole_is_an_anchor():
     assert stands_flat(np.array([0.3, 0.1, -0.0004]), flat)
     assert not stands_flat(np.array([0.3, 0.1, 0.0046]), flat)
     assert not stands_flat(np.array([0.3, 0.1, 0.0]), tilted)
+    # on a walkable top 0.14 m high: flat on it, not on the floor
+    assert stands_flat(np.array([0.3, 0.1, 0.1396]), flat, 0.14)
+    assert not stands_flat(np.array([0.3, 0.1, 0.1396]), flat)
+    assert not stands_flat(np.array([0.3, 0.1, -0.0004]), flat, 0.14)
