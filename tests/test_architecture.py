@@ -1,7 +1,10 @@
 """The code's structure, checked with `ast` so that what issue 8 cleaned up cannot come back.
 
 - Packages form layers that only point down: scenes (the data every layer reads, and the
-  project's base error), robot (the ideal robot), planner, optimizer, sim, scripts.
+  project's base error), perception (depth images to obstacles: it may read scenes only),
+  robot (the ideal robot), planner, optimizer, sim, scripts.
+- perception imports no simulator, no robot model and no collision library: it receives
+  arrays (a depth image, a camera pose from the robot's kinematics), never MuJoCo's poses.
 - No circle of module imports (lazy imports inside functions count too).
 - No module reaches into another's private names: no `x._name` with x other than `self` or
   `cls`, no `from m import _name` from another module.
@@ -20,7 +23,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The layers, lowest first: a package may import only packages listed before it.
-LAYERS = ("scenes", "robot", "planner", "optimizer", "sim", "scripts")
+LAYERS = ("scenes", "perception", "robot", "planner", "optimizer", "sim", "scripts")
+#: Third-party packages perception must not import (it gets arrays, not the simulator).
+PERCEPTION_FORBIDDEN = ("mujoco", "dm_control", "pinocchio", "coal")
 
 MAX_FUNCTION_LINES = 80
 MAX_MODULE_LINES = 600
@@ -103,6 +108,19 @@ def test_packages_only_import_packages_below_them():
             if top in LAYERS and LAYERS.index(top) > layer:
                 bad.append(f"{MODULES[name].relative_to(ROOT)}:{line} imports {module}")
     assert not bad, "imports that point up the layers " + str(LAYERS) + ":\n" + "\n".join(bad)
+
+
+def test_perception_reads_arrays_not_the_simulator():
+    bad = []
+    for name, tree in TREES.items():
+        if name.split(".")[0] != "perception":
+            continue
+        for module, _, line in _imports(name, tree):
+            if module.split(".")[0] in PERCEPTION_FORBIDDEN:
+                bad.append(f"{MODULES[name].relative_to(ROOT)}:{line} imports {module}")
+    assert not bad, "perception must not import " + str(PERCEPTION_FORBIDDEN) + ":\n" + "\n".join(
+        bad
+    )
 
 
 def test_no_module_import_cycle():
