@@ -6,7 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from perception.raycast import look_at
+from perception.cloud_filters import voxel_downsample
+from perception.clustering import euclidean_clusters, split_clusters
+from perception.depth_cloud import XTION, depth_to_world_points, noisy_depth
+from perception.depth_smoothing import smooth_depth
+from perception.floor_ransac import remove_planes
+from perception.raycast import look_at, render_depth
 from scenes.model import Obstacle
 
 #: Lola's head camera height above the floor [m] (about; `sim/assets/lola.xml`).
@@ -32,3 +37,21 @@ def view_around(target: Obstacle, azimuth_rad: float, distance_m: float = VIEW_D
 def sides(target: Obstacle, n_views: int) -> list[np.ndarray]:
     """``n_views`` cameras 120 degrees apart around the target, the first from the front."""
     return [view_around(target, np.pi + 0.2 + k * 2.0 * np.pi / 3.0) for k in range(n_views)]
+
+
+def view_depth(obstacles, pose, rng: np.random.Generator | None) -> np.ndarray:
+    """The depth image of a view; with ``rng``, with the noise model, then smoothed."""
+    depth = render_depth(XTION, pose, obstacles)
+    if rng is None:
+        return depth
+    return smooth_depth(noisy_depth(depth, XTION, rng), XTION)
+
+
+def object_cluster(obstacles, poses, rng: np.random.Generator | None, seed: int = 0):
+    """The largest cluster off the floor in the union of the views' voxel-filtered clouds,
+    and the floor's height under the first obstacle. # (n, 3), float"""
+    clouds = [depth_to_world_points(view_depth(obstacles, p, rng), XTION, p) for p in poses]
+    points = voxel_downsample(np.vstack(clouds))
+    left, floor, _ = remove_planes(points, np.random.default_rng(seed))
+    clusters = split_clusters(left, euclidean_clusters(left))
+    return clusters[0], float(floor.height_m(*obstacles[0].pos[:2]))
