@@ -14,6 +14,7 @@ import numpy as np
 
 from perception.cloud_filters import check_points
 from perception.exceptions import PerceptionError
+from perception.linalg3 import dot3
 from scenes.model import Obstacle
 
 #: Shapes with a volume here (a mesh has none: the fit never makes one).
@@ -40,7 +41,7 @@ def outside_distance_m(obstacle: Obstacle, points_m: np.ndarray) -> np.ndarray:
         return np.linalg.norm(rel, axis=1) - obstacle.radius
     if obstacle.shape in ("cylinder", "capsule"):
         axis = obstacle.axis_world()
-        t = rel @ axis
+        t = dot3(rel, axis)
         radial = np.linalg.norm(rel - np.outer(t, axis), axis=1)
         half = 0.5 * obstacle.length
         if obstacle.shape == "cylinder":

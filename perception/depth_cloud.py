@@ -31,12 +31,14 @@ probability, and pixels outside the range give no measurement.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from perception.exceptions import PerceptionError
+from perception.linalg3 import transform
 
 #: Axial noise coefficient k in sigma = k z^2 [1/m] (approximate, Kinect/Xtion, see above).
 DEPTH_NOISE_K_PER_M = 0.0019
@@ -123,11 +125,19 @@ class CameraIntrinsics:
         return depth
 
     def ray_directions(self) -> np.ndarray:
-        """Each pixel's ray in the camera frame, scaled to planar depth 1 (z = -1). # (H, W, 3)"""
-        u = (np.arange(self.width_px) - self.cx_px) / self.fx_px
-        v = (np.arange(self.height_px) - self.cy_px) / self.fy_px
-        uu, vv = np.meshgrid(u, v)
-        return np.stack([uu, -vv, -np.ones_like(uu)], axis=-1)
+        """Each pixel's ray in the camera frame, scaled to planar depth 1 (z = -1), computed
+        once per camera (read-only). # (H, W, 3)"""
+        return _ray_directions(self)
+
+
+@functools.lru_cache(maxsize=8)
+def _ray_directions(intrinsics: CameraIntrinsics) -> np.ndarray:
+    u = (np.arange(intrinsics.width_px) - intrinsics.cx_px) / intrinsics.fx_px
+    v = (np.arange(intrinsics.height_px) - intrinsics.cy_px) / intrinsics.fy_px
+    uu, vv = np.meshgrid(u, v)
+    rays = np.stack([uu, -vv, -np.ones_like(uu)], axis=-1)
+    rays.flags.writeable = False
+    return rays
 
 
 #: The Asus Xtion PRO LIVE: 640 x 480, 58 x 45 degrees, 0.8-3.5 m.
@@ -187,7 +197,7 @@ def camera_to_world(points_camera_m: np.ndarray, world_from_camera) -> np.ndarra
     if points.ndim != 2 or points.shape[1] != 3:
         raise PerceptionError(f"points must have shape (N, 3), got {points.shape}")
     pose = pose_matrix(world_from_camera)
-    return points @ pose[:3, :3].T + pose[:3, 3]
+    return transform(points, pose[:3, :3], pose[:3, 3])
 
 
 def depth_to_world_points(
@@ -205,7 +215,7 @@ def world_to_pixels(points_world_m: np.ndarray, intrinsics: CameraIntrinsics, wo
     if points.ndim != 2 or points.shape[1] != 3:
         raise PerceptionError(f"points must have shape (N, 3), got {points.shape}")
     pose = pose_matrix(world_from_camera)
-    camera = (points - pose[:3, 3]) @ pose[:3, :3]
+    camera = transform(points - pose[:3, 3], pose[:3, :3].T)
     depth = -camera[:, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
         u = intrinsics.fx_px * camera[:, 0] / depth + intrinsics.cx_px

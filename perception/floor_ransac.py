@@ -25,6 +25,7 @@ import numpy as np
 
 from perception.cloud_filters import check_points
 from perception.exceptions import PerceptionError
+from perception.linalg3 import dot3
 
 #: Inlier distance of the floor plane [m] (methods note 5: about 4 cm).
 FLOOR_THRESHOLD_M = 0.04
@@ -50,7 +51,7 @@ class Plane:
 
     def signed_distance_m(self, points_m: np.ndarray) -> np.ndarray:
         """Distance of each point from the plane, positive on the normal's side. # (N,)"""
-        return points_m @ self.normal + self.offset_m
+        return dot3(points_m, self.normal) + self.offset_m
 
     def height_m(self, x_m, y_m) -> np.ndarray:
         """The plane's z at (x, y), for a plane that is not vertical."""
@@ -118,9 +119,10 @@ def fit_plane_ransac(
     if not keep.any():
         return None, none
     normals, offsets = normals[keep], offsets[keep]
-    scores = (np.abs(score_set @ normals.T + offsets) < threshold_m).sum(axis=0)
+    distances = np.einsum("ij,kj->ik", score_set, normals) + offsets
+    scores = (np.abs(distances) < threshold_m).sum(axis=0)
     best = int(np.argmax(scores))
-    inliers = np.abs(points @ normals[best] + offsets[best]) < threshold_m
+    inliers = np.abs(dot3(points, normals[best]) + offsets[best]) < threshold_m
     plane = _refit(points, inliers, normals[best] if max_tilt_rad is None else up)
     return plane, np.abs(plane.signed_distance_m(points)) < threshold_m
 
