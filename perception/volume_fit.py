@@ -31,8 +31,9 @@ The unseen side: a camera sees only the near faces of an object. What is done ab
   box, cylinder and capsule fits, so they cover the column under the visible points down
   to the floor.
 - Round bodies are completed: the cylinder's, sphere's and capsule's centre comes from an
-  algebraic least-squares circle or sphere fit (Kasa) to the visible arc, which puts it
-  where the unseen back side closes the arc; only if that fit is ill-conditioned (its
+  algebraic least-squares circle or sphere fit (Kasa) to the visible arc (the vertices of
+  the cluster's convex hull, which lie on it), which puts it where the unseen back side
+  closes the arc; only if that fit is ill-conditioned (its
   bounding radius above ``1.25`` times that of an approximate minimum enclosing ball) the
   enclosing ball's centre is used instead. A sphere is not extended to the floor (its fit
   already closes it).
@@ -54,6 +55,7 @@ from scipy.spatial import ConvexHull, QhullError
 from perception.cloud_filters import check_points
 from perception.containment import volume_m3
 from perception.exceptions import PerceptionError
+from perception.linalg3 import dot3
 from scenes.model import Obstacle
 
 #: Fewest points a cluster needs to be fitted.
@@ -63,6 +65,8 @@ MIN_FIT_POINTS = 4
 _LSQ_RADIUS_FACTOR = 1.25
 # Iterations of the Badoiu-Clarkson approximate minimum enclosing ball.
 _BALL_ITERATIONS = 60
+# Above this many points the ball is run on their convex hull's vertices.
+_HULL_FIRST_POINTS = 500
 
 
 @dataclass(frozen=True)
@@ -111,18 +115,36 @@ def principal_axes(points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues of the points' covariance, largest first [m^2], and the unit axes as
     columns. # (3,), (3, 3)"""
     centred = points_m - points_m.mean(axis=0)
-    values, vectors = np.linalg.eigh(centred.T @ centred / len(points_m))
+    covariance = np.einsum("ni,nj->ij", centred, centred) / len(points_m)
+    values, vectors = np.linalg.eigh(covariance)
     return np.maximum(values[::-1], 0.0), vectors[:, ::-1]
+
+
+def _extreme_points(points: np.ndarray) -> np.ndarray:
+    """The vertices of the points' convex hull (2D: in counter-clockwise order). Every
+    fitted volume is convex, so it contains all the points once it contains these; the
+    farthest point from any centre is among them. Qhull's joggle ("QJ") handles flat and
+    collinear sets (a face seen head-on); it moves the input by about 1e-11 of its extent,
+    far below the inflation that the fits add beyond these vertices."""
+    if len(points) <= points.shape[1] + 1:
+        return points
+    try:
+        return points[ConvexHull(points, qhull_options="QJ").vertices]
+    except (QhullError, ValueError):
+        return points
 
 
 def _enclosing_ball(points: np.ndarray) -> tuple[np.ndarray, float]:
     """Badoiu-Clarkson: step towards the farthest point; a centre within a few % of the
-    minimum enclosing ball's, with the exact bounding radius about it."""
-    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    minimum enclosing ball's, with the exact bounding radius about it. Run on the hull's
+    vertices, which hold every farthest point, when there are many points."""
+    extreme = _extreme_points(points) if len(points) > _HULL_FIRST_POINTS else points
+    centre = 0.5 * (extreme.min(axis=0) + extreme.max(axis=0))
     for k in range(1, _BALL_ITERATIONS + 1):
-        far = points[np.argmax(np.einsum("ij,ij->i", points - centre, points - centre))]
+        offsets = extreme - centre
+        far = extreme[np.argmax(np.einsum("ij,ij->i", offsets, offsets))]
         centre = centre + (far - centre) / (k + 1)
-    return centre, float(np.linalg.norm(points - centre, axis=1).max())
+    return centre, float(np.linalg.norm(extreme - centre, axis=1).max())
 
 
 def round_centre(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -143,11 +165,9 @@ def round_centre(points: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def _footprint_hull(xy: np.ndarray) -> np.ndarray:
-    """Corners of the 2D convex hull, or all points when they are (nearly) collinear."""
-    try:
-        return xy[ConvexHull(xy).vertices]
-    except (QhullError, ValueError):
-        return xy
+    """Corners of the 2D convex hull in order, or all points when they are (nearly)
+    collinear."""
+    return _extreme_points(xy)
 
 
 def _min_area_yaw(hull_xy: np.ndarray) -> float:
@@ -215,9 +235,9 @@ def fit_capsule(points_m: np.ndarray, name: str, inflation_m: float) -> Obstacle
     axis, side_a, side_b = axes[:, 0], axes[:, 1], axes[:, 2]
     if axis[2] < 0.0 or (axis[2] == 0.0 and axis[0] < 0.0):
         axis = -axis
-    section, _ = round_centre(np.column_stack([points @ side_a, points @ side_b]))
+    section, _ = round_centre(np.column_stack([dot3(points, side_a), dot3(points, side_b)]))
     base = section[0] * side_a + section[1] * side_b
-    t = points @ axis
+    t = dot3(points, axis)
     radial = np.linalg.norm(points - base - np.outer(t, axis), axis=1)
     radius = radial.max() + inflation_m
     reach = np.sqrt(np.maximum(radius * radius - radial * radial, 0.0))
@@ -262,13 +282,16 @@ def candidate_shapes(points_m: np.ndarray, params: FitParams = FitParams()) -> t
 
 def _fit_single(points: np.ndarray, name: str, floor_z_m: float | None, params: FitParams):
     """The smallest of the candidate volumes around one cluster's points; ``floor_z_m`` None
-    when it does not stand on the floor."""
-    standing = points if floor_z_m is None else _with_floor_shadow(points, floor_z_m, params)
+    when it does not stand on the floor. The shapes are chosen on all points (PCA); the
+    bounds are fitted to the hull's vertices, which decide containment."""
+    shapes = candidate_shapes(points, params)
+    extreme = _extreme_points(points)
+    standing = extreme if floor_z_m is None else _with_floor_shadow(extreme, floor_z_m, params)
     fitters = {"box": fit_box, "cylinder": fit_vertical_cylinder, "capsule": fit_capsule}
     fits = [fitters[shape](standing, name, params.inflation_m)
-            for shape in candidate_shapes(points, params) if shape != "sphere"]
-    if "sphere" in candidate_shapes(points, params):
-        fits.append(fit_sphere(points, name, params.inflation_m))
+            for shape in shapes if shape != "sphere"]
+    if "sphere" in shapes:
+        fits.append(fit_sphere(extreme, name, params.inflation_m))
     return min(fits, key=volume_m3)
 
 
@@ -291,7 +314,7 @@ def fit_cluster(
     floor_z_m = floor_z_m if _stands(points, floor_z_m, params) else None
     single = _fit_single(points, name, floor_z_m, params)
     _, axes = principal_axes(points)
-    t = points @ axes[:, 0]
+    t = dot3(points, axes[:, 0])
     if np.ptp(t) <= params.split_min_extent_m:
         return [single]
     half = t < 0.5 * (t.min() + t.max())
