@@ -36,6 +36,9 @@ class FrameParams:
         floor_threshold_m: RANSAC inlier distance of the floor [m].
         floor_height_range_m: Where the floor's height at x = y = 0 may lie [m], or None.
         cluster_tolerance_m: Euclidean clustering's neighbour distance [m].
+        cluster_coarse_voxel_m: The clustering links the centroids of this coarser voxel
+            grid [m] (None: the points themselves; see
+            :func:`perception.clustering.euclidean_clusters`).
         min_cluster_points: Smallest cluster kept.
     """
 
@@ -46,6 +49,7 @@ class FrameParams:
     floor_threshold_m: float = FLOOR_THRESHOLD_M
     floor_height_range_m: tuple[float, float] | None = (-0.3, 0.3)
     cluster_tolerance_m: float = CLUSTER_TOLERANCE_M
+    cluster_coarse_voxel_m: float | None = 0.02
     min_cluster_points: int = MIN_CLUSTER_POINTS
 
 
@@ -81,5 +85,7 @@ def process_depth(
         points, rng, threshold_m=params.floor_threshold_m,
         height_range_m=params.floor_height_range_m,
     )
-    labels = euclidean_clusters(left, params.cluster_tolerance_m, params.min_cluster_points)
+    labels = euclidean_clusters(
+        left, params.cluster_tolerance_m, params.min_cluster_points, params.cluster_coarse_voxel_m
+    )
     return Frame(world_points_m=points, floor=floor, clusters=split_clusters(left, labels))

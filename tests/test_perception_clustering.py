@@ -21,15 +21,16 @@ LEFT = Obstacle(name="left", shape="box", pos=(2.0, 0.2, 0.2), size=(0.3, 0.3, 0
 RIGHT = Obstacle(name="right", shape="box", pos=(2.0, -0.2, 0.15), size=(0.3, 0.3, 0.3))
 
 
+@pytest.mark.parametrize("coarse_voxel_m", [None, 0.02])
 @pytest.mark.parametrize("noise_seed", [None, 2])
-def test_two_boxes_10_cm_apart_are_two_clusters(noise_seed):
+def test_two_boxes_10_cm_apart_are_two_clusters(noise_seed, coarse_voxel_m):
     pose = view_around(LEFT, np.pi + 0.5)
     depth = render_depth(XTION, pose, [LEFT, RIGHT])
     if noise_seed is not None:
         depth = smooth_depth(noisy_depth(depth, XTION, np.random.default_rng(noise_seed)), XTION)
     points = voxel_downsample(depth_to_world_points(depth, XTION, pose))
     left, _, _ = remove_planes(points, np.random.default_rng(0))
-    labels = euclidean_clusters(left)
+    labels = euclidean_clusters(left, coarse_voxel_m=coarse_voxel_m)
     clusters = split_clusters(left, labels)
     assert len(clusters) == 2
     for cluster in clusters:
@@ -47,5 +48,12 @@ def test_small_clusters_are_noise_and_chains_join():
     assert (labels[:100] == 0).all()  # 2 cm steps chain into one cluster, 2 m long
     assert (labels[100:] == NOISE).all()
     assert split_clusters(blob, np.full(10, NOISE)) == []
+    # Linking 2 cm voxel centroids agrees on a 1 cm cloud (the voxel grid's density); a
+    # chain as sparse as the one above, nearly at the tolerance, may break there.
+    dense = np.column_stack([np.arange(200) * 0.01, np.zeros(200), np.zeros(200)])
+    coarse = euclidean_clusters(np.vstack([dense, blob]), 0.03, 30, coarse_voxel_m=0.02)
+    np.testing.assert_array_equal(coarse, np.r_[np.zeros(200, int), np.full(10, NOISE)])
     with pytest.raises(PerceptionError, match="tolerance_m > 0"):
         euclidean_clusters(chain, tolerance_m=0.0)
+    with pytest.raises(PerceptionError, match=r"coarse_voxel_m must be in \(0, tolerance_m"):
+        euclidean_clusters(chain, coarse_voxel_m=0.05)
