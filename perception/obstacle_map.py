@@ -38,6 +38,7 @@ therefore have zero velocity; a fast object leaves a trail where the view cannot
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -100,13 +101,19 @@ class DepthView:
     intrinsics: CameraIntrinsics
     world_from_camera: object
 
+    @functools.cached_property
+    def nearest_depth_m(self) -> np.ndarray:
+        """The nearest valid depth among each pixel's 3 x 3 neighbours, 0 where any of them
+        has no measurement (computed once per view). # (H, W) [m]"""
+        depth = self.intrinsics.check_image(self.depth_m)
+        measured = np.where(valid_depth_mask(depth, self.intrinsics), depth, 0.0)
+        return minimum_filter(measured, size=3, mode="constant", cval=0.0)
+
     def seen_free(
         self, points_world_m: np.ndarray, margin_m: float, sigmas: float
     ) -> np.ndarray:
         """Which points the view sees through (the test in the module's text). # (N,) bool"""
-        depth = self.intrinsics.check_image(self.depth_m)
-        measured = np.where(valid_depth_mask(depth, self.intrinsics), depth, 0.0)
-        nearest = minimum_filter(measured, size=3, mode="constant", cval=0.0)
+        nearest = self.nearest_depth_m
         u, v, z = world_to_pixels(points_world_m, self.intrinsics, self.world_from_camera)
         cam = self.intrinsics
         col, row = np.round(u), np.round(v)
@@ -218,6 +225,12 @@ class ObstacleMap:
             tree = cKDTree(cluster)
             reach = self.params.association_distance_m
             touching = [e for e in self._entries if _touches(tree, e.points_m, reach)]
+            if len(touching) == 1 and _all_inside(touching[0].volumes, cluster):
+                # Seen again where it was: its volume holds the new points already, so the
+                # points are added without a refit (the refit would only move the fit by noise).
+                touching[0].points_m = _thin(np.vstack([touching[0].points_m, cluster]),
+                                             self.params.voxel_m)
+                continue
             if touching:
                 keep = touching[0]
                 merged = np.vstack([*(e.points_m for e in touching), cluster])
@@ -233,10 +246,22 @@ class ObstacleMap:
 
 
 def _touches(tree: cKDTree, points_m: np.ndarray, distance_m: float) -> bool:
-    """Whether any of the points is within ``distance_m`` of a point in the tree."""
+    """Whether any of the points is within ``distance_m`` of a point in the tree (first
+    the bounding boxes, which rule most pairs out without a query)."""
     if len(points_m) == 0:
         return False
-    return bool(np.isfinite(tree.query(points_m, distance_upper_bound=distance_m)[0]).any())
+    low, high = tree.mins - distance_m, tree.maxes + distance_m
+    near = np.all((points_m >= low) & (points_m <= high), axis=1)
+    if not near.any():
+        return False
+    return bool(np.isfinite(tree.query(points_m[near], distance_upper_bound=distance_m)[0]).any())
+
+
+def _all_inside(volumes: list[Obstacle], points_m: np.ndarray) -> bool:
+    """Whether the volumes hold every point (to 1e-9 m)."""
+    if not volumes:
+        return False
+    return bool((np.min([outside_distance_m(v, points_m) for v in volumes], axis=0) <= 1e-9).all())
 
 
 def _thin(points_m: np.ndarray, voxel_m: float) -> np.ndarray:
