@@ -68,7 +68,7 @@ def test_seen_from_two_or_three_sides(shape, noisy, n_views):
 @pytest.mark.parametrize("shape", sorted(SHAPES))
 def test_seen_from_one_side_every_point_is_inside(shape):
     """From one side: the head camera looks down on these low bodies, so it sees their tops
-    and the fit comes out nearly whole (noise-free: box 1.05, cylinder 1.33, bar 1.21,
+    and the fit comes out nearly whole (noise-free: box 1.05, cylinder 1.09, bar 1.21,
     sphere 1.06 times the true volume, all covered to 99 %). With noise the box, the
     cylinder and the bar stay so; the sphere, seen as a noisy cap, can come out as a box
     covering only 89 % of it (not tested)."""
