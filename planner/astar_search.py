@@ -17,11 +17,9 @@ import numpy as np
 
 from planner.astar_commitment import not_excluded
 from planner.astar_config import GEODESIC_CELL_M, GOAL_TOL_M, PLAN_GOAL_TOL_M, PLAN_GOAL_TOL_RAD
-from planner.astar_cost_kernel import child_costs
 from planner.astar_swing import (
     is_raised,
     raise_swings,
-    shortest_step_overs,
     step_foothold,
     swing_clears_stance,
     swing_hits,
@@ -30,6 +28,7 @@ from planner.astar_swing import (
 )
 from planner.connectivity import REGION_MARGIN_M
 from planner.exceptions import PlanningError
+from planner.expansion_kernel import placed_candidates, priced_children, push_values
 from planner.foothold_validity import (
     DEFAULT_CELL_M,
     FOOT_GAP_M,
@@ -57,6 +56,7 @@ from scenes import Pose2D
 MAX_SEARCH_SIDE_M = 50.0
 SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
+_NO_SWINGS = np.zeros((4, 0))  # priced_children's swings when every nominal swing is clear
 
 
 @dataclass(slots=True)
@@ -176,8 +176,17 @@ class Search:
         self.escaping = False  # the root's expansion with the escape rule (upper_body_clear)
         self._nominal_z = planner.swing_samples.vertical * NOMINAL_DZ_M  # nominal swing's soles
         self._weights = (planner.cost_weights(goal, -1.0), planner.cost_weights(goal, 1.0))
+        self._consts = tuple(self._side_consts(side) for side in (-1.0, 1.0))
+        self._templates: dict[tuple, np.ndarray] = {}  # the action set's candidates
         self.expansions = 0
         self.generated = 0
+
+    def _side_consts(self, side: float) -> np.ndarray:
+        """:func:`~planner.expansion_kernel.priced_children`'s ``consts`` of steps of the
+        foot on ``side`` (+1 left, -1 right)."""
+        width, goal = self.p.limits.nominal_width_m, self.goal
+        return np.array([NOMINAL_DZ_M, SOLE_CENTRE_FORWARD_M, side, width, SIDE_BY_SIDE_TOL,
+                         goal.x, goal.y, PLAN_GOAL_TOL_M])  # fmt: skip
 
     # Candidate generation ------------------------------------------------------------
 
@@ -270,17 +279,12 @@ class Search:
         length = np.array(lengths)
         return a + b * length, side * (e + q * length), np.full(len(length), dpsi)
 
-    def _actions(self, x, y, yaw, foot, new_foot, side, c, s) -> tuple:
-        """The candidate steps (forward, lateral, turn, only_over) (k,) in the stance frame:
-        the action set (without the step-over ones far from obstacles), the nominal steps
-        and, near the goal, the exact goal foothold."""
-        p, cfg, lim = self.p, self.cfg, self.p.limits
-        far = self.map.clearance_at(x, y) > cfg.max_step_over_length_m + 0.5
-        acts = p.actions_far if far else p.actions
-        fwd, lat, turn = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
-        only_over = acts[:, 3] > 0.0
+    def _extra_actions(self, x, y, yaw, foot, new_foot, side, c, s) -> list:
+        """The candidate steps beyond the action set, [(forward, lateral, turn) (j,)]: the
+        nominal steps and, near the goal, the exact goal foothold (stance frame)."""
+        lim = self.p.limits
         extra = []
-        if cfg.nominal_actions:
+        if self.cfg.nominal_actions:
             extra.append(self._nominal(x, y, yaw, c, s, side))
         # The exact goal foothold, near the goal.
         half = -0.5 * side * lim.nominal_width_m
@@ -291,110 +295,97 @@ class Search:
             if step_is_reachable(here, target, lim)[0]:
                 f, l_, t_ = step_in_stance_frame(here, target)
                 extra.append((np.array([f]), np.array([l_]), np.array([t_])))
-        if extra:
-            fwd = np.concatenate([fwd] + [v[0] for v in extra])
-            lat = np.concatenate([lat] + [v[1] for v in extra])
-            turn = np.concatenate([turn] + [v[2] for v in extra])
-            only_over = np.concatenate([only_over, np.zeros(len(fwd) - len(only_over), bool)])
-        return fwd, lat, turn, only_over
+        return extra
 
-    def _placeable(self, x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c) -> tuple:
-        """Indices of the candidates (k,) whose upper body clears the tall obstacles, whose
-        sole lies apart from the stance sole and on free floor, and whose nominal swing
-        keeps apart from the stance sole; with the obstacles each of those nominal swings
-        meets, (q, n_shapes) bool (:meth:`~planner.foothold_validity.ObstacleMap.placeable_steps`,
-        the checks of :func:`~planner.astar_swing.upper_body_clear`,
-        :func:`~planner.foothold_validity.soles_apart`, ``footholds_free``,
-        :func:`~planner.astar_swing.swing_clears_stance` and ``swing_collisions``)."""
-        need = upper_body_need(self.map, x, y, (lift.x, lift.y) if self.escaping else None)
-        return self.map.placeable_steps(
-            (x, y, yaw), cx, cy, cyaw, cos_c, sin_c, (lift.x, lift.y, lift.yaw),
-            self.p.swing_samples.line, self._nominal_z, (FOOT_GAP_M, SWING_FOOT_GAP_M), need,
-        )  # fmt: skip
+    def _candidates(self, x, y, yaw, foot, new_foot, side, c, s) -> np.ndarray:
+        """The candidate steps as :func:`~planner.expansion_kernel.priced_children`'s
+        ``cand`` (9, k): forward, lateral, turn (stance frame), their yaw and its cos/sin
+        (rows 0-2, 5-7; rows 3, 4 the kernel's), whether only a step over (row 8): the
+        action set (without the step-over ones far from obstacles) and the extra steps."""
+        far = self.map.clearance_at(x, y) > self.cfg.max_step_over_length_m + 0.5
+        template = self._templates.get((far, side))
+        if template is None:
+            acts = self.p.actions_far if far else self.p.actions
+            template = np.zeros((9, len(acts)))
+            template[0], template[1], template[2] = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
+            template[8] = acts[:, 3] > 0.0
+            self._templates[(far, side)] = template
+        extra = self._extra_actions(x, y, yaw, foot, new_foot, side, c, s)
+        n = template.shape[1]
+        cand = np.zeros((9, n + sum(len(e[0]) for e in extra)))
+        cand[:, :n] = template
+        for e in extra:
+            m = len(e[0])
+            cand[0, n : n + m], cand[1, n : n + m], cand[2, n : n + m] = e
+            n += m
+        np.add(yaw, cand[2], out=cand[5])
+        np.cos(cand[5], out=cand[6])
+        np.sin(cand[5], out=cand[7])
+        return cand
 
-    def _swings(self, lift, only_over, cx, cy, cyaw, hits) -> tuple:
-        """(valid, dz, dy, over_cost, raised) (k,) of the k placeable candidates at (cx, cy,
-        cyaw) whose nominal swings meet ``hits`` (k, n_shapes): the nominal swing must miss
+    def _swings(self, lift, cand, idx, hits) -> np.ndarray:
+        """(valid, dz, dy, over_cost) (4, q) of the q placeable candidates ``idx`` of ``cand``
+        whose nominal swings meet ``hits`` (q, n_shapes): the nominal swing must miss
         every obstacle, or a raised one over the low obstacles it meets; longer steps are
-        valid only as steps over."""
+        valid only as steps over (a short raised one carries the step-over cost)."""
         p, cfg = self.p, self.cfg
-        k = len(cx)
-        dz = np.full(k, NOMINAL_DZ_M)
-        dy = np.zeros(k)
+        cx, cy, cyaw, only_over = cand[3][idx], cand[4][idx], cand[5][idx], cand[8][idx] > 0.0
+        out = np.zeros((4, len(idx)))
+        out[1] = NOMINAL_DZ_M
         hit_any = hits.any(axis=1)
         valid = ~(only_over & ~hit_any)  # longer steps only over an obstacle
-        over_cost = np.zeros(k)
-        if hit_any.any():
-            lx, ly, lyaw = lift.x, lift.y, lift.yaw
-            j = np.flatnonzero(hit_any & valid)
-            ex, ey = cx[j] - lx, cy[j] - ly
-            dyaw = (cyaw[j] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
-            ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex, ey, hits[j])
-            if ok.any():
-                # The raised swing must clear everything (also what it now passes).
-                moves = (ex[ok], ey[ok], dyaw[ok], dz_j[ok], dy_j[ok])
-                again = swing_hits(self.map, p.swing_samples, lx, ly, lyaw, *moves).any(axis=1)
-                ok[np.flatnonzero(ok)[again]] = False
-            valid[j[~ok]] = False
-            dz[j[ok]], dy[j[ok]] = dz_j[ok], dy_j[ok]
-            over_cost[j[ok]] = cfg.step_over_height_weight * (dz_j[ok] - NOMINAL_DZ_M)
-            return valid, dz, dy, over_cost, j[ok]
-        return valid, dz, dy, over_cost, None
+        lx, ly, lyaw = lift.x, lift.y, lift.yaw
+        j = np.flatnonzero(hit_any & valid)
+        ex, ey = cx[j] - lx, cy[j] - ly
+        dyaw = (cyaw[j] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
+        ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex, ey, hits[j])
+        if ok.any():
+            # The raised swing must clear everything (also what it now passes).
+            moves = (ex[ok], ey[ok], dyaw[ok], dz_j[ok], dy_j[ok])
+            again = swing_hits(self.map, p.swing_samples, lx, ly, lyaw, *moves).any(axis=1)
+            ok[np.flatnonzero(ok)[again]] = False
+        valid[j[~ok]] = False
+        raised = j[ok]
+        out[0], out[1, raised], out[2, raised] = valid, dz_j[ok], dy_j[ok]
+        out[3, raised] = cfg.step_over_height_weight * (dz_j[ok] - NOMINAL_DZ_M)
+        short = raised[cand[0][idx][raised] <= p.limits.max_step_length_m + 1e-9]
+        out[3, short] += cfg.step_over_cost  # longer ones carry it in the base cost
+        return out
 
     def _expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
-        """:meth:`children_arrays` before the search area and exclusions (uncached)."""
-        cfg, lim = self.cfg, self.p.limits
+        """:meth:`children_arrays` before the search area and exclusions (uncached): the
+        candidates' checks, swings and prices in compiled kernels
+        (:mod:`planner.expansion_kernel`)."""
         new_foot = other_foot(foot)
         side = 1.0 if new_foot == "left" else -1.0
         c, s = math.cos(yaw), math.sin(yaw)
-        fwd, lat, turn, only_over = self._actions(x, y, yaw, foot, new_foot, side, c, s)
-        cx = x + c * fwd - s * lat
-        cy = y + s * fwd + c * lat
-        cyaw = yaw + turn
-        cos_c, sin_c = np.cos(cyaw), np.sin(cyaw)
-        idx, hits = self._placeable(x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c)
-        fwd, lat, turn, cx, cy, cyaw, only_over = (
-            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
+        cand = self._candidates(x, y, yaw, foot, new_foot, side, c, s)
+        stance = np.array([x, y, yaw, c, s])
+        need = upper_body_need(self.map, x, y, (lift.x, lift.y) if self.escaping else None)
+        checks, maps = self.map.step_checks((FOOT_GAP_M, SWING_FOOT_GAP_M), need)
+        lift_pose = np.array([lift.x, lift.y, lift.yaw])
+        line = self.p.swing_samples.line
+        idx, hits, any_hit = placed_candidates(
+            stance, cand, lift_pose, line, self._nominal_z, checks, maps, self.map.packed_shapes
         )
-        k = len(idx)
-        if k == 0:
-            dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
-            return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
-        scx = cx + SOLE_CENTRE_FORWARD_M * cos_c[idx]  # sole centres (sole_centres)
-        scy = cy + SOLE_CENTRE_FORWARD_M * sin_c[idx]
-        valid, dz, dy, over_cost, raised = self._swings(lift, only_over, cx, cy, cyaw, hits)
-        valid = shortest_step_overs(valid, only_over, fwd)
-        if raised is not None:
-            short = fwd[raised] <= lim.max_step_length_m + 1e-9
-            over_cost[raised[short]] += cfg.step_over_cost  # longer ones carry it in the base
-        sel = np.flatnonzero(valid)
-        fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy = (
-            v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy)
-        )
-        cos_f, sin_f = cos_c[idx][sel], sin_c[idx][sel]
-        geodesic = cfg.heading_weight > 0.0 or cfg.grid_heuristic
+        swings = self._swings(lift, cand, idx, hits) if any_hit else _NO_SWINGS
+        geodesic = self.cfg.heading_weight > 0.0 or self.cfg.grid_heuristic
         rasters = self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M, geodesic)
-        cost, h_children = child_costs(
-            fwd, lat, turn, cx, cy, cyaw, sin_f, cos_f, scx, scy, over_cost,
-            self._weights[side > 0], rasters,
+        out = priced_children(
+            cand, idx, swings, any_hit, stance, self._consts[side > 0], self._weights[side > 0],
+            rasters,
         )  # fmt: skip
-        closes = (
-            (np.abs(fwd) < SIDE_BY_SIDE_TOL)
-            & (np.abs(side * lat - lim.nominal_width_m) < SIDE_BY_SIDE_TOL)
-            & (np.abs(turn) < SIDE_BY_SIDE_TOL)
-        )
+        cx, cy, cyaw, cost, _, _, closes, _ = out
         if closes.any():
             self._closing(foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes)
-        return cx, cy, cyaw, cost, dz, dy, closes, h_children
+        return out
 
     def _closing(self, foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes) -> None:
-        """Of the side-by-side candidates ``closes`` (changed in place), those that close at
-        the goal; their ``cost`` (in place) gains the goal offset term."""
-        cfg, goal = self.cfg, self.goal
-        # goal_reached's distance test first, on all at once (with 1 nm to spare: np.hypot
-        # and goal_reached's math.hypot may differ in the last bit; the loop decides)
-        near = np.hypot(0.5 * (x + cx) - goal.x, 0.5 * (y + cy) - goal.y)
-        closes &= near <= PLAN_GOAL_TOL_M + 1e-9
+        """Of the side-by-side candidates ``closes`` near the goal (changed in place), those
+        that close at the goal; their ``cost`` (in place) gains the goal offset term."""
+        cfg = self.cfg
+        # (goal_reached's distance test was first, on all at once, with 1 nm to spare:
+        # priced_children's hypot and goal_reached's math.hypot may differ in the last bit)
         for i in np.flatnonzero(closes):
             here = Foothold(foot, x, y, 0.0, yaw)
             there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))
@@ -536,22 +527,13 @@ class Search:
             self.escaping = False
         if len(cx) == 0:
             return
-        hh = np.where(closes, 0.0, hh)
-        g = n.g + cost
-        f_values = (g + cfg.heuristic_weight * hh).tolist()
-        g = g.tolist()
+        r, a = cfg.key_resolution_m, cfg.key_resolution_rad
+        values = push_values(n.g, cost, hh, closes, cx, cy, cyaw, cfg.heuristic_weight, r, a)
+        g, f_values, kx, ky, kyaw, cyaw = (v.tolist() for v in values)
+        keys = zip(kx, ky, kyaw, closes.tolist(), strict=True)
         new_foot = other_foot(n.foot)
         depth = n.depth + 1
-        r, a = cfg.key_resolution_m, cfg.key_resolution_rad
-        cyaw = (cyaw + math.pi) % (2.0 * math.pi) - math.pi
-        keys = zip(
-            np.round(cx / r).astype(int).tolist(),
-            np.round(cy / r).astype(int).tolist(),
-            np.round(cyaw / a).astype(int).tolist(),
-            closes.tolist(),
-            strict=True,
-        )
-        cx, cy, cyaw, dz, dy = cx.tolist(), cy.tolist(), cyaw.tolist(), dz.tolist(), dy.tolist()
+        cx, cy, dz, dy = cx.tolist(), cy.tolist(), dz.tolist(), dy.tolist()
         heappush = heapq.heappush
         for k, (kx, ky, kyaw, goal_k) in enumerate(keys):
             key_k = (new_foot, kx, ky, kyaw, goal_k)

@@ -155,6 +155,7 @@ class ObstacleMap:
         self._geodesic_last: tuple | None = None
         self._cost_rasters: tuple | None = None  # (geodesic, cost_rasters) of the last goal
         self._step_maps: tuple | None = None  # placeable_steps' rasters, on first use
+        self._step_checks: tuple | None = None  # its last checks (their key, the array)
         self._build_grids()
 
     # ----------------------------------------------------------------------------------
@@ -454,6 +455,27 @@ class ObstacleMap:
             self._raster, self._packed,
         )  # fmt: skip
 
+    def step_checks(self, gaps, need: float) -> tuple[np.ndarray, tuple]:
+        """(checks, maps) of :func:`planner.footprint_kernels.placeable_steps` for the gaps
+        ``gaps`` (foothold, swing) [m] and the upper body's distance ``need`` [m] (see
+        :meth:`placeable_steps`), the last ones kept (the same for almost every expansion)."""
+        if self._step_maps is None:  # the same for every expansion
+            self._step_maps = (
+                self._blocks_foothold,
+                self._near(self._distance, self.sole_margin_m),
+                self._near(self._swept_distance, self.swing_margin_m),
+                self._flat("body_distance", self._body_distance),
+                self._raster,
+            )
+        key = (gaps[0], gaps[1], need)
+        if self._step_checks is None or self._step_checks[0] != key:
+            checks = np.array(
+                [gaps[0], gaps[1], self.sole_margin_m, self.swing_margin_m, need,
+                 LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M],
+            )  # fmt: skip
+            self._step_checks = (key, checks)
+        return self._step_checks[1], self._step_maps
+
     def placeable_steps(self, stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, gaps, need):
         """The candidate steps (k,) from the stance sole frame ``stance`` (x, y, yaw) to the
         sole frames (cx, cy, cyaw) (cos/sin of cyaw given) that can be placed, and the
@@ -467,22 +489,11 @@ class ObstacleMap:
         of the step ``gaps[1]`` from the stance sole. Hits: :meth:`swing_collisions` of
         those soles at heights ``z_line`` (n,) [m]."""
         x, y, yaw = stance
-        if self._step_maps is None:  # the same for every expansion
-            self._step_maps = (
-                self._blocks_foothold,
-                self._near(self._distance, self.sole_margin_m),
-                self._near(self._swept_distance, self.swing_margin_m),
-                self._flat("body_distance", self._body_distance),
-                self._raster,
-            )
-        checks = np.array(
-            [gaps[0], gaps[1], self.sole_margin_m, self.swing_margin_m, need,
-             LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M],
-        )  # fmt: skip
+        checks, maps = self.step_checks(gaps, need)
         trig = np.array([x, y, yaw, math.cos(yaw), math.sin(yaw)])
         return placeable_steps(
             trig, cx, cy, cyaw, cos_c, sin_c, np.array(lift, dtype=float), line, z_line, checks,
-            self._step_maps, self._packed,
+            maps, self._packed,
         )  # fmt: skip
 
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:

@@ -10,9 +10,11 @@ check is a hint, not a guarantee).
 numba checks only the calling kernel's own source file: a kernel that calls a compiled
 function of another module (``robot.numeric_kernels``' solves, ``box_gap`` of
 ``robot.broadphase_kernel`` in ``sim.monitor_cull_kernel``, ``sim.support_share``'s
-``right_share`` in ``sim.stabilizer_kernel``) keeps its cached code when only the callee
-changes. After editing such a callee, delete the callers' ``__pycache__/*.nbi`` and
-``*.nbc`` files (or all of them).
+``right_share`` in ``sim.stabilizer_kernel``, ``planner.footprint_kernels``'
+``placeable_steps`` and ``planner.astar_cost_kernel``'s ``child_costs`` in
+``planner.expansion_kernel``) keeps its cached code when only the callee changes. After
+editing such a callee, delete the callers' ``__pycache__/*.nbi`` and ``*.nbc`` files (or
+all of them).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 KERNEL_MODULES = (
     "optimizer.cost",
     "planner.astar_cost_kernel",
+    "planner.expansion_kernel",
     "planner.footprint_kernels",
     "planner.step_over_kernel",
     "robot.broadphase_kernel",

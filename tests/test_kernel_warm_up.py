@@ -9,13 +9,17 @@ import pathlib
 from planner.astar_config import AStarConfig
 from planner.astar_cost_kernel import child_costs
 from planner.astar_footsteps import AStarFootsteps
+from planner.expansion_kernel import placed_candidates, priced_children, push_values
 from planner.footprint_kernels import placeable_steps, sole_collisions
 from planner.footstep_plan import foothold_at
 from planner.step_over_kernel import raised_swings
 from scenes import load_scene
 
 SCENES = pathlib.Path(__file__).resolve().parents[1] / "scenes"
-KERNELS = (placeable_steps, sole_collisions, child_costs, raised_swings)
+KERNELS = (
+    placeable_steps, sole_collisions, child_costs, raised_swings, placed_candidates,
+    priced_children, push_values,
+)  # fmt: skip
 
 
 def test_a_made_planner_compiles_nothing_more_while_it_searches() -> None:
