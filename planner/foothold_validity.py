@@ -88,6 +88,7 @@ DEFAULT_CELL_M = 0.02  # distance field resolution [m]
 GRID_ALIGN_M = 0.1
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
 _NO_RASTER = np.zeros(0, dtype=bool)  # sole_collisions' "no raster"
+APART_SLACK_M = 1e-9  # placeable_steps' rounding slack of its bound of the feet's gap [m]
 _NO_COLUMN = np.zeros(0)  # sole_collisions' "no z-extent"
 
 
@@ -239,6 +240,15 @@ class ObstacleMap:
         obstacle: elsewhere the sole is free without an exact test."""
         threshold = SOLE_CIRCUMRADIUS_M + margin + math.sqrt(2.0) * self.cell_m
         return self._flat(f"near{id(field)}", field, threshold)
+
+    def near_frames(self, field: np.ndarray, margin: float) -> np.ndarray:
+        """:meth:`_near` for sole frames instead of sole centres: a frame is within
+        `SOLE_CENTRE_FORWARD_M` of its centre, whose cell centre is then within that plus a
+        cell diagonal of the frame's cell centre, and the distance field is 1-Lipschitz; so
+        where this is False, so is :meth:`_near` at the centre (1 nm for the rounding)."""
+        diagonal = math.sqrt(2.0) * self.cell_m
+        threshold = SOLE_CIRCUMRADIUS_M + margin + 2.0 * diagonal + abs(SOLE_CENTRE_FORWARD_M)
+        return self._flat(f"near_frames{id(field)}", field, threshold + 1e-9)
 
     def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Approximate distance [m] from points to the nearest foothold-blocking obstacle
@@ -466,12 +476,13 @@ class ObstacleMap:
                 self._near(self._swept_distance, self.swing_margin_m),
                 self._flat("body_distance", self._body_distance),
                 self._raster,
+                self.near_frames(self._swept_distance, self.swing_margin_m),
             )
         key = (gaps[0], gaps[1], need)
         if self._step_checks is None or self._step_checks[0] != key:
             checks = np.array(
                 [gaps[0], gaps[1], self.sole_margin_m, self.swing_margin_m, need,
-                 LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M],
+                 LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M, APART_SLACK_M],
             )  # fmt: skip
             self._step_checks = (key, checks)
         return self._step_checks[1], self._step_maps

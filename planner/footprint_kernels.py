@@ -272,6 +272,64 @@ def _apart(cx, cy, yaw, scx, scy, cs, ss, syaw, gap, sole):
 
 
 @njit(cache=True, nogil=True)
+def surely_apart(fx, fy, yaw, scx, scy, cs, ss, syaw, gap, sole, offset, slack):
+    """Whether :func:`_apart` is surely True for the sole whose centre lies within
+    ``offset`` [m] ahead of (fx, fy) along its yaw (0: at it), without its trigonometry: a
+    bound of the separating-axis test (``|sin(rel)| <= min(1, |rel|)``, ``cos <= 1``) with
+    ``slack`` [m] for the rounding. A sole that this clears is apart; else ask :func:`_apart`."""
+    dx, dy = fx - scx, fy - scy
+    px = cs * dx + ss * dy
+    py = -ss * dx + cs * dy
+    r = min(1.0, abs(yaw - syaw))
+    a, b = sole[2], sole[3]
+    if abs(px) >= (a + gap) + a + b * r + offset + slack:
+        return True
+    return abs(py) >= (b + gap) + b + a * r + offset * r + slack
+
+
+@njit(cache=True, nogil=True)
+def _nominal_swing(lift, ex, ey, dyaw, line, z_line, stance_sole, checks, every, frames, p,
+                   buffers, out):  # fmt: skip
+    """:func:`placeable_steps`' nominal swing from ``lift`` (x, y, yaw) by (ex, ey, dyaw):
+    whether its soles at ``line`` keep the gap ``checks[1]`` from the stance sole
+    (``stance_sole`` = centre x, y, cos, sin, yaw); if so, the shapes that its swept
+    columns meet set in ``out`` (m,). ``frames`` = (near raster, frame raster, raster);
+    ``buffers`` (5, n) scratch."""
+    lx, ly, lyaw = lift[0], lift[1], lift[2]
+    scx, scy, cs, ss, syaw = stance_sole[0], stance_sole[1], stance_sole[2], stance_sole[3], \
+        stance_sole[4]  # fmt: skip
+    swing_gap, swing_margin, leg_height, tol, slack = checks[1], checks[3], checks[5], \
+        checks[6], checks[7]  # fmt: skip
+    near_swing, frame_swing, raster = frames
+    sole, forward = p.sole, p.sole[0]
+    offset = abs(forward)
+    sx, sy, c_t, s_t, yaws = buffers[0], buffers[1], buffers[2], buffers[3], buffers[4]
+    n_line = line.shape[0]
+    known = np.zeros(n_line, dtype=np.bool_)
+    for t in range(n_line):
+        sx[t], sy[t], yaw_t = lx + line[t] * ex, ly + line[t] * ey, lyaw + line[t] * dyaw
+        yaws[t] = yaw_t
+        if surely_apart(sx[t], sy[t], yaw_t, scx, scy, cs, ss, syaw, swing_gap, sole, offset,
+                        slack):  # fmt: skip
+            continue
+        c_t[t], s_t[t], known[t] = math.cos(yaw_t), math.sin(yaw_t), True
+        fx = sx[t] + forward * c_t[t]
+        fy = sy[t] + forward * s_t[t]
+        if not _apart(fx, fy, yaw_t, scx, scy, cs, ss, syaw, swing_gap, sole):
+            return False
+    use_frames = frame_swing.shape[0] > 0
+    for t in range(n_line):
+        if use_frames and not _raster_value(sx[t], sy[t], frame_swing, raster, True):
+            continue  # the sole's centre is on no near cell: no hit (as _sole_hits says)
+        if not known[t]:
+            c_t[t], s_t[t] = math.cos(yaws[t]), math.sin(yaws[t])
+        z = z_line[t]
+        _sole_hits(sx[t], sy[t], c_t[t], s_t[t], swing_margin, z, z + leg_height, True, tol,
+                   every, near_swing, raster, p, out)  # fmt: skip
+    return True
+
+
+@njit(cache=True, nogil=True)
 def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, checks, maps, p):
     """The candidate steps (k,) from the stance sole frame ``stance`` = (x, y, yaw, cos yaw,
     sin yaw) to the sole frames (cx, cy, cyaw) with cos/sin (cos_c, sin_c) that can be
@@ -286,12 +344,19 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
     at ``line`` (n,), keeps the gap ``checks[1]`` from the stance sole. Its swing then
     meets shape j where a sample's swept column (sole height ``z_line`` (n,) up to
     ``checks[5]`` above it, margin ``checks[3]``, the raster ``maps[2]``) overlaps it.
-    ``checks[6]`` is the z tolerance; ``maps[4]`` the raster (x0, y0, cell, nx, ny)."""
+    ``checks[6]`` is the z tolerance; ``maps[4]`` the raster (x0, y0, cell, nx, ny).
+
+    Two fast paths skip the trigonometry of most swing samples and give the same result:
+    :func:`surely_apart` (slack ``checks[7]``) before the exact gap to the stance sole, and
+    ``maps[5]``, a raster of the sole frames (not centres) that may lie near an obstacle
+    (``maps[2]``'s threshold grown by the centre's offset and one more cell diagonal: the
+    distance field is 1-Lipschitz), before the swing's collision test; an empty
+    ``maps[5]`` tests every sample."""
     x, y, syaw, cs, ss = stance[0], stance[1], stance[2], stance[3], stance[4]
     lx, ly, lyaw = lift[0], lift[1], lift[2]
-    foot_gap, swing_gap, sole_margin, swing_margin = checks[0], checks[1], checks[2], checks[3]
-    need, leg_height, tol = checks[4], checks[5], checks[6]
-    blocks, near_foot, near_swing, body, raster = maps
+    foot_gap, sole_margin, need, tol, slack = checks[0], checks[2], checks[4], checks[6], checks[7]
+    blocks, near_foot, near_swing, body, raster, frame_swing = maps
+    frames = (near_swing, frame_swing, raster)
     every = np.ones(blocks.shape[0], dtype=np.bool_)
     sole, forward = p.sole, p.sole[0]
     scx = x + forward * cs
@@ -300,7 +365,8 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
     keep = np.empty(k, dtype=np.int64)
     hits = np.zeros((k, blocks.shape[0]), dtype=np.bool_)
     free = np.zeros(blocks.shape[0], dtype=np.bool_)
-    sx, sy, c_t, s_t = np.empty(n_line), np.empty(n_line), np.empty(n_line), np.empty(n_line)
+    buffers = np.empty((5, n_line))
+    stance_sole = np.array([scx, scy, cs, ss, syaw])
     two_pi = 2.0 * math.pi
     q = 0
     for i in range(k):
@@ -311,7 +377,10 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
             continue
         fx = cx[i] + forward * cos_c[i]
         fy = cy[i] + forward * sin_c[i]
-        if not _apart(fx, fy, cyaw[i], scx, scy, cs, ss, syaw, foot_gap, sole):
+        if not (
+            surely_apart(fx, fy, cyaw[i], scx, scy, cs, ss, syaw, foot_gap, sole, 0.0, slack)
+            or _apart(fx, fy, cyaw[i], scx, scy, cs, ss, syaw, foot_gap, sole)
+        ):
             continue
         if _sole_hits(cx[i], cy[i], cos_c[i], sin_c[i], sole_margin, 0.0, 0.0, False, tol,
                       blocks, near_foot, raster, p, free):  # fmt: skip
@@ -319,24 +388,12 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
             continue
         ex, ey = cx[i] - lx, cy[i] - ly
         dyaw = (cyaw[i] - lyaw + math.pi) % two_pi - math.pi
-        clear = True
-        for t in range(n_line):
-            sx[t], sy[t], yaw_t = lx + line[t] * ex, ly + line[t] * ey, lyaw + line[t] * dyaw
-            c_t[t], s_t[t] = math.cos(yaw_t), math.sin(yaw_t)
-            fx = sx[t] + forward * c_t[t]
-            fy = sy[t] + forward * s_t[t]
-            if not _apart(fx, fy, yaw_t, scx, scy, cs, ss, syaw, swing_gap, sole):
-                clear = False
-                break
-        if not clear:
+        if not _nominal_swing(lift, ex, ey, dyaw, line, z_line, stance_sole, checks, every,
+                              frames, p, buffers, hits[q]):  # fmt: skip
             continue
-        for t in range(n_line):
-            z = z_line[t]
-            _sole_hits(sx[t], sy[t], c_t[t], s_t[t], swing_margin, z, z + leg_height, True, tol,
-                       every, near_swing, raster, p, hits[q])  # fmt: skip
         keep[q] = i
         q += 1
     return keep[:q], hits[:q]
 
 
-__all__ = ["PackedShapes", "pack_shapes", "placeable_steps", "sole_collisions"]
+__all__ = ["PackedShapes", "pack_shapes", "placeable_steps", "sole_collisions", "surely_apart"]
