@@ -26,12 +26,14 @@ from planner.astar_swing import (
     upper_body_clear,
     upper_body_need,
 )
+from planner.candidate_kernel import candidate_steps
 from planner.connectivity import REGION_MARGIN_M
 from planner.exceptions import PlanningError
 from planner.expansion_kernel import placed_candidates, priced_children, push_values
 from planner.foothold_validity import (
     DEFAULT_CELL_M,
     FOOT_GAP_M,
+    GEODESIC_STRETCH,
     SOLE_CENTRE_FORWARD_M,
     SWING_FOOT_GAP_M,
     sole_centres,
@@ -57,6 +59,7 @@ MAX_SEARCH_SIDE_M = 50.0
 SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
 _NO_SWINGS = np.zeros((4, 0))  # priced_children's swings when every nominal swing is clear
+_NO_SNAP = np.zeros(0)  # candidate_steps' "no exact goal foothold"
 
 
 @dataclass(slots=True)
@@ -178,6 +181,13 @@ class Search:
         self._weights = (planner.cost_weights(goal, -1.0), planner.cost_weights(goal, 1.0))
         self._consts = tuple(self._side_consts(side) for side in (-1.0, 1.0))
         self._templates: dict[tuple, np.ndarray] = {}  # the action set's candidates
+        lim = planner.limits
+        self._limits = np.array([
+            lim.nominal_width_m, lim.max_inward_turn_rad, lim.max_turn_rad,
+            lim.max_step_length_m, lim.max_width_m, lim.min_width_m,
+        ])  # fmt: skip
+        self._goal_values = np.array([goal.x, goal.y, goal.yaw, cfg.goal_blend_m,
+                                      float(cfg.nominal_actions), GEODESIC_STRETCH])  # fmt: skip
         self.expansions = 0
         self.generated = 0
 
@@ -279,30 +289,28 @@ class Search:
         length = np.array(lengths)
         return a + b * length, side * (e + q * length), np.full(len(length), dpsi)
 
-    def _extra_actions(self, x, y, yaw, foot, new_foot, side, c, s) -> list:
-        """The candidate steps beyond the action set, [(forward, lateral, turn) (j,)]: the
-        nominal steps and, near the goal, the exact goal foothold (stance frame)."""
+    def _snap(self, x, y, yaw, foot, new_foot, side, c, s) -> np.ndarray:
+        """The exact goal foothold (forward, lateral, turn) in the stance frame when the
+        closed stance is near the goal and it is reachable, else empty."""
         lim = self.p.limits
-        extra = []
-        if self.cfg.nominal_actions:
-            extra.append(self._nominal(x, y, yaw, c, s, side))
-        # The exact goal foothold, near the goal.
         half = -0.5 * side * lim.nominal_width_m
         mid_x, mid_y = x - half * s, y + half * c
         if math.hypot(mid_x - self.goal.x, mid_y - self.goal.y) < SNAP_RADIUS_M:
             target = foothold_at(self.goal, new_foot, lim.nominal_width_m)
             here = Foothold(foot, x, y, 0.0, yaw)
             if step_is_reachable(here, target, lim)[0]:
-                f, l_, t_ = step_in_stance_frame(here, target)
-                extra.append((np.array([f]), np.array([l_]), np.array([t_])))
-        return extra
+                return np.array(step_in_stance_frame(here, target), dtype=float)
+        return _NO_SNAP
 
     def _candidates(self, x, y, yaw, foot, new_foot, side, c, s) -> np.ndarray:
         """The candidate steps as :func:`~planner.expansion_kernel.priced_children`'s
         ``cand`` (9, k): forward, lateral, turn (stance frame), their yaw and its cos/sin
         (rows 0-2, 5-7; rows 3, 4 the kernel's), whether only a step over (row 8): the
-        action set (without the step-over ones far from obstacles) and the extra steps."""
-        far = self.map.clearance_at(x, y) > self.cfg.max_step_over_length_m + 0.5
+        action set (without the step-over ones far from obstacles), the nominal steps
+        (:meth:`_nominal`, compiled: :func:`~planner.candidate_kernel.candidate_steps`) and,
+        near the goal, the exact goal foothold."""
+        cfg, lim, goal = self.cfg, self.p.limits, self.goal
+        far = self.map.clearance_at(x, y) > cfg.max_step_over_length_m + 0.5
         template = self._templates.get((far, side))
         if template is None:
             acts = self.p.actions_far if far else self.p.actions
@@ -310,15 +318,14 @@ class Search:
             template[0], template[1], template[2] = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
             template[8] = acts[:, 3] > 0.0
             self._templates[(far, side)] = template
-        extra = self._extra_actions(x, y, yaw, foot, new_foot, side, c, s)
-        n = template.shape[1]
-        cand = np.zeros((9, n + sum(len(e[0]) for e in extra)))
-        cand[:, :n] = template
-        for e in extra:
-            m = len(e[0])
-            cand[0, n : n + m], cand[1, n : n + m], cand[2, n : n + m] = e
-            n += m
-        np.add(yaw, cand[2], out=cand[5])
+        half = 0.5 * side * lim.nominal_width_m
+        m0x, m0y = x - half * s, y + half * c  # closed stance of the stance foot
+        to_goal = math.hypot(goal.x - m0x, goal.y - m0y)
+        state = np.array([x, y, yaw, side, m0x, m0y, to_goal])
+        heading = cfg.nominal_actions  # the nominal steps follow the geodesic's heading
+        rasters = self.map.cost_rasters((goal.x, goal.y), GEODESIC_CELL_M, heading)
+        snap = self._snap(x, y, yaw, foot, new_foot, side, c, s)
+        cand = candidate_steps(template, state, self._limits, self._goal_values, rasters, snap)
         np.cos(cand[5], out=cand[6])
         np.sin(cand[5], out=cand[7])
         return cand

@@ -26,6 +26,7 @@ from pathlib import Path
 KERNEL_MODULES = (
     "optimizer.cost",
     "planner.astar_cost_kernel",
+    "planner.candidate_kernel",
     "planner.expansion_kernel",
     "planner.footprint_kernels",
     "planner.step_over_kernel",

@@ -8,12 +8,14 @@ restated here, as it was.
 from __future__ import annotations
 
 import math
+import pathlib
 
 import numpy as np
 
 from planner.astar_config import GEODESIC_CELL_M, PLAN_GOAL_TOL_M, PLAN_GOAL_TOL_RAD
 from planner.astar_cost_kernel import child_costs
-from planner.astar_search import SIDE_BY_SIDE_TOL, SNAP_RADIUS_M
+from planner.astar_footsteps import AStarConfig, AStarFootsteps
+from planner.astar_search import SIDE_BY_SIDE_TOL, SNAP_RADIUS_M, Search
 from planner.astar_swing import raise_swings, shortest_step_overs, swing_hits, upper_body_need
 from planner.foothold_validity import FOOT_GAP_M, SOLE_CENTRE_FORWARD_M, SWING_FOOT_GAP_M
 from planner.footstep_plan import (
@@ -27,6 +29,25 @@ from planner.footstep_plan import (
     wrap_angle,
 )
 from planner.swing_parameters import NOMINAL_DZ_M
+from scenes import load_scene
+
+SCENES = pathlib.Path(__file__).resolve().parents[1] / "scenes"
+
+
+def reached_states(name: str, count: int):
+    """A search of scene ``name`` and ``count`` (stance node, lift-off) pairs that its
+    expansions reached (evenly spread over its nodes, the root first)."""
+    scene = load_scene(SCENES / f"{name}.toml")
+    config = AStarConfig(deterministic=True, first_plan_expansions=400)
+    planner = AStarFootsteps(scene.obstacles, config=config)
+    width = planner.limits.nominal_width_m
+    stance = foothold_at(scene.start, "right", width)
+    swing = foothold_at(scene.start, "left", width)
+    search = Search(planner, stance, swing, scene.goal, [], 0.0, first=True)
+    nodes, _, _ = search.run()
+    picks = np.linspace(1, len(nodes) - 1, min(count, len(nodes) - 1)).astype(int)
+    pairs = [(nodes[0], swing)] + [(nodes[i], nodes[nodes[i].parent]) for i in picks]
+    return Search(planner, stance, swing, scene.goal, [], 0.0, first=True), pairs
 
 
 def actions(search, x, y, yaw, foot, new_foot, side, c, s) -> tuple:

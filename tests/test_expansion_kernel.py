@@ -5,42 +5,19 @@ goal flag and heuristic of states that searches reach, and the pushed values and
 from __future__ import annotations
 
 import math
-import pathlib
 
 import expansion_reference as reference
 import numpy as np
 import pytest
 
-from planner.astar_footsteps import AStarConfig, AStarFootsteps
-from planner.astar_search import Search
 from planner.expansion_kernel import push_values
-from planner.footstep_plan import foothold_at
-from scenes import load_scene
-
-SCENES = pathlib.Path(__file__).resolve().parents[1] / "scenes"
-
-
-def _states(name: str, count: int):
-    """A search of scene ``name`` and ``count`` (stance, lift-off) pairs its expansions
-    reached (evenly spread over its nodes)."""
-    scene = load_scene(SCENES / f"{name}.toml")
-    config = AStarConfig(deterministic=True, first_plan_expansions=400)
-    planner = AStarFootsteps(scene.obstacles, config=config)
-    width = planner.limits.nominal_width_m
-    stance = foothold_at(scene.start, "right", width)
-    swing = foothold_at(scene.start, "left", width)
-    search = Search(planner, stance, swing, scene.goal, [], 0.0, first=True)
-    nodes, _, _ = search.run()
-    picks = np.linspace(1, len(nodes) - 1, min(count, len(nodes) - 1)).astype(int)
-    pairs = [(nodes[0], swing)] + [(nodes[i], nodes[nodes[i].parent]) for i in picks]
-    return Search(planner, stance, swing, scene.goal, [], 0.0, first=True), pairs
 
 
 @pytest.mark.parametrize(
     "name", ["step_over_two_bars", "clutter", "paper_experiment", "flat", "slalom"]
 )
 def test_expansion_equals_the_numpy_formulation(name: str) -> None:
-    search, pairs = _states(name, 120)
+    search, pairs = reference.reached_states(name, 120)
     closing = raised = 0
     for escaping in (False, True):
         search.escaping = escaping
