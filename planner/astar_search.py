@@ -12,6 +12,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, replace
+from itertools import repeat
 
 import numpy as np
 
@@ -66,7 +67,8 @@ _NO_SNAP = np.zeros(0)  # candidate_steps' "no exact goal foothold"
 class Node:
     """A search state: the foot placed last at (x, y, yaw), reached from ``parent`` (an
     index, -1 for the root, whose lift-off is the given swing foot) with path cost ``g``,
-    swing (dz, dy) [m], ``goal`` whether it closes at the goal, ``depth`` steps deep."""
+    swing (dz, dy) [m], ``goal`` whether it closes at the goal, ``depth`` steps deep, ``h``
+    its heuristic (:meth:`~planner.astar_footsteps.AStarFootsteps.heuristic_at`)."""
 
     x: float
     y: float
@@ -78,6 +80,7 @@ class Node:
     dy: float
     goal: bool
     depth: int
+    h: float
 
 
 @dataclass(frozen=True)
@@ -241,12 +244,15 @@ class Search:
         """:meth:`expand` and the children's heuristics (the 8th array, see
         :meth:`AStarFootsteps.heuristics`); cached per state and lift-off."""
         key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw, self.escaping)
-        out = self.cache.get(key)
-        if out is None:
+        entry = self.cache.get(key)
+        if entry is None:
             out = self._expand(x, y, yaw, foot, lift)
-            self.cache[key] = out
-        cx, cy, cyaw = out[0], out[1], out[2]
+            entry = self.cache[key] = (out[:8], tuple(out[8].tolist()))
+        out, (x0, x1, y0, y1) = entry
         r = self.region
+        if x0 >= r[0] and x1 <= r[2] and y0 >= r[1] and y1 <= r[3] and not self.exclusions:
+            return out  # (the test below, on the children's bounds)
+        cx, cy, cyaw = out[0], out[1], out[2]
         keep = (cx >= r[0]) & (cx <= r[2]) & (cy >= r[1]) & (cy <= r[3])
         if self.exclusions:
             keep &= not_excluded(
@@ -288,6 +294,12 @@ class Search:
             lengths.append(to_goal)
         length = np.array(lengths)
         return a + b * length, side * (e + q * length), np.full(len(length), dpsi)
+
+    def _rasters(self) -> tuple:
+        """The rasters that price a step (:meth:`ObstacleMap.cost_rasters`; the geodesic's
+        when the heading term or the grid heuristic needs it)."""
+        geodesic = self.cfg.heading_weight > 0.0 or self.cfg.grid_heuristic
+        return self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M, geodesic)
 
     def _snap(self, x, y, yaw, foot, new_foot, side, c, s) -> np.ndarray:
         """The exact goal foothold (forward, lateral, turn) in the stance frame when the
@@ -360,9 +372,9 @@ class Search:
         return out
 
     def _expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
-        """:meth:`children_arrays` before the search area and exclusions (uncached): the
-        candidates' checks, swings and prices in compiled kernels
-        (:mod:`planner.expansion_kernel`)."""
+        """:meth:`children_arrays` before the search area and exclusions (uncached), and
+        the children's bounds (9th): the candidates' checks, swings and prices in compiled
+        kernels (:mod:`planner.expansion_kernel`)."""
         new_foot = other_foot(foot)
         side = 1.0 if new_foot == "left" else -1.0
         c, s = math.cos(yaw), math.sin(yaw)
@@ -376,13 +388,11 @@ class Search:
             stance, cand, lift_pose, line, self._nominal_z, checks, maps, self.map.packed_shapes
         )
         swings = self._swings(lift, cand, idx, hits) if any_hit else _NO_SWINGS
-        geodesic = self.cfg.heading_weight > 0.0 or self.cfg.grid_heuristic
-        rasters = self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M, geodesic)
         out = priced_children(
             cand, idx, swings, any_hit, stance, self._consts[side > 0], self._weights[side > 0],
-            rasters,
+            self._rasters(),
         )  # fmt: skip
-        cx, cy, cyaw, cost, _, _, closes, _ = out
+        cx, cy, cyaw, cost, _, _, closes, _, _ = out
         if closes.any():
             self._closing(foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes)
         return out
@@ -485,11 +495,12 @@ class Search:
         """Search; returns (nodes, index of the plan's last node, reason)."""
         cfg, p = self.cfg, self.p
         s = self.stance
-        nodes = [Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, NOMINAL_DZ_M, 0.0, False, 0)]
+        hmap = self.map if cfg.grid_heuristic else None
+        h0 = p.heuristic_at(s.x, s.y, s.yaw, s.foot, self.goal, hmap)
+        nodes = [Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, NOMINAL_DZ_M, 0.0, False, 0, h0)]
         horizon = self.max_steps if cfg.stop_at_horizon and self.max_steps is not None else None
         budget, reachable = self._budget()
         weight = cfg.heuristic_weight
-        hmap = self.map if cfg.grid_heuristic else None
         open_heap = [(weight * p.heuristic(s, self.goal, hmap), 0.0, 0, 0)]
         closed: set[tuple] = set()
         best_g: dict[tuple, float] = {}  # cheapest path pushed per cell
@@ -506,7 +517,7 @@ class Search:
                 return nodes, i, "goal"
             if horizon is not None and n.depth >= horizon and reachable:
                 return nodes, i, "horizon"
-            h = p.heuristic_at(n.x, n.y, n.yaw, n.foot, self.goal, hmap)
+            h = n.h
             if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
                 best, best_h = i, h
             if self.expansions >= budget or (
@@ -535,20 +546,23 @@ class Search:
         if len(cx) == 0:
             return
         r, a = cfg.key_resolution_m, cfg.key_resolution_rad
-        values = push_values(n.g, cost, hh, closes, cx, cy, cyaw, cfg.heuristic_weight, r, a)
-        g, f_values, kx, ky, kyaw, cyaw = (v.tolist() for v in values)
-        keys = zip(kx, ky, kyaw, closes.tolist(), strict=True)
+        w, rasters = self._weights[n.foot == "right"], self._rasters()
+        values = push_values(n.g, cost, hh, closes, cx, cy, cyaw, cfg.heuristic_weight, r, a, w,
+                             rasters)  # fmt: skip
+        g, f_values, kx, ky, kyaw, cyaw, pop_h = (v.tolist() for v in values)
+        goals = closes.tolist()
         new_foot = other_foot(n.foot)
         depth = n.depth + 1
         cx, cy, dz, dy = cx.tolist(), cy.tolist(), dz.tolist(), dy.tolist()
         heappush = heapq.heappush
-        for k, (kx, ky, kyaw, goal_k) in enumerate(keys):
-            key_k = (new_foot, kx, ky, kyaw, goal_k)
+        for k, key_k in enumerate(zip(repeat(new_foot), kx, ky, kyaw, goals)):  # the keys
             gk = g[k]
             if key_k in closed or best_g.get(key_k, math.inf) <= gk:
                 continue
             best_g[key_k] = gk
-            nodes.append(Node(cx[k], cy[k], cyaw[k], new_foot, i, gk, dz[k], dy[k], goal_k, depth))
+            node = Node(cx[k], cy[k], cyaw[k], new_foot, i, gk, dz[k], dy[k], goals[k], depth,
+                        pop_h[k])  # fmt: skip
+            nodes.append(node)
             heappush(open_heap, (f_values[k], -gk, len(nodes) - 1, len(nodes) - 1))
             self.generated += 1
 

@@ -64,7 +64,8 @@ def _shortest_over(valid, only_over, fwd):
 @njit(cache=True, nogil=True)
 def priced_children(cand, idx, swings, has_swings, stance, consts, w, rasters):
     """The valid children of the placed candidates ``idx`` (q,) and their prices: (cx, cy,
-    cyaw, cost, dz, dy, closes, h) (n,), as :meth:`planner.astar_search.Search._expand`.
+    cyaw, cost, dz, dy, closes, h) (n,), as :meth:`planner.astar_search.Search._expand`,
+    and their bounds (min cx, max cx, min cy, max cy) (4,) [m] (infinite when none).
 
     ``cand`` = (fwd, lat, turn, cx, cy, cyaw, cos, sin, only_over as 0/1) (9, k) the
     candidates; ``swings`` = (valid, dz, dy, over_cost) (4, q) of the placed ones when
@@ -119,17 +120,25 @@ def priced_children(cand, idx, swings, has_swings, stance, consts, w, rasters):
             abs(fwd[r]) < tol and abs(side * lat[r] - nominal) < tol and abs(turn[r]) < tol
             and math.hypot(0.5 * (x + cx[r]) - gx, 0.5 * (y + cy[r]) - gy) <= near
         )  # fmt: skip
-    return cx.copy(), cy.copy(), cyaw.copy(), cost, sel[8].copy(), sel[9].copy(), closes, h
+    bounds = np.array([math.inf, -math.inf, math.inf, -math.inf])
+    for r in range(n):
+        bounds[0], bounds[1] = min(bounds[0], cx[r]), max(bounds[1], cx[r])
+        bounds[2], bounds[3] = min(bounds[2], cy[r]), max(bounds[3], cy[r])
+    dz, dy = sel[8].copy(), sel[9].copy()
+    return cx.copy(), cy.copy(), cyaw.copy(), cost, dz, dy, closes, h, bounds
 
 
 @njit(cache=True, nogil=True)
-def push_values(g0, cost, h, closes, cx, cy, cyaw, weight, r, a):
+def push_values(g0, cost, h, closes, cx, cy, cyaw, weight, r, a, w, rasters):
     """What :meth:`planner.astar_search.Search._push_children` pushes of n children:
     (path cost ``g0 + cost``, priority g plus ``weight`` times the heuristic ``h`` (0 where
     the child closes at the goal), the key's cells round(cx / r), round(cy / r),
-    round(yaw / a) of the wrapped yaw, and that yaw), each (n,)."""
+    round(yaw / a) of the wrapped yaw, that yaw, and the heuristic the search reads when it
+    pops the child, :meth:`~planner.astar_footsteps.AStarFootsteps.heuristic_at` of (cx,
+    cy, yaw): the same arithmetic, ``w`` and ``rasters`` as
+    :func:`~planner.astar_cost_kernel.child_costs`'), each (n,)."""
     n = cost.shape[0]
-    g, f, yaw = np.empty(n), np.empty(n), np.empty(n)
+    g, f, yaw, pop_h = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     kx, ky, kyaw = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
     two_pi = 2.0 * math.pi
     for i in range(n):
@@ -139,7 +148,29 @@ def push_values(g0, cost, h, closes, cx, cy, cyaw, weight, r, a):
         kx[i] = np.int64(np.rint(cx[i] / r))
         ky[i] = np.int64(np.rint(cy[i] / r))
         kyaw[i] = np.int64(np.rint(yaw[i] / a))
-    return g, f, kx, ky, kyaw, yaw
+        pop_h[i] = _heuristic_at(cx[i], cy[i], yaw[i], w, rasters)
+    return g, f, kx, ky, kyaw, yaw, pop_h
+
+
+@njit(cache=True, nogil=True)
+def _heuristic_at(x, y, yaw, w, rasters):
+    """:meth:`~planner.astar_footsteps.AStarFootsteps.heuristic_at` of the foot on the side
+    ``w[15]`` (+1 left) at (x, y, yaw)."""
+    half = 0.5 * -w[15] * w[5]  # heuristic_at's side: -1 for the left foot
+    mx = x - half * math.sin(yaw)
+    my = y + half * math.cos(yaw)
+    gx, gy = w[16], w[17]
+    d = math.hypot(mx - gx, my - gy)
+    if w[19] > 0.0:  # the grid heuristic: ObstacleMap.geodesic_at_point
+        geo_flat, geo_raster, cell = rasters[2], rasters[5], w[21]
+        nx, ny = int(geo_raster[3]), int(geo_raster[4])
+        ix = math.floor((mx - geo_raster[0]) / cell)
+        iy = math.floor((my - geo_raster[1]) / cell)
+        geo = geo_flat[ix * ny + iy] if 0 <= ix < nx and 0 <= iy < ny else math.inf
+        geo = geo / 1.0824 - 2.0 * cell if math.isfinite(geo) else d
+        d = max(d, geo)
+    turn = abs((yaw - w[18] + math.pi) % (2.0 * math.pi) - math.pi)
+    return w[0] + w[14] * max(0.0, d - w[22]) + w[9] * max(0.0, turn - w[23])
 
 
 __all__ = ["placed_candidates", "priced_children", "push_values"]

@@ -24,9 +24,11 @@ def test_expansion_equals_the_numpy_formulation(name: str) -> None:
         for n, lift in pairs[: None if not escaping else 20]:
             got = search._expand(n.x, n.y, n.yaw, n.foot, lift)
             want = reference.expand(search, n.x, n.y, n.yaw, n.foot, lift)
-            assert len(got) == len(want) == 8
-            for a, b in zip(got, want, strict=True):
+            assert len(got) == 9 and len(want) == 8
+            for a, b in zip(got[:8], want, strict=True):
                 assert a.dtype == b.dtype and np.array_equal(a, b), (name, n)
+            if len(got[0]):  # the children's bounds
+                assert got[8].tolist() == [got[0].min(), got[0].max(), got[1].min(), got[1].max()]
             closing += int(got[6].any())
             raised += int((got[4] != got[4].min(initial=0.0)).any())
     assert len(pairs) > 20
@@ -37,6 +39,8 @@ def test_expansion_equals_the_numpy_formulation(name: str) -> None:
 
 
 def test_push_values_equal_the_numpy_formulation() -> None:
+    search, _ = reference.reached_states("slalom", 1)
+    w, rasters = search._weights[1], search._rasters()
     rng = np.random.default_rng(11)
     r, a = 0.05, math.radians(15.0)
     for n in (0, 1, 7, 95):
@@ -47,6 +51,42 @@ def test_push_values_equal_the_numpy_formulation() -> None:
         cx[: n // 3] = (rng.integers(-400, 400, n // 3) + 0.5) * r  # halves: round to even
         cyaw[: n // 4] = (rng.integers(-12, 12, n // 4) + 0.5) * a
         args = (1.25, cost, h, closes, cx, cy, cyaw, 3.0, r, a)
-        got, want = push_values(*args), reference.push_values(*args)
-        for u, v in zip(got, want, strict=True):
+        got, want = push_values(*args, w, rasters), reference.push_values(*args)
+        assert len(got) == 7  # the 7th, the heuristic: test_pushed_heuristics_equal_...
+        for u, v in zip(got[:6], want, strict=True):
             assert np.array_equal(u, v) and u.tolist() == v.tolist()
+
+
+@pytest.mark.parametrize("name", ["paper_experiment", "slalom", "flat"])
+def test_pushed_heuristics_equal_heuristic_at(name: str) -> None:
+    """Each node's heuristic, computed when it is pushed (push_values), is heuristic_at's."""
+    search, _ = reference.reached_states(name, 1)
+    nodes, _, _ = search.run()
+    hmap = search.map if search.cfg.grid_heuristic else None
+    assert len(nodes) > 100
+    for n in nodes:
+        assert n.h == search.p.heuristic_at(n.x, n.y, n.yaw, n.foot, search.goal, hmap)
+
+
+def test_search_area_by_bounds_equals_the_children_mask() -> None:
+    """children_arrays' shortcut (every child inside the search area by the children's
+    bounds) and its mask give what the mask alone gives, for areas that cut the children."""
+    search, pairs = reference.reached_states("slalom", 30)
+    region = search.region
+    for n, lift in pairs:
+        full = search._expand(n.x, n.y, n.yaw, n.foot, lift)
+        cx, cy = full[0], full[1]
+        for cut in (None, "x0", "y1"):
+            r = list(region)
+            if cut == "x0" and len(cx):
+                r[0] = float(np.median(cx))
+            if cut == "y1" and len(cy):
+                r[3] = float(np.median(cy))
+            search.region = tuple(r)
+            search.cache.clear()
+            got = search.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
+            keep = (cx >= r[0]) & (cx <= r[2]) & (cy >= r[1]) & (cy <= r[3])
+            assert len(got) == 8
+            for a, b in zip(got, full[:8], strict=True):
+                assert np.array_equal(a, b[keep])
+        search.region = region
