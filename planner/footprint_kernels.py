@@ -294,7 +294,7 @@ def _nominal_swing(lift, ex, ey, dyaw, line, z_line, stance_sole, checks, every,
     whether its soles at ``line`` keep the gap ``checks[1]`` from the stance sole
     (``stance_sole`` = centre x, y, cos, sin, yaw); if so, the shapes that its swept
     columns meet set in ``out`` (m,). ``frames`` = (near raster, frame raster, raster);
-    ``buffers`` (5, n) scratch."""
+    ``buffers`` (6, n) scratch (row 5: whether a sample's cos/sin are known)."""
     lx, ly, lyaw = lift[0], lift[1], lift[2]
     scx, scy, cs, ss, syaw = stance_sole[0], stance_sole[1], stance_sole[2], stance_sole[3], \
         stance_sole[4]  # fmt: skip
@@ -304,15 +304,15 @@ def _nominal_swing(lift, ex, ey, dyaw, line, z_line, stance_sole, checks, every,
     sole, forward = p.sole, p.sole[0]
     offset = abs(forward)
     sx, sy, c_t, s_t, yaws = buffers[0], buffers[1], buffers[2], buffers[3], buffers[4]
+    known = buffers[5]
     n_line = line.shape[0]
-    known = np.zeros(n_line, dtype=np.bool_)
     for t in range(n_line):
         sx[t], sy[t], yaw_t = lx + line[t] * ex, ly + line[t] * ey, lyaw + line[t] * dyaw
-        yaws[t] = yaw_t
+        yaws[t], known[t] = yaw_t, 0.0
         if surely_apart(sx[t], sy[t], yaw_t, scx, scy, cs, ss, syaw, swing_gap, sole, offset,
                         slack):  # fmt: skip
             continue
-        c_t[t], s_t[t], known[t] = math.cos(yaw_t), math.sin(yaw_t), True
+        c_t[t], s_t[t], known[t] = math.cos(yaw_t), math.sin(yaw_t), 1.0
         fx = sx[t] + forward * c_t[t]
         fy = sy[t] + forward * s_t[t]
         if not _apart(fx, fy, yaw_t, scx, scy, cs, ss, syaw, swing_gap, sole):
@@ -321,7 +321,7 @@ def _nominal_swing(lift, ex, ey, dyaw, line, z_line, stance_sole, checks, every,
     for t in range(n_line):
         if use_frames and not _raster_value(sx[t], sy[t], frame_swing, raster, True):
             continue  # the sole's centre is on no near cell: no hit (as _sole_hits says)
-        if not known[t]:
+        if known[t] == 0.0:
             c_t[t], s_t[t] = math.cos(yaws[t]), math.sin(yaws[t])
         z = z_line[t]
         _sole_hits(sx[t], sy[t], c_t[t], s_t[t], swing_margin, z, z + leg_height, True, tol,
@@ -365,7 +365,7 @@ def placeable_steps(stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, chec
     keep = np.empty(k, dtype=np.int64)
     hits = np.zeros((k, blocks.shape[0]), dtype=np.bool_)
     free = np.zeros(blocks.shape[0], dtype=np.bool_)
-    buffers = np.empty((5, n_line))
+    buffers = np.empty((6, n_line))
     stance_sole = np.array([scx, scy, cs, ss, syaw])
     two_pi = 2.0 * math.pi
     q = 0
