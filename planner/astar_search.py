@@ -30,7 +30,7 @@ from planner.astar_swing import (
 from planner.candidate_kernel import candidate_steps
 from planner.connectivity import REGION_MARGIN_M
 from planner.exceptions import PlanningError
-from planner.expansion_kernel import placed_candidates, priced_children, push_values
+from planner.expansion_kernel import placed_candidates, priced_children
 from planner.foothold_validity import (
     DEFAULT_CELL_M,
     FOOT_GAP_M,
@@ -197,9 +197,10 @@ class Search:
     def _side_consts(self, side: float) -> np.ndarray:
         """:func:`~planner.expansion_kernel.priced_children`'s ``consts`` of steps of the
         foot on ``side`` (+1 left, -1 right)."""
-        width, goal = self.p.limits.nominal_width_m, self.goal
+        width, goal, cfg = self.p.limits.nominal_width_m, self.goal, self.cfg
         return np.array([NOMINAL_DZ_M, SOLE_CENTRE_FORWARD_M, side, width, SIDE_BY_SIDE_TOL,
-                         goal.x, goal.y, PLAN_GOAL_TOL_M])  # fmt: skip
+                         goal.x, goal.y, PLAN_GOAL_TOL_M, cfg.key_resolution_m,
+                         cfg.key_resolution_rad])  # fmt: skip
 
     # Candidate generation ------------------------------------------------------------
 
@@ -243,16 +244,28 @@ class Search:
     def children_arrays(self, x, y, yaw, foot: str, lift) -> tuple:
         """:meth:`expand` and the children's heuristics (the 8th array, see
         :meth:`AStarFootsteps.heuristics`); cached per state and lift-off."""
+        out, inside, _ = self._entry(x, y, yaw, foot, lift)
+        return out[:8] if inside else self._kept(x, y, yaw, foot, out)[:8]
+
+    def _entry(self, x, y, yaw, foot: str, lift) -> tuple:
+        """The cached expansion (:meth:`_expand`'s arrays, whether all its children lie in
+        the search area without exclusions (by their bounds), what the search pushes of them
+        as lists: (x, y, wrapped yaw, dz, dy, goal, cost, weighted heuristic (0 where it
+        closes), key, popped heuristic))."""
         key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw, self.escaping)
         entry = self.cache.get(key)
         if entry is None:
             out = self._expand(x, y, yaw, foot, lift)
-            entry = self.cache[key] = (out[:8], tuple(out[8].tolist()))
-        out, (x0, x1, y0, y1) = entry
+            entry = self.cache[key] = (out, tuple(out[8].tolist()), self._lists(foot, out))
+        out, (x0, x1, y0, y1), lists = entry
         r = self.region
-        if x0 >= r[0] and x1 <= r[2] and y0 >= r[1] and y1 <= r[3] and not self.exclusions:
-            return out  # (the test below, on the children's bounds)
+        inside = x0 >= r[0] and x1 <= r[2] and y0 >= r[1] and y1 <= r[3] and not self.exclusions
+        return out, inside, lists
+
+    def _kept(self, x, y, yaw, foot: str, out) -> tuple:
+        """The arrays ``out`` of the children in the search area and not excluded."""
         cx, cy, cyaw = out[0], out[1], out[2]
+        r = self.region
         keep = (cx >= r[0]) & (cx <= r[2]) & (cy >= r[1]) & (cy <= r[3])
         if self.exclusions:
             keep &= not_excluded(
@@ -260,7 +273,18 @@ class Search:
             )
         if keep.all():
             return out
-        return tuple(v[keep] for v in out)
+        return tuple(v if j == 8 else v[keep] for j, v in enumerate(out))  # 8: the bounds
+
+    def _lists(self, foot: str, out) -> tuple:
+        """:meth:`_entry`'s lists of the children's arrays ``out``."""
+        closes = out[6]
+        weighted = np.where(closes, 0.0, self.cfg.heuristic_weight * out[7])
+        goals = closes.tolist()
+        keys = list(zip(repeat(other_foot(foot)), *(v.tolist() for v in out[9:12]), goals))
+        x, y, yaw, dz, dy, cost, weighted, h = (
+            v.tolist() for v in (out[0], out[1], out[12], out[4], out[5], out[3], weighted, out[13])
+        )
+        return x, y, yaw, dz, dy, goals, cost, weighted, keys, h
 
     def _nominal(self, x, y, yaw, c, s, side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The nominal steps (forward, left, turn) (k,) in the stance frame: the midpoint
@@ -392,7 +416,7 @@ class Search:
             cand, idx, swings, any_hit, stance, self._consts[side > 0], self._weights[side > 0],
             self._rasters(),
         )  # fmt: skip
-        cx, cy, cyaw, cost, _, _, closes, _, _ = out
+        cx, cy, cyaw, cost, closes = out[0], out[1], out[2], out[3], out[6]
         if closes.any():
             self._closing(foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes)
         return out
@@ -530,41 +554,39 @@ class Search:
 
     def _push_children(self, i: int, n: Node, nodes, open_heap, closed, best_g) -> None:
         """Expand node ``i`` (``n``): append its children not yet closed or reached more
-        cheaply to ``nodes`` and push them on ``open_heap``."""
-        cfg = self.cfg
+        cheaply to ``nodes`` and push them on ``open_heap`` (priority g plus the weighted
+        heuristic, numpy's order of the sums)."""
         # the lift-off: only its x, y, yaw are used (the parent node has them)
         lift = nodes[n.parent] if n.parent >= 0 else self.swing
-        cx, cy, cyaw, cost, dz, dy, closes, hh = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
-        if len(cx) == 0 and n.parent < 0:
+        lists = self._pushed(n, lift)
+        if not lists[0] and n.parent < 0:
             # the robot stands where no step keeps the upper body 0.38 m from tall obstacles
             # (its feet land 1-4 cm off the plan): from here only, any step that brings it
             # no closer (else the search ended "unreachable" beside a post, the way open)
             self.escaping = True
-            out = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
-            cx, cy, cyaw, cost, dz, dy, closes, hh = out
+            lists = self._pushed(n, lift)
             self.escaping = False
-        if len(cx) == 0:
-            return
-        r, a = cfg.key_resolution_m, cfg.key_resolution_rad
-        w, rasters = self._weights[n.foot == "right"], self._rasters()
-        values = push_values(n.g, cost, hh, closes, cx, cy, cyaw, cfg.heuristic_weight, r, a, w,
-                             rasters)  # fmt: skip
-        g, f_values, kx, ky, kyaw, cyaw, pop_h = (v.tolist() for v in values)
-        goals = closes.tolist()
-        new_foot = other_foot(n.foot)
-        depth = n.depth + 1
-        cx, cy, dz, dy = cx.tolist(), cy.tolist(), dz.tolist(), dy.tolist()
+        cx, cy, cyaw, dz, dy, goals, cost, weighted, keys, pop_h = lists
+        new_foot, depth, g0 = other_foot(n.foot), n.depth + 1, n.g
         heappush = heapq.heappush
-        for k, key_k in enumerate(zip(repeat(new_foot), kx, ky, kyaw, goals)):  # the keys
-            gk = g[k]
+        for k, key_k in enumerate(keys):
+            gk = g0 + cost[k]
             if key_k in closed or best_g.get(key_k, math.inf) <= gk:
                 continue
             best_g[key_k] = gk
             node = Node(cx[k], cy[k], cyaw[k], new_foot, i, gk, dz[k], dy[k], goals[k], depth,
                         pop_h[k])  # fmt: skip
             nodes.append(node)
-            heappush(open_heap, (f_values[k], -gk, len(nodes) - 1, len(nodes) - 1))
+            heappush(open_heap, (gk + weighted[k], -gk, len(nodes) - 1, len(nodes) - 1))
             self.generated += 1
+
+    def _pushed(self, n: Node, lift) -> tuple:
+        """:meth:`_entry`'s lists of the children of node ``n`` in the search area and not
+        excluded."""
+        out, inside, lists = self._entry(n.x, n.y, n.yaw, n.foot, lift)
+        if inside:
+            return lists
+        return self._lists(n.foot, self._kept(n.x, n.y, n.yaw, n.foot, out))
 
 
 __all__ = ["Node", "Search", "Step", "search_region"]

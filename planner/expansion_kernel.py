@@ -13,8 +13,8 @@ arithmetic without contraction, so every value equals the numpy formulation's to
 ``tests/test_expansion_kernel.py`` compares them).
 
 :func:`placed_candidates` gives the candidates' footholds and which can be placed;
-:func:`priced_children` the valid children of the placed ones and their costs;
-:func:`push_values` the children's path costs, priorities and closed-set keys. Positions are
+:func:`priced_children` the valid children of the placed ones, their costs, closed-set
+keys and heuristics. Positions are
 world [m], yaws [rad], costs dimensionless. ``np.cos``/``np.sin`` of the candidates' yaws
 stay with numpy (its SIMD trigonometry may differ from libm's in the last bit on some CPUs;
 the plans depend on them).
@@ -65,14 +65,16 @@ def _shortest_over(valid, only_over, fwd):
 def priced_children(cand, idx, swings, has_swings, stance, consts, w, rasters):
     """The valid children of the placed candidates ``idx`` (q,) and their prices: (cx, cy,
     cyaw, cost, dz, dy, closes, h) (n,), as :meth:`planner.astar_search.Search._expand`,
-    and their bounds (min cx, max cx, min cy, max cy) (4,) [m] (infinite when none).
+    and their bounds (min cx, max cx, min cy, max cy) (4,) [m] (infinite when none), and
+    their closed-set keys, wrapped yaws and popped heuristics (:func:`_keys`).
 
     ``cand`` = (fwd, lat, turn, cx, cy, cyaw, cos, sin, only_over as 0/1) (9, k) the
     candidates; ``swings`` = (valid, dz, dy, over_cost) (4, q) of the placed ones when
     ``has_swings`` (some nominal swing met an obstacle, :meth:`Search._swings`), else the
     nominal swing (valid unless only a step over, dz ``consts[0]``, dy 0, no over cost).
     ``stance`` = (x, y); ``consts`` = (nominal dz, sole centre forward, side, nominal width,
-    side-by-side tolerance, goal x, goal y, goal distance tolerance) [m]. ``closes`` is the
+    side-by-side tolerance, goal x, goal y, goal distance tolerance [m], the keys' cells [m,
+    rad]). ``closes`` is the
     side-by-side test and the goal's distance test (1 nm to spare); the caller's
     ``goal_reached`` decides the rest."""
     q = idx.shape[0]
@@ -125,31 +127,30 @@ def priced_children(cand, idx, swings, has_swings, stance, consts, w, rasters):
         bounds[0], bounds[1] = min(bounds[0], cx[r]), max(bounds[1], cx[r])
         bounds[2], bounds[3] = min(bounds[2], cy[r]), max(bounds[3], cy[r])
     dz, dy = sel[8].copy(), sel[9].copy()
-    return cx.copy(), cy.copy(), cyaw.copy(), cost, dz, dy, closes, h, bounds
+    kx, ky, kyaw, yaw, pop_h = _keys(cx, cy, cyaw, consts[8], consts[9], w, rasters)
+    return cx.copy(), cy.copy(), cyaw.copy(), cost, dz, dy, closes, h, bounds, kx, ky, kyaw, \
+        yaw, pop_h  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
-def push_values(g0, cost, h, closes, cx, cy, cyaw, weight, r, a, w, rasters):
-    """What :meth:`planner.astar_search.Search._push_children` pushes of n children:
-    (path cost ``g0 + cost``, priority g plus ``weight`` times the heuristic ``h`` (0 where
-    the child closes at the goal), the key's cells round(cx / r), round(cy / r),
-    round(yaw / a) of the wrapped yaw, that yaw, and the heuristic the search reads when it
-    pops the child, :meth:`~planner.astar_footsteps.AStarFootsteps.heuristic_at` of (cx,
-    cy, yaw): the same arithmetic, ``w`` and ``rasters`` as
+def _keys(cx, cy, cyaw, r, a, w, rasters):
+    """Of n children, what :meth:`planner.astar_search.Search._push_children` pushes besides
+    the path costs: the key's cells round(cx / r), round(cy / r), round(yaw / a) of the
+    wrapped yaw (half to even, as numpy's and Python's round), that yaw, and the heuristic
+    the search reads when it pops the child, :meth:`~planner.astar_footsteps.AStarFootsteps.
+    heuristic_at` of (cx, cy, yaw) (the same arithmetic; ``w`` and ``rasters`` as
     :func:`~planner.astar_cost_kernel.child_costs`'), each (n,)."""
-    n = cost.shape[0]
-    g, f, yaw, pop_h = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    n = cx.shape[0]
+    yaw, pop_h = np.empty(n), np.empty(n)
     kx, ky, kyaw = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
     two_pi = 2.0 * math.pi
     for i in range(n):
-        g[i] = g0 + cost[i]
-        f[i] = g[i] + weight * (0.0 if closes[i] else h[i])
         yaw[i] = (cyaw[i] + math.pi) % two_pi - math.pi
         kx[i] = np.int64(np.rint(cx[i] / r))
         ky[i] = np.int64(np.rint(cy[i] / r))
         kyaw[i] = np.int64(np.rint(yaw[i] / a))
         pop_h[i] = _heuristic_at(cx[i], cy[i], yaw[i], w, rasters)
-    return g, f, kx, ky, kyaw, yaw, pop_h
+    return kx, ky, kyaw, yaw, pop_h
 
 
 @njit(cache=True, nogil=True)
@@ -173,4 +174,4 @@ def _heuristic_at(x, y, yaw, w, rasters):
     return w[0] + w[14] * max(0.0, d - w[22]) + w[9] * max(0.0, turn - w[23])
 
 
-__all__ = ["placed_candidates", "priced_children", "push_values"]
+__all__ = ["placed_candidates", "priced_children"]

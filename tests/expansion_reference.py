@@ -163,11 +163,10 @@ def expand(search, x, y, yaw, foot, lift) -> tuple:
     return cx, cy, cyaw, cost, dz, dy, closes, h
 
 
-def push_values(g0, cost, h, closes, cx, cy, cyaw, weight, r, a) -> tuple:
-    """`planner.expansion_kernel.push_values` in numpy, as `Search._push_children` had it."""
-    h = np.where(closes, 0.0, h)
-    g = g0 + cost
-    f = g + weight * h
+def push_keys(cx, cy, cyaw, cfg) -> tuple:
+    """The closed-set keys' cells and the wrapped yaws of children at (cx, cy, cyaw), as
+    `Search._push_children` computed them in numpy."""
+    r, a = cfg.key_resolution_m, cfg.key_resolution_rad
     yaw = (cyaw + math.pi) % (2.0 * math.pi) - math.pi
     keys = (np.round(cx / r).astype(int), np.round(cy / r).astype(int))
-    return g, f, *keys, np.round(yaw / a).astype(int), yaw
+    return *keys, np.round(yaw / a).astype(int), yaw

@@ -4,13 +4,11 @@ goal flag and heuristic of states that searches reach, and the pushed values and
 
 from __future__ import annotations
 
-import math
-
 import expansion_reference as reference
 import numpy as np
 import pytest
 
-from planner.expansion_kernel import push_values
+from planner.expansion_kernel import _keys
 
 
 @pytest.mark.parametrize(
@@ -24,11 +22,14 @@ def test_expansion_equals_the_numpy_formulation(name: str) -> None:
         for n, lift in pairs[: None if not escaping else 20]:
             got = search._expand(n.x, n.y, n.yaw, n.foot, lift)
             want = reference.expand(search, n.x, n.y, n.yaw, n.foot, lift)
-            assert len(got) == 9 and len(want) == 8
+            assert len(got) == 14 and len(want) == 8
             for a, b in zip(got[:8], want, strict=True):
                 assert a.dtype == b.dtype and np.array_equal(a, b), (name, n)
             if len(got[0]):  # the children's bounds
                 assert got[8].tolist() == [got[0].min(), got[0].max(), got[1].min(), got[1].max()]
+            keys = reference.push_keys(got[0], got[1], got[2], search.cfg)
+            for a, b in zip(got[9:13], keys, strict=True):  # the closed-set keys, the yaws
+                assert a.dtype == b.dtype and np.array_equal(a, b)
             closing += int(got[6].any())
             raised += int((got[4] != got[4].min(initial=0.0)).any())
     assert len(pairs) > 20
@@ -38,28 +39,26 @@ def test_expansion_equals_the_numpy_formulation(name: str) -> None:
         assert raised > 0  # raised swings were compared
 
 
-def test_push_values_equal_the_numpy_formulation() -> None:
-    search, _ = reference.reached_states("slalom", 1)
+def test_keys_equal_the_numpy_formulation() -> None:
+    """The closed-set keys round half to even as numpy did, also at exact halves."""
+    search, pairs = reference.reached_states("slalom", 1)
     w, rasters = search._weights[1], search._rasters()
+    r, a = search.cfg.key_resolution_m, search.cfg.key_resolution_rad
     rng = np.random.default_rng(11)
-    r, a = 0.05, math.radians(15.0)
     for n in (0, 1, 7, 95):
-        cost, h = rng.uniform(0.0, 3.0, n), rng.uniform(0.0, 20.0, n)
-        closes = rng.random(n) < 0.2
         cx, cy = rng.uniform(-20.0, 20.0, n), rng.uniform(-20.0, 20.0, n)
         cyaw = rng.uniform(-7.0, 7.0, n)
         cx[: n // 3] = (rng.integers(-400, 400, n // 3) + 0.5) * r  # halves: round to even
         cyaw[: n // 4] = (rng.integers(-12, 12, n // 4) + 0.5) * a
-        args = (1.25, cost, h, closes, cx, cy, cyaw, 3.0, r, a)
-        got, want = push_values(*args, w, rasters), reference.push_values(*args)
-        assert len(got) == 7  # the 7th, the heuristic: test_pushed_heuristics_equal_...
-        for u, v in zip(got[:6], want, strict=True):
+        got = _keys(cx, cy, cyaw, r, a, w, rasters)
+        want = reference.push_keys(cx, cy, cyaw, search.cfg)
+        for u, v in zip(got[:4], want, strict=True):
             assert np.array_equal(u, v) and u.tolist() == v.tolist()
 
 
 @pytest.mark.parametrize("name", ["paper_experiment", "slalom", "flat"])
 def test_pushed_heuristics_equal_heuristic_at(name: str) -> None:
-    """Each node's heuristic, computed when it is pushed (push_values), is heuristic_at's."""
+    """Each node's heuristic, computed with its expansion (`_keys`), is heuristic_at's."""
     search, _ = reference.reached_states(name, 1)
     nodes, _, _ = search.run()
     hmap = search.map if search.cfg.grid_heuristic else None
@@ -87,6 +86,6 @@ def test_search_area_by_bounds_equals_the_children_mask() -> None:
             got = search.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
             keep = (cx >= r[0]) & (cx <= r[2]) & (cy >= r[1]) & (cy <= r[3])
             assert len(got) == 8
-            for a, b in zip(got, full[:8], strict=True):
+            for a, b in zip(got, full[:8], strict=True):  # (the lists: the plans' test)
                 assert np.array_equal(a, b[keep])
         search.region = region

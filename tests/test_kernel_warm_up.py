@@ -10,7 +10,7 @@ from planner.astar_config import AStarConfig
 from planner.astar_cost_kernel import child_costs
 from planner.astar_footsteps import AStarFootsteps
 from planner.candidate_kernel import candidate_steps
-from planner.expansion_kernel import placed_candidates, priced_children, push_values
+from planner.expansion_kernel import placed_candidates, priced_children
 from planner.footprint_kernels import placeable_steps, sole_collisions
 from planner.footstep_plan import foothold_at
 from planner.step_over_kernel import raised_swings
@@ -19,7 +19,7 @@ from scenes import load_scene
 SCENES = pathlib.Path(__file__).resolve().parents[1] / "scenes"
 KERNELS = (
     placeable_steps, sole_collisions, child_costs, raised_swings, placed_candidates,
-    priced_children, push_values, candidate_steps,
+    priced_children, candidate_steps,
 )  # fmt: skip
 
 
