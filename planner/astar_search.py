@@ -2,9 +2,11 @@
 docstring describes states, actions, validity, costs, heuristic and limits).
 
 :class:`Search` holds the state of one :meth:`~planner.astar_footsteps.AStarFootsteps.plan`:
-the expansion of a state into its valid children (the hot loop: batched numpy over the
-action set, the cheap checks first, the results cached per state and lift-off across plans)
-and the weighted A* loop itself.
+the expansion of a state into its valid children (the hot loop: compiled kernels over the
+action set, :mod:`planner.candidate_kernel`, :mod:`planner.expansion_kernel` and the checks
+of :mod:`planner.footprint_kernels`, the cheap checks first; the results cached per state and
+lift-off across plans, with what the search pushes of them as lists) and the weighted A*
+loop itself.
 """
 
 from __future__ import annotations
@@ -396,9 +398,10 @@ class Search:
         return out
 
     def _expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
-        """:meth:`children_arrays` before the search area and exclusions (uncached), and
-        the children's bounds (9th): the candidates' checks, swings and prices in compiled
-        kernels (:mod:`planner.expansion_kernel`)."""
+        """:meth:`children_arrays` before the search area and exclusions (uncached), then
+        the children's bounds (4,) and their keys' cells, wrapped yaws and popped heuristics
+        (:func:`~planner.expansion_kernel.priced_children`): the candidates' checks, swings
+        and prices in compiled kernels (:mod:`planner.expansion_kernel`)."""
         new_foot = other_foot(foot)
         side = 1.0 if new_foot == "left" else -1.0
         c, s = math.cos(yaw), math.sin(yaw)
