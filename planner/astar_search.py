@@ -2,9 +2,11 @@
 docstring describes states, actions, validity, costs, heuristic and limits).
 
 :class:`Search` holds the state of one :meth:`~planner.astar_footsteps.AStarFootsteps.plan`:
-the expansion of a state into its valid children (the hot loop: batched numpy over the
-action set, the cheap checks first, the results cached per state and lift-off across plans)
-and the weighted A* loop itself.
+the expansion of a state into its valid children (the hot loop: compiled kernels over the
+action set, :mod:`planner.candidate_kernel`, :mod:`planner.expansion_kernel` and the checks
+of :mod:`planner.footprint_kernels`, the cheap checks first; the results cached per state and
+lift-off across plans, with what the search pushes of them as lists) and the weighted A*
+loop itself.
 """
 
 from __future__ import annotations
@@ -12,27 +14,29 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, replace
+from itertools import repeat
 
 import numpy as np
 
 from planner.astar_commitment import not_excluded
 from planner.astar_config import GEODESIC_CELL_M, GOAL_TOL_M, PLAN_GOAL_TOL_M, PLAN_GOAL_TOL_RAD
-from planner.astar_cost_kernel import child_costs
 from planner.astar_swing import (
     is_raised,
     raise_swings,
-    shortest_step_overs,
     step_foothold,
     swing_clears_stance,
     swing_hits,
     upper_body_clear,
     upper_body_need,
 )
+from planner.candidate_kernel import candidate_steps
 from planner.connectivity import REGION_MARGIN_M
 from planner.exceptions import PlanningError
+from planner.expansion_kernel import placed_candidates, priced_children
 from planner.foothold_validity import (
     DEFAULT_CELL_M,
     FOOT_GAP_M,
+    GEODESIC_STRETCH,
     SOLE_CENTRE_FORWARD_M,
     SWING_FOOT_GAP_M,
     sole_centres,
@@ -57,13 +61,16 @@ from scenes import Pose2D
 MAX_SEARCH_SIDE_M = 50.0
 SNAP_RADIUS_M = 1.0  # try the exact goal foothold within this midpoint distance [m]
 SIDE_BY_SIDE_TOL = 1e-6  # a closing step: (0, nominal width, 0) within this [m, rad]
+_NO_SWINGS = np.zeros((4, 0))  # priced_children's swings when every nominal swing is clear
+_NO_SNAP = np.zeros(0)  # candidate_steps' "no exact goal foothold"
 
 
 @dataclass(slots=True)
 class Node:
     """A search state: the foot placed last at (x, y, yaw), reached from ``parent`` (an
     index, -1 for the root, whose lift-off is the given swing foot) with path cost ``g``,
-    swing (dz, dy) [m], ``goal`` whether it closes at the goal, ``depth`` steps deep."""
+    swing (dz, dy) [m], ``goal`` whether it closes at the goal, ``depth`` steps deep, ``h``
+    its heuristic (:meth:`~planner.astar_footsteps.AStarFootsteps.heuristic_at`)."""
 
     x: float
     y: float
@@ -75,6 +82,7 @@ class Node:
     dy: float
     goal: bool
     depth: int
+    h: float
 
 
 @dataclass(frozen=True)
@@ -176,8 +184,25 @@ class Search:
         self.escaping = False  # the root's expansion with the escape rule (upper_body_clear)
         self._nominal_z = planner.swing_samples.vertical * NOMINAL_DZ_M  # nominal swing's soles
         self._weights = (planner.cost_weights(goal, -1.0), planner.cost_weights(goal, 1.0))
+        self._consts = tuple(self._side_consts(side) for side in (-1.0, 1.0))
+        self._templates: dict[tuple, np.ndarray] = {}  # the action set's candidates
+        lim = planner.limits
+        self._limits = np.array([
+            lim.nominal_width_m, lim.max_inward_turn_rad, lim.max_turn_rad,
+            lim.max_step_length_m, lim.max_width_m, lim.min_width_m,
+        ])  # fmt: skip
+        self._goal_values = np.array([goal.x, goal.y, goal.yaw, cfg.goal_blend_m,
+                                      float(cfg.nominal_actions), GEODESIC_STRETCH])  # fmt: skip
         self.expansions = 0
         self.generated = 0
+
+    def _side_consts(self, side: float) -> np.ndarray:
+        """:func:`~planner.expansion_kernel.priced_children`'s ``consts`` of steps of the
+        foot on ``side`` (+1 left, -1 right)."""
+        width, goal, cfg = self.p.limits.nominal_width_m, self.goal, self.cfg
+        return np.array([NOMINAL_DZ_M, SOLE_CENTRE_FORWARD_M, side, width, SIDE_BY_SIDE_TOL,
+                         goal.x, goal.y, PLAN_GOAL_TOL_M, cfg.key_resolution_m,
+                         cfg.key_resolution_rad])  # fmt: skip
 
     # Candidate generation ------------------------------------------------------------
 
@@ -221,11 +246,26 @@ class Search:
     def children_arrays(self, x, y, yaw, foot: str, lift) -> tuple:
         """:meth:`expand` and the children's heuristics (the 8th array, see
         :meth:`AStarFootsteps.heuristics`); cached per state and lift-off."""
+        out, inside, _ = self._entry(x, y, yaw, foot, lift)
+        return out[:8] if inside else self._kept(x, y, yaw, foot, out)[:8]
+
+    def _entry(self, x, y, yaw, foot: str, lift) -> tuple:
+        """The cached expansion (:meth:`_expand`'s arrays, whether all its children lie in
+        the search area without exclusions (by their bounds), what the search pushes of them
+        as lists: (x, y, wrapped yaw, dz, dy, goal, cost, weighted heuristic (0 where it
+        closes), key, popped heuristic))."""
         key = (foot, x, y, yaw, lift.x, lift.y, lift.yaw, self.escaping)
-        out = self.cache.get(key)
-        if out is None:
+        entry = self.cache.get(key)
+        if entry is None:
             out = self._expand(x, y, yaw, foot, lift)
-            self.cache[key] = out
+            entry = self.cache[key] = (out, tuple(out[8].tolist()), self._lists(foot, out))
+        out, (x0, x1, y0, y1), lists = entry
+        r = self.region
+        inside = x0 >= r[0] and x1 <= r[2] and y0 >= r[1] and y1 <= r[3] and not self.exclusions
+        return out, inside, lists
+
+    def _kept(self, x, y, yaw, foot: str, out) -> tuple:
+        """The arrays ``out`` of the children in the search area and not excluded."""
         cx, cy, cyaw = out[0], out[1], out[2]
         r = self.region
         keep = (cx >= r[0]) & (cx <= r[2]) & (cy >= r[1]) & (cy <= r[3])
@@ -235,7 +275,18 @@ class Search:
             )
         if keep.all():
             return out
-        return tuple(v[keep] for v in out)
+        return tuple(v if j == 8 else v[keep] for j, v in enumerate(out))  # 8: the bounds
+
+    def _lists(self, foot: str, out) -> tuple:
+        """:meth:`_entry`'s lists of the children's arrays ``out``."""
+        closes = out[6]
+        weighted = np.where(closes, 0.0, self.cfg.heuristic_weight * out[7])
+        goals = closes.tolist()
+        keys = list(zip(repeat(other_foot(foot)), *(v.tolist() for v in out[9:12]), goals))
+        x, y, yaw, dz, dy, cost, weighted, h = (
+            v.tolist() for v in (out[0], out[1], out[12], out[4], out[5], out[3], weighted, out[13])
+        )
+        return x, y, yaw, dz, dy, goals, cost, weighted, keys, h
 
     def _nominal(self, x, y, yaw, c, s, side) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The nominal steps (forward, left, turn) (k,) in the stance frame: the midpoint
@@ -270,131 +321,115 @@ class Search:
         length = np.array(lengths)
         return a + b * length, side * (e + q * length), np.full(len(length), dpsi)
 
-    def _actions(self, x, y, yaw, foot, new_foot, side, c, s) -> tuple:
-        """The candidate steps (forward, lateral, turn, only_over) (k,) in the stance frame:
-        the action set (without the step-over ones far from obstacles), the nominal steps
-        and, near the goal, the exact goal foothold."""
-        p, cfg, lim = self.p, self.cfg, self.p.limits
-        far = self.map.clearance_at(x, y) > cfg.max_step_over_length_m + 0.5
-        acts = p.actions_far if far else p.actions
-        fwd, lat, turn = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
-        only_over = acts[:, 3] > 0.0
-        extra = []
-        if cfg.nominal_actions:
-            extra.append(self._nominal(x, y, yaw, c, s, side))
-        # The exact goal foothold, near the goal.
+    def _rasters(self) -> tuple:
+        """The rasters that price a step (:meth:`ObstacleMap.cost_rasters`; the geodesic's
+        when the heading term or the grid heuristic needs it)."""
+        geodesic = self.cfg.heading_weight > 0.0 or self.cfg.grid_heuristic
+        return self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M, geodesic)
+
+    def _snap(self, x, y, yaw, foot, new_foot, side, c, s) -> np.ndarray:
+        """The exact goal foothold (forward, lateral, turn) in the stance frame when the
+        closed stance is near the goal and it is reachable, else empty."""
+        lim = self.p.limits
         half = -0.5 * side * lim.nominal_width_m
         mid_x, mid_y = x - half * s, y + half * c
         if math.hypot(mid_x - self.goal.x, mid_y - self.goal.y) < SNAP_RADIUS_M:
             target = foothold_at(self.goal, new_foot, lim.nominal_width_m)
             here = Foothold(foot, x, y, 0.0, yaw)
             if step_is_reachable(here, target, lim)[0]:
-                f, l_, t_ = step_in_stance_frame(here, target)
-                extra.append((np.array([f]), np.array([l_]), np.array([t_])))
-        if extra:
-            fwd = np.concatenate([fwd] + [v[0] for v in extra])
-            lat = np.concatenate([lat] + [v[1] for v in extra])
-            turn = np.concatenate([turn] + [v[2] for v in extra])
-            only_over = np.concatenate([only_over, np.zeros(len(fwd) - len(only_over), bool)])
-        return fwd, lat, turn, only_over
+                return np.array(step_in_stance_frame(here, target), dtype=float)
+        return _NO_SNAP
 
-    def _placeable(self, x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c) -> tuple:
-        """Indices of the candidates (k,) whose upper body clears the tall obstacles, whose
-        sole lies apart from the stance sole and on free floor, and whose nominal swing
-        keeps apart from the stance sole; with the obstacles each of those nominal swings
-        meets, (q, n_shapes) bool (:meth:`~planner.foothold_validity.ObstacleMap.placeable_steps`,
-        the checks of :func:`~planner.astar_swing.upper_body_clear`,
-        :func:`~planner.foothold_validity.soles_apart`, ``footholds_free``,
-        :func:`~planner.astar_swing.swing_clears_stance` and ``swing_collisions``)."""
-        need = upper_body_need(self.map, x, y, (lift.x, lift.y) if self.escaping else None)
-        return self.map.placeable_steps(
-            (x, y, yaw), cx, cy, cyaw, cos_c, sin_c, (lift.x, lift.y, lift.yaw),
-            self.p.swing_samples.line, self._nominal_z, (FOOT_GAP_M, SWING_FOOT_GAP_M), need,
-        )  # fmt: skip
+    def _candidates(self, x, y, yaw, foot, new_foot, side, c, s) -> np.ndarray:
+        """The candidate steps as :func:`~planner.expansion_kernel.priced_children`'s
+        ``cand`` (9, k): forward, lateral, turn (stance frame), their yaw and its cos/sin
+        (rows 0-2, 5-7; rows 3, 4 the kernel's), whether only a step over (row 8): the
+        action set (without the step-over ones far from obstacles), the nominal steps
+        (:meth:`_nominal`, compiled: :func:`~planner.candidate_kernel.candidate_steps`) and,
+        near the goal, the exact goal foothold."""
+        cfg, lim, goal = self.cfg, self.p.limits, self.goal
+        far = self.map.clearance_at(x, y) > cfg.max_step_over_length_m + 0.5
+        template = self._templates.get((far, side))
+        if template is None:
+            acts = self.p.actions_far if far else self.p.actions
+            template = np.zeros((9, len(acts)))
+            template[0], template[1], template[2] = acts[:, 0], side * acts[:, 1], side * acts[:, 2]
+            template[8] = acts[:, 3] > 0.0
+            self._templates[(far, side)] = template
+        half = 0.5 * side * lim.nominal_width_m
+        m0x, m0y = x - half * s, y + half * c  # closed stance of the stance foot
+        to_goal = math.hypot(goal.x - m0x, goal.y - m0y)
+        state = np.array([x, y, yaw, side, m0x, m0y, to_goal])
+        heading = cfg.nominal_actions  # the nominal steps follow the geodesic's heading
+        rasters = self.map.cost_rasters((goal.x, goal.y), GEODESIC_CELL_M, heading)
+        snap = self._snap(x, y, yaw, foot, new_foot, side, c, s)
+        cand = candidate_steps(template, state, self._limits, self._goal_values, rasters, snap)
+        np.cos(cand[5], out=cand[6])
+        np.sin(cand[5], out=cand[7])
+        return cand
 
-    def _swings(self, lift, only_over, cx, cy, cyaw, hits) -> tuple:
-        """(valid, dz, dy, over_cost, raised) (k,) of the k placeable candidates at (cx, cy,
-        cyaw) whose nominal swings meet ``hits`` (k, n_shapes): the nominal swing must miss
+    def _swings(self, lift, cand, idx, hits) -> np.ndarray:
+        """(valid, dz, dy, over_cost) (4, q) of the q placeable candidates ``idx`` of ``cand``
+        whose nominal swings meet ``hits`` (q, n_shapes): the nominal swing must miss
         every obstacle, or a raised one over the low obstacles it meets; longer steps are
-        valid only as steps over."""
+        valid only as steps over (a short raised one carries the step-over cost)."""
         p, cfg = self.p, self.cfg
-        k = len(cx)
-        dz = np.full(k, NOMINAL_DZ_M)
-        dy = np.zeros(k)
+        cx, cy, cyaw, only_over = cand[3][idx], cand[4][idx], cand[5][idx], cand[8][idx] > 0.0
+        out = np.zeros((4, len(idx)))
+        out[1] = NOMINAL_DZ_M
         hit_any = hits.any(axis=1)
         valid = ~(only_over & ~hit_any)  # longer steps only over an obstacle
-        over_cost = np.zeros(k)
-        if hit_any.any():
-            lx, ly, lyaw = lift.x, lift.y, lift.yaw
-            j = np.flatnonzero(hit_any & valid)
-            ex, ey = cx[j] - lx, cy[j] - ly
-            dyaw = (cyaw[j] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
-            ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex, ey, hits[j])
-            if ok.any():
-                # The raised swing must clear everything (also what it now passes).
-                moves = (ex[ok], ey[ok], dyaw[ok], dz_j[ok], dy_j[ok])
-                again = swing_hits(self.map, p.swing_samples, lx, ly, lyaw, *moves).any(axis=1)
-                ok[np.flatnonzero(ok)[again]] = False
-            valid[j[~ok]] = False
-            dz[j[ok]], dy[j[ok]] = dz_j[ok], dy_j[ok]
-            over_cost[j[ok]] = cfg.step_over_height_weight * (dz_j[ok] - NOMINAL_DZ_M)
-            return valid, dz, dy, over_cost, j[ok]
-        return valid, dz, dy, over_cost, None
+        lx, ly, lyaw = lift.x, lift.y, lift.yaw
+        j = np.flatnonzero(hit_any & valid)
+        ex, ey = cx[j] - lx, cy[j] - ly
+        dyaw = (cyaw[j] - lyaw + math.pi) % (2.0 * math.pi) - math.pi
+        ok, dz_j, dy_j = raise_swings(self.map, lx, ly, ex, ey, hits[j])
+        if ok.any():
+            # The raised swing must clear everything (also what it now passes).
+            moves = (ex[ok], ey[ok], dyaw[ok], dz_j[ok], dy_j[ok])
+            again = swing_hits(self.map, p.swing_samples, lx, ly, lyaw, *moves).any(axis=1)
+            ok[np.flatnonzero(ok)[again]] = False
+        valid[j[~ok]] = False
+        raised = j[ok]
+        out[0], out[1, raised], out[2, raised] = valid, dz_j[ok], dy_j[ok]
+        out[3, raised] = cfg.step_over_height_weight * (dz_j[ok] - NOMINAL_DZ_M)
+        short = raised[cand[0][idx][raised] <= p.limits.max_step_length_m + 1e-9]
+        out[3, short] += cfg.step_over_cost  # longer ones carry it in the base cost
+        return out
 
     def _expand(self, x: float, y: float, yaw: float, foot: str, lift: Foothold) -> tuple:
-        """:meth:`children_arrays` before the search area and exclusions (uncached)."""
-        cfg, lim = self.cfg, self.p.limits
+        """:meth:`children_arrays` before the search area and exclusions (uncached), then
+        the children's bounds (4,) and their keys' cells, wrapped yaws and popped heuristics
+        (:func:`~planner.expansion_kernel.priced_children`): the candidates' checks, swings
+        and prices in compiled kernels (:mod:`planner.expansion_kernel`)."""
         new_foot = other_foot(foot)
         side = 1.0 if new_foot == "left" else -1.0
         c, s = math.cos(yaw), math.sin(yaw)
-        fwd, lat, turn, only_over = self._actions(x, y, yaw, foot, new_foot, side, c, s)
-        cx = x + c * fwd - s * lat
-        cy = y + s * fwd + c * lat
-        cyaw = yaw + turn
-        cos_c, sin_c = np.cos(cyaw), np.sin(cyaw)
-        idx, hits = self._placeable(x, y, yaw, lift, cx, cy, cyaw, cos_c, sin_c)
-        fwd, lat, turn, cx, cy, cyaw, only_over = (
-            v[idx] for v in (fwd, lat, turn, cx, cy, cyaw, only_over)
+        cand = self._candidates(x, y, yaw, foot, new_foot, side, c, s)
+        stance = np.array([x, y, yaw, c, s])
+        need = upper_body_need(self.map, x, y, (lift.x, lift.y) if self.escaping else None)
+        checks, maps = self.map.step_checks((FOOT_GAP_M, SWING_FOOT_GAP_M), need)
+        lift_pose = np.array([lift.x, lift.y, lift.yaw])
+        line = self.p.swing_samples.line
+        idx, hits, any_hit = placed_candidates(
+            stance, cand, lift_pose, line, self._nominal_z, checks, maps, self.map.packed_shapes
         )
-        k = len(idx)
-        if k == 0:
-            dz, dy = np.full(k, NOMINAL_DZ_M), np.zeros(k)
-            return cx, cy, cyaw, np.zeros(0), dz, dy, np.zeros(0, dtype=bool), np.zeros(0)
-        scx = cx + SOLE_CENTRE_FORWARD_M * cos_c[idx]  # sole centres (sole_centres)
-        scy = cy + SOLE_CENTRE_FORWARD_M * sin_c[idx]
-        valid, dz, dy, over_cost, raised = self._swings(lift, only_over, cx, cy, cyaw, hits)
-        valid = shortest_step_overs(valid, only_over, fwd)
-        if raised is not None:
-            short = fwd[raised] <= lim.max_step_length_m + 1e-9
-            over_cost[raised[short]] += cfg.step_over_cost  # longer ones carry it in the base
-        sel = np.flatnonzero(valid)
-        fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy = (
-            v[sel] for v in (fwd, lat, turn, cx, cy, cyaw, dz, dy, over_cost, scx, scy)
-        )
-        cos_f, sin_f = cos_c[idx][sel], sin_c[idx][sel]
-        geodesic = cfg.heading_weight > 0.0 or cfg.grid_heuristic
-        rasters = self.map.cost_rasters((self.goal.x, self.goal.y), GEODESIC_CELL_M, geodesic)
-        cost, h_children = child_costs(
-            fwd, lat, turn, cx, cy, cyaw, sin_f, cos_f, scx, scy, over_cost,
-            self._weights[side > 0], rasters,
+        swings = self._swings(lift, cand, idx, hits) if any_hit else _NO_SWINGS
+        out = priced_children(
+            cand, idx, swings, any_hit, stance, self._consts[side > 0], self._weights[side > 0],
+            self._rasters(),
         )  # fmt: skip
-        closes = (
-            (np.abs(fwd) < SIDE_BY_SIDE_TOL)
-            & (np.abs(side * lat - lim.nominal_width_m) < SIDE_BY_SIDE_TOL)
-            & (np.abs(turn) < SIDE_BY_SIDE_TOL)
-        )
+        cx, cy, cyaw, cost, closes = out[0], out[1], out[2], out[3], out[6]
         if closes.any():
             self._closing(foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes)
-        return cx, cy, cyaw, cost, dz, dy, closes, h_children
+        return out
 
     def _closing(self, foot, x, y, yaw, new_foot, cx, cy, cyaw, cost, closes) -> None:
-        """Of the side-by-side candidates ``closes`` (changed in place), those that close at
-        the goal; their ``cost`` (in place) gains the goal offset term."""
-        cfg, goal = self.cfg, self.goal
-        # goal_reached's distance test first, on all at once (with 1 nm to spare: np.hypot
-        # and goal_reached's math.hypot may differ in the last bit; the loop decides)
-        near = np.hypot(0.5 * (x + cx) - goal.x, 0.5 * (y + cy) - goal.y)
-        closes &= near <= PLAN_GOAL_TOL_M + 1e-9
+        """Of the side-by-side candidates ``closes`` near the goal (changed in place), those
+        that close at the goal; their ``cost`` (in place) gains the goal offset term."""
+        cfg = self.cfg
+        # (goal_reached's distance test was first, on all at once, with 1 nm to spare:
+        # priced_children's hypot and goal_reached's math.hypot may differ in the last bit)
         for i in np.flatnonzero(closes):
             here = Foothold(foot, x, y, 0.0, yaw)
             there = Foothold(new_foot, float(cx[i]), float(cy[i]), 0.0, wrap_angle(float(cyaw[i])))
@@ -487,11 +522,12 @@ class Search:
         """Search; returns (nodes, index of the plan's last node, reason)."""
         cfg, p = self.cfg, self.p
         s = self.stance
-        nodes = [Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, NOMINAL_DZ_M, 0.0, False, 0)]
+        hmap = self.map if cfg.grid_heuristic else None
+        h0 = p.heuristic_at(s.x, s.y, s.yaw, s.foot, self.goal, hmap)
+        nodes = [Node(s.x, s.y, s.yaw, s.foot, -1, 0.0, NOMINAL_DZ_M, 0.0, False, 0, h0)]
         horizon = self.max_steps if cfg.stop_at_horizon and self.max_steps is not None else None
         budget, reachable = self._budget()
         weight = cfg.heuristic_weight
-        hmap = self.map if cfg.grid_heuristic else None
         open_heap = [(weight * p.heuristic(s, self.goal, hmap), 0.0, 0, 0)]
         closed: set[tuple] = set()
         best_g: dict[tuple, float] = {}  # cheapest path pushed per cell
@@ -508,7 +544,7 @@ class Search:
                 return nodes, i, "goal"
             if horizon is not None and n.depth >= horizon and reachable:
                 return nodes, i, "horizon"
-            h = p.heuristic_at(n.x, n.y, n.yaw, n.foot, self.goal, hmap)
+            h = n.h
             if h < best_h - 1e-12 or (abs(h - best_h) <= 1e-12 and n.g < nodes[best].g):
                 best, best_h = i, h
             if self.expansions >= budget or (
@@ -521,47 +557,39 @@ class Search:
 
     def _push_children(self, i: int, n: Node, nodes, open_heap, closed, best_g) -> None:
         """Expand node ``i`` (``n``): append its children not yet closed or reached more
-        cheaply to ``nodes`` and push them on ``open_heap``."""
-        cfg = self.cfg
+        cheaply to ``nodes`` and push them on ``open_heap`` (priority g plus the weighted
+        heuristic, numpy's order of the sums)."""
         # the lift-off: only its x, y, yaw are used (the parent node has them)
         lift = nodes[n.parent] if n.parent >= 0 else self.swing
-        cx, cy, cyaw, cost, dz, dy, closes, hh = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
-        if len(cx) == 0 and n.parent < 0:
+        lists = self._pushed(n, lift)
+        if not lists[0] and n.parent < 0:
             # the robot stands where no step keeps the upper body 0.38 m from tall obstacles
             # (its feet land 1-4 cm off the plan): from here only, any step that brings it
             # no closer (else the search ended "unreachable" beside a post, the way open)
             self.escaping = True
-            out = self.children_arrays(n.x, n.y, n.yaw, n.foot, lift)
-            cx, cy, cyaw, cost, dz, dy, closes, hh = out
+            lists = self._pushed(n, lift)
             self.escaping = False
-        if len(cx) == 0:
-            return
-        hh = np.where(closes, 0.0, hh)
-        g = n.g + cost
-        f_values = (g + cfg.heuristic_weight * hh).tolist()
-        g = g.tolist()
-        new_foot = other_foot(n.foot)
-        depth = n.depth + 1
-        r, a = cfg.key_resolution_m, cfg.key_resolution_rad
-        cyaw = (cyaw + math.pi) % (2.0 * math.pi) - math.pi
-        keys = zip(
-            np.round(cx / r).astype(int).tolist(),
-            np.round(cy / r).astype(int).tolist(),
-            np.round(cyaw / a).astype(int).tolist(),
-            closes.tolist(),
-            strict=True,
-        )
-        cx, cy, cyaw, dz, dy = cx.tolist(), cy.tolist(), cyaw.tolist(), dz.tolist(), dy.tolist()
+        cx, cy, cyaw, dz, dy, goals, cost, weighted, keys, pop_h = lists
+        new_foot, depth, g0 = other_foot(n.foot), n.depth + 1, n.g
         heappush = heapq.heappush
-        for k, (kx, ky, kyaw, goal_k) in enumerate(keys):
-            key_k = (new_foot, kx, ky, kyaw, goal_k)
-            gk = g[k]
+        for k, key_k in enumerate(keys):
+            gk = g0 + cost[k]
             if key_k in closed or best_g.get(key_k, math.inf) <= gk:
                 continue
             best_g[key_k] = gk
-            nodes.append(Node(cx[k], cy[k], cyaw[k], new_foot, i, gk, dz[k], dy[k], goal_k, depth))
-            heappush(open_heap, (f_values[k], -gk, len(nodes) - 1, len(nodes) - 1))
+            node = Node(cx[k], cy[k], cyaw[k], new_foot, i, gk, dz[k], dy[k], goals[k], depth,
+                        pop_h[k])  # fmt: skip
+            nodes.append(node)
+            heappush(open_heap, (gk + weighted[k], -gk, len(nodes) - 1, len(nodes) - 1))
             self.generated += 1
+
+    def _pushed(self, n: Node, lift) -> tuple:
+        """:meth:`_entry`'s lists of the children of node ``n`` in the search area and not
+        excluded."""
+        out, inside, lists = self._entry(n.x, n.y, n.yaw, n.foot, lift)
+        if inside:
+            return lists
+        return self._lists(n.foot, self._kept(n.x, n.y, n.yaw, n.foot, out))
 
 
 __all__ = ["Node", "Search", "Step", "search_region"]

@@ -88,6 +88,7 @@ DEFAULT_CELL_M = 0.02  # distance field resolution [m]
 GRID_ALIGN_M = 0.1
 GRID_PADDING_M = 1.0  # free floor around start, goal and obstacles in the grids [m]
 _NO_RASTER = np.zeros(0, dtype=bool)  # sole_collisions' "no raster"
+APART_SLACK_M = 1e-9  # placeable_steps' rounding slack of its bound of the feet's gap [m]
 _NO_COLUMN = np.zeros(0)  # sole_collisions' "no z-extent"
 
 
@@ -155,6 +156,7 @@ class ObstacleMap:
         self._geodesic_last: tuple | None = None
         self._cost_rasters: tuple | None = None  # (geodesic, cost_rasters) of the last goal
         self._step_maps: tuple | None = None  # placeable_steps' rasters, on first use
+        self._step_checks: tuple | None = None  # its last checks (their key, the array)
         self._build_grids()
 
     # ----------------------------------------------------------------------------------
@@ -238,6 +240,15 @@ class ObstacleMap:
         obstacle: elsewhere the sole is free without an exact test."""
         threshold = SOLE_CIRCUMRADIUS_M + margin + math.sqrt(2.0) * self.cell_m
         return self._flat(f"near{id(field)}", field, threshold)
+
+    def near_frames(self, field: np.ndarray, margin: float) -> np.ndarray:
+        """:meth:`_near` for sole frames instead of sole centres: a frame is within
+        `SOLE_CENTRE_FORWARD_M` of its centre, whose cell centre is then within that plus a
+        cell diagonal of the frame's cell centre, and the distance field is 1-Lipschitz; so
+        where this is False, so is :meth:`_near` at the centre (1 nm for the rounding)."""
+        diagonal = math.sqrt(2.0) * self.cell_m
+        threshold = SOLE_CIRCUMRADIUS_M + margin + 2.0 * diagonal + abs(SOLE_CENTRE_FORWARD_M)
+        return self._flat(f"near_frames{id(field)}", field, threshold + 1e-9)
 
     def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Approximate distance [m] from points to the nearest foothold-blocking obstacle
@@ -454,6 +465,28 @@ class ObstacleMap:
             self._raster, self._packed,
         )  # fmt: skip
 
+    def step_checks(self, gaps, need: float) -> tuple[np.ndarray, tuple]:
+        """(checks, maps) of :func:`planner.footprint_kernels.placeable_steps` for the gaps
+        ``gaps`` (foothold, swing) [m] and the upper body's distance ``need`` [m] (see
+        :meth:`placeable_steps`), the last ones kept (the same for almost every expansion)."""
+        if self._step_maps is None:  # the same for every expansion
+            self._step_maps = (
+                self._blocks_foothold,
+                self._near(self._distance, self.sole_margin_m),
+                self._near(self._swept_distance, self.swing_margin_m),
+                self._flat("body_distance", self._body_distance),
+                self._raster,
+                self.near_frames(self._swept_distance, self.swing_margin_m),
+            )
+        key = (gaps[0], gaps[1], need)
+        if self._step_checks is None or self._step_checks[0] != key:
+            checks = np.array(
+                [gaps[0], gaps[1], self.sole_margin_m, self.swing_margin_m, need,
+                 LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M, APART_SLACK_M],
+            )  # fmt: skip
+            self._step_checks = (key, checks)
+        return self._step_checks[1], self._step_maps
+
     def placeable_steps(self, stance, cx, cy, cyaw, cos_c, sin_c, lift, line, z_line, gaps, need):
         """The candidate steps (k,) from the stance sole frame ``stance`` (x, y, yaw) to the
         sole frames (cx, cy, cyaw) (cos/sin of cyaw given) that can be placed, and the
@@ -467,22 +500,11 @@ class ObstacleMap:
         of the step ``gaps[1]`` from the stance sole. Hits: :meth:`swing_collisions` of
         those soles at heights ``z_line`` (n,) [m]."""
         x, y, yaw = stance
-        if self._step_maps is None:  # the same for every expansion
-            self._step_maps = (
-                self._blocks_foothold,
-                self._near(self._distance, self.sole_margin_m),
-                self._near(self._swept_distance, self.swing_margin_m),
-                self._flat("body_distance", self._body_distance),
-                self._raster,
-            )
-        checks = np.array(
-            [gaps[0], gaps[1], self.sole_margin_m, self.swing_margin_m, need,
-             LOWER_LEG_HEIGHT_M, fp.TOLERANCE_M],
-        )  # fmt: skip
+        checks, maps = self.step_checks(gaps, need)
         trig = np.array([x, y, yaw, math.cos(yaw), math.sin(yaw)])
         return placeable_steps(
             trig, cx, cy, cyaw, cos_c, sin_c, np.array(lift, dtype=float), line, z_line, checks,
-            self._step_maps, self._packed,
+            maps, self._packed,
         )  # fmt: skip
 
     def foothold_collisions(self, x, y, yaw) -> np.ndarray:
