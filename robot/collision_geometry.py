@@ -112,25 +112,57 @@ def add_robot_geometries(
     return robot_body
 
 
+#: The name of a walkable box's proxy for the feet: ``<obstacle name>`` + this.
+FEET_PROXY_SUFFIX = ":feet"
+
+
+def feet_proxy(obstacle: Obstacle, skin_m: float) -> Obstacle | None:
+    """What the feet keep clear of a walkable box: the box with its top lowered by
+    `skin_m` [m] (a sole resting on the top is `skin_m` from it); None when nothing is left
+    (a top lower than `skin_m`: the feet meet it as they meet the floor)."""
+    height = obstacle.size[2] - skin_m
+    if height <= 0.0:
+        return None
+    x, y, z = obstacle.pos
+    return dataclasses.replace(
+        obstacle,
+        name=obstacle.name + FEET_PROXY_SUFFIX,
+        pos=(x, y, z - 0.5 * skin_m),
+        size=(obstacle.size[0], obstacle.size[1], height),
+        walkable=False,
+    )
+
+
+def _add_obstacle(gm: pin.GeometryModel, obstacle: Obstacle, bounds: CullBounds) -> None:
+    shape, centre, half, radius = obstacle_shape(obstacle)
+    R = obstacle_rotation(obstacle, obstacle.yaw)
+    placement = pin.SE3(R, np.asarray(obstacle.pos, dtype=float))
+    gm.addGeometryObject(pin.GeometryObject(obstacle.name, 0, 0, placement, shape))
+    bounds.add(centre, half, radius)
+
+
 def add_obstacles(
-    gm: pin.GeometryModel, obstacles, robot_names, bounds: CullBounds
-) -> dict[str, Obstacle]:
-    """Add the scene's obstacles to gm, world-fixed (parent joint 0); returns name ->
-    obstacle."""
+    gm: pin.GeometryModel, obstacles, robot_names, bounds: CullBounds, skin_m: float = 0.0
+) -> tuple[dict[str, Obstacle], dict[str, str | None]]:
+    """Add the scene's obstacles to gm, world-fixed (parent joint 0), and after each
+    walkable one its feet proxy (`feet_proxy`, top lowered by `skin_m` [m]); returns name
+    -> obstacle, and walkable obstacle name -> its proxy's geometry name (None: none)."""
     out: dict[str, Obstacle] = {}
+    proxies: dict[str, str | None] = {}
     for obstacle in obstacles:
         if obstacle.name in robot_names:
             raise RobotError(
                 f"obstacle name '{obstacle.name}' is taken by a robot geom; robot geom "
                 f"names: {sorted(robot_names)}"
             )
-        shape, centre, half, radius = obstacle_shape(obstacle)
-        R = obstacle_rotation(obstacle, obstacle.yaw)
-        placement = pin.SE3(R, np.asarray(obstacle.pos, dtype=float))
-        gm.addGeometryObject(pin.GeometryObject(obstacle.name, 0, 0, placement, shape))
+        _add_obstacle(gm, obstacle, bounds)
         out[obstacle.name] = obstacle
-        bounds.add(centre, half, radius)
-    return out
+        if obstacle.walkable:
+            proxy = feet_proxy(obstacle, skin_m)
+            proxies[obstacle.name] = None if proxy is None else proxy.name
+            if proxy is not None:
+                _add_obstacle(gm, proxy, bounds)
+    return out, proxies
 
 
 def se3_from_wxyz(quat_wxyz: np.ndarray, pos: np.ndarray) -> pin.SE3:

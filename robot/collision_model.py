@@ -71,6 +71,7 @@ import pinocchio as pin
 from robot.adjacency import adjacent_bodies
 from robot.broadphase_kernel import close_pairs
 from robot.collision_geometry import (
+    FEET_PROXY_SUFFIX,
     CullBounds,
     add_obstacles,
     add_robot_geometries,
@@ -81,7 +82,7 @@ from robot.kinematics import joint_supports
 from robot.model import SIDES, load_model
 from robot.pair_selection import PairSelection, PairTable
 from robot.placement_views import placement_view
-from scenes import Obstacle, Scene
+from scenes import Scene
 
 ENV = "env"
 SELF = "self"
@@ -89,6 +90,8 @@ ALL = "all"
 GROUPS = (ENV, SELF)
 #: Leg geoms (per side, `{side}_{part}`) that meet obstacles and the other leg.
 LEG_PARTS = ("foot", "toe", "ankle", "shank", "thigh")
+#: The leg geoms that stand on walkable tops: they meet a walkable box's feet proxy.
+FEET_PARTS = ("foot", "toe")
 #: Arm geoms (per side) checked against the trunk and the thighs.
 ARM_PARTS = ("upper_arm", "forearm")
 #: Upper-body geoms checked against the obstacles ("body" pairs: kept clear in the
@@ -117,6 +120,11 @@ class CollisionConfig:
             the shapes, so any margin keeps every pair inside d_a; it covers rounding only.
         sole_rounding_m: Swept-sphere radius of the sole boxes [m] (>= 0, below the boxes'
             half-thickness); 0 keeps MuJoCo's sharp boxes.
+        walkable_skin_m: The feet (foot and toe geoms) meet a walkable box as the box
+            with its top lowered by this [m] (>= 0; `robot.collision_geometry.feet_proxy`):
+            the control law's activation distance d_a (0.05 m), so a sole resting on the
+            top, or coming down onto it, is not pushed off it, while the risers below still
+            push. The other leg and body geoms meet the whole box.
         gjk_tolerance: Convergence tolerance of coal's GJK/EPA for the shape pairs without
             closed-form distances (box, cylinder, convex) [m].
     """
@@ -124,6 +132,7 @@ class CollisionConfig:
     active_distance_m: float = 0.05
     cull_margin_m: float = 0.01
     sole_rounding_m: float = 0.0
+    walkable_skin_m: float = 0.05
     gjk_tolerance: float = 1e-9
 
     def __post_init__(self) -> None:
@@ -133,6 +142,8 @@ class CollisionConfig:
             raise RobotError(f"cull_margin_m must be >= 0, got {self.cull_margin_m}")
         if not self.sole_rounding_m >= 0.0:
             raise RobotError(f"sole_rounding_m must be >= 0, got {self.sole_rounding_m}")
+        if not self.walkable_skin_m >= 0.0:
+            raise RobotError(f"walkable_skin_m must be >= 0, got {self.walkable_skin_m}")
         if not self.gjk_tolerance > 0.0:
             raise RobotError(f"gjk_tolerance must be > 0, got {self.gjk_tolerance}")
 
@@ -205,12 +216,17 @@ class CollisionModel:
         self.robot_geometry_names: tuple[str, ...] = tuple(self._robot_body)
         self._n_robot = len(self.robot_geometry_names)
         obstacles = scene.obstacles if scene is not None else ()
-        self._obstacles: dict[str, Obstacle] = add_obstacles(
-            gm, obstacles, self._robot_body, bounds
+        self._obstacles, self._feet_proxies = add_obstacles(
+            gm, obstacles, self._robot_body, bounds, float(config.walkable_skin_m)
         )
         self.obstacle_names: tuple[str, ...] = tuple(self._obstacles)
         names = [g.name for g in gm.geometryObjects]
-        self._gid = {n: i for i, n in enumerate(names)}
+        # a proxy's pairs are reported under its obstacle's name
+        names = [n.removesuffix(FEET_PROXY_SUFFIX) for n in names]
+        self._proxy_gids = [
+            i for i, g in enumerate(gm.geometryObjects) if g.name.endswith(FEET_PROXY_SUFFIX)
+        ]
+        self._gid = {g.name: i for i, g in enumerate(gm.geometryObjects)}
         pairs, n_leg_env, n_env = self._pair_list(mj, collision_geoms)
         for g1, g2, _ in pairs:
             gm.addCollisionPair(pin.CollisionPair(g1, g2))
@@ -235,8 +251,14 @@ class CollisionModel:
         gid = self._gid
         legs = {side: [f"{side}_{p}" for p in LEG_PARTS] for side in SIDES}
         pairs: list[tuple[int, int, int]] = []
+        feet = {f"{side}_{part}" for side in SIDES for part in FEET_PARTS}
         for leg_geom in legs["left"] + legs["right"]:
             for obstacle in self.obstacle_names:
+                if leg_geom in feet and obstacle in self._feet_proxies:
+                    proxy = self._feet_proxies[obstacle]  # a walkable box: its proxy
+                    if proxy is not None:
+                        pairs.append((gid[leg_geom], gid[proxy], 0))
+                    continue
                 pairs.append((gid[leg_geom], gid[obstacle], 0))
         n_leg_env = len(pairs)
         for body_geom in BODY_GEOMS:
@@ -295,6 +317,8 @@ class CollisionModel:
         self._yaw_rotation: dict[str, tuple[float, np.ndarray]] = {}  # set_obstacle_pose's
         for name in self.obstacle_names:
             self._update_obstacle_centre(self._gid[name])
+        for g in self._proxy_gids:  # static, as walkable boxes are
+            self._update_obstacle_centre(g)
         self._table = PairTable(
             g1=self._g1,
             g2=self._g2,
