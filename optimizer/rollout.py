@@ -18,7 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from planner.walking_pattern import StepPattern, TaskSamples
-from robot.control_law import ControlLaw, TaskReference
+from robot.control_law import REFERENCE_SIZE, REFERENCE_VIEWS, ControlLaw, TaskReference
 
 
 def _rotations(R: np.ndarray, yaw: np.ndarray, pitch: np.ndarray | None = None) -> None:
@@ -71,18 +71,17 @@ class ReferenceTable:
         self.toe_rad = np.array(samples.toe_rad, float)
         self.toe_rate_radps = np.array(samples.toe_rate_radps, float)
         self.cop_m = np.array(samples.cop_m, float)
+        # every sample's arrays in a TaskReference's flat layout: one copy per fill
+        self.flat = np.empty((n, REFERENCE_SIZE))
+        for name, (a, b, _) in REFERENCE_VIEWS.items():
+            self.flat[:, a:b] = getattr(self, name).reshape(n, b - a)
         self.swing = [int(k) for k in samples.swing_foot]
         self.swing_phase = np.asarray(samples.swing_phase, float).tolist()
         self.swing_duration_s = np.asarray(samples.swing_duration_s, float).tolist()
 
     def fill(self, i: int, ref: TaskReference) -> TaskReference:
         """Copy sample i into `ref` (in place)."""
-        ref.pos[:] = self.pos[i]
-        ref.rot[:] = self.rot[i]
-        ref.vel[:] = self.vel[i]
-        ref.toe_rad[:] = self.toe_rad[i]
-        ref.toe_rate_radps[:] = self.toe_rate_radps[i]
-        ref.cop_m[:] = self.cop_m[i]
+        ref.flat[:] = self.flat[i]
         ref.swing = self.swing[i]
         ref.swing_phase = self.swing_phase[i]
         ref.swing_duration_s = self.swing_duration_s[i]
@@ -186,20 +185,24 @@ def rollout(
     if reset:
         law.reset()
     out = Rollout(t, q, v, err)
+    # the steps t_{i+1} - t_i as Python floats (the same doubles), the rows' views once
+    dts = (t[1:] - t[:-1]).tolist()
+    qs = list(q)
+    velocity, advance, fill, error = law.velocity, law.advance, table.fill, law.error
     for i in range(n):
-        dt = t[i + 1] - t[i]
-        table.fill(i, ref)
+        dt, qi = dts[i], qs[i]
+        fill(i, ref)
         if observer is not None:
-            observer.before(i, q[i], ref)
+            observer.before(i, qi, ref)
         try:
-            vi = law.velocity(q[i], ref, dt)
+            vi = velocity(qi, ref, dt)
         except np.linalg.LinAlgError:
-            q[i + 1 :] = q[i]
+            q[i + 1 :] = qi
             out.singular_at = i
             break
         if observer is not None:
-            observer.after(i, q[i], ref, vi, dt)
+            observer.after(i, qi, ref, vi, dt)
         v[i] = vi
-        err[i] = law.error
-        q[i + 1] = law.advance(q[i], vi, ref, dt)
+        err[i] = error
+        qs[i + 1][:] = advance(qi, vi, ref, dt)
     return out

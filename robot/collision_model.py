@@ -434,8 +434,14 @@ class CollisionModel:
         """
         del q
         d_a = self.config.active_distance_m if active_distance_m is None else active_distance_m
+        return self.distances(data_pin, d_a, self.selection(pairs), cull)
+
+    def distances(
+        self, data_pin: pin.Data, d_a: float, sel: PairSelection, cull: bool = True
+    ) -> DistanceResult:
+        """:meth:`compute` for a resolved selection and activation distance d_a [m] (the
+        control law's call at every tick and prediction sample, without the lookups)."""
         d_cull = float(d_a) + self.config.cull_margin_m
-        sel = self.selection(pairs)
         pin.updateGeometryPlacements(self.model, data_pin, self.geom_model, self.geom_data)
         if not sel.pairs_list:
             candidates = []
@@ -466,9 +472,11 @@ class CollisionModel:
         bounding sphere against the other's box bound, then both geoms' tight boxes
         (`robot/broadphase_kernel.py`)."""
         # robot primitives are centred on their placement: the kernel reads the live views
-        close_pairs(self._centres, self._rotations, sel.robot_geoms, self._placements,
-                    sel.geoms, self._table.half, sel.threshold(d_cull), self._box_half,
-                    self._box_radius, d_cull, sel.close)  # fmt: skip
+        n = close_pairs(self._centres, self._rotations, sel.robot_geoms, self._placements,
+                        sel.geoms, self._table.half, sel.threshold(d_cull), self._box_half,
+                        self._box_radius, d_cull, sel.close)  # fmt: skip
+        if not n:
+            return []
         return sel.pairs[sel.close].tolist()
 
     def _narrowphase(self, candidates: list[int], d_a: float, d_cull: float):

@@ -119,6 +119,22 @@ class ControlConfig:
             raise RobotError(f"k_task_per_s must be >= 0, got {self.k_task_per_s}")
 
 
+#: The arrays of a `TaskReference` in its flat buffer, in order: name, shape.
+REFERENCE_LAYOUT = (
+    ("pos", (9,)), ("rot", (3, 3, 3)), ("vel", (N_TASK,)), ("toe_rad", (2,)),
+    ("toe_rate_radps", (2,)), ("cop_m", (2,)),
+)  # fmt: skip
+#: name -> (start, end, shape) in the flat buffer.
+REFERENCE_VIEWS: dict[str, tuple[int, int, tuple[int, ...]]] = {}
+_end = 0
+for _name, _shape in REFERENCE_LAYOUT:
+    _size = int(np.prod(_shape))
+    REFERENCE_VIEWS[_name] = (_end, _end + _size, _shape)
+    _end += _size
+#: Doubles in a `TaskReference`'s flat buffer.
+REFERENCE_SIZE = _end
+
+
 class TaskReference:
     """w_d and wd_d at one instant (world frame), in flat arrays that are overwritten in place.
 
@@ -128,9 +144,14 @@ class TaskReference:
     """
 
     def __init__(self) -> None:
-        self.pos = np.zeros(9)
-        self.rot = np.tile(np.eye(3), (3, 1, 1))
-        self.vel = np.zeros(N_TASK)
+        #: Every array of the reference in one buffer (:data:`REFERENCE_LAYOUT`), so that a
+        #: table row is copied in with one assignment; the arrays below are views into it.
+        self.flat = np.zeros(REFERENCE_SIZE)
+        views = {
+            name: self.flat[a:b].reshape(shape) for name, (a, b, shape) in REFERENCE_VIEWS.items()
+        }
+        self.pos, self.rot, self.vel = views["pos"], views["rot"], views["vel"]
+        self.rot[:] = np.eye(3)
         self.com_pos_m = self.pos[0:3]  # (3,)
         self.foot_pos_m = self.pos[3:9].reshape(2, 3)  # (2, 3) left, right sole origins
         self.torso_rot = self.rot[0]  # (3, 3)
@@ -139,14 +160,16 @@ class TaskReference:
         self.torso_omega_radps = self.vel[3:6]
         self.foot_vel_mps = self.vel[6:18].reshape(2, 6)[:, 0:3]  # (2, 3)
         self.foot_omega_radps = self.vel[6:18].reshape(2, 6)[:, 3:6]  # (2, 3)
-        self.toe_rad = np.zeros(2)  # toe joint angles (left, right) [rad]
-        self.toe_rate_radps = np.zeros(2)
+        self.toe_rad = views["toe_rad"]  # toe joint angles (left, right) [rad]
+        self.toe_rate_radps = views["toe_rate_radps"]
         self.swing = -1  # index of the swinging foot (0 left, 1 right), -1: none
         self.swing_phase = 0.0  # progress of the swing in [0, 1]
         self.swing_duration_s = 1.0  # duration of the swing [s]
         #: The desired centre of pressure (world x, y) [m]: the pattern's, moved by the
         #: stabiliser; the servos' feed-forward splits a double support's load by it.
-        self.cop_m = np.zeros(2)
+        self.cop_m = views["cop_m"]
+        #: The arrays `velocity_kernel` reads, as the one tuple it takes (built once).
+        self.kernel_arrays = (self.pos, self.rot, self.vel, self.toe_rad, self.toe_rate_radps)
 
     @classmethod
     def zeros(cls) -> TaskReference:
@@ -154,14 +177,9 @@ class TaskReference:
 
     def copy(self) -> TaskReference:
         other = TaskReference()
-        other.pos[:] = self.pos
-        other.rot[:] = self.rot
-        other.vel[:] = self.vel
-        other.toe_rad[:] = self.toe_rad
-        other.toe_rate_radps[:] = self.toe_rate_radps
+        other.flat[:] = self.flat
         other.swing, other.swing_phase = self.swing, self.swing_phase
         other.swing_duration_s = self.swing_duration_s
-        other.cop_m[:] = self.cop_m
         return other
 
 
@@ -357,6 +375,11 @@ class ControlLaw:
                  clamp_rounds=lim.max_rounds, n_clamped_before=0)  # fmt: skip
         self._iparams = np.array([i[name] for name in I_PARAMS], np.int64)
         self._fout = np.array([0.0, np.inf, np.inf, 0.0])  # F_OUT
+        #: swing -> the PairSelection of pair_mask_for at that swing, or None (no call)
+        self._selection_of_swing = {
+            k: self._pair_selections.get(self._pair_key(k)) if self.collision is not None else None
+            for k in (-1, 0, 1)
+        }
         self._iout = np.zeros(len(I_OUT), np.int64)
 
     # ------------------------------------------------------------------------------------
@@ -418,44 +441,45 @@ class ControlLaw:
         pinocchio and coal calls run here, the arithmetic between them compiled
         (`robot/control_law_kernel.py`, to the bit numpy's).
         """
-        if self.resets_offset(ref):
+        k, phase = ref.swing, ref.swing_phase
+        if k != self._offset_swing or phase < self._offset_phase:  # resets_offset(ref)
             self.offset[:] = 0.0  # a new swing starts on its planned path
-        self._offset_swing, self._offset_phase = ref.swing, ref.swing_phase
-        self.kinematics(q)
-        cfg, k = self.config, ref.swing
+        self._offset_swing, self._offset_phase = k, phase
+        m, data = self.model, self.data
+        pin.computeJointJacobians(m, data, q)  # self.kinematics(q), inlined
+        pin.updateFramePlacements(m, data)
+        self._task_jacobian(self.J, self.com_m)
+        cfg = self.config
         f, i = self._fparams, self._iparams
         f[DT], i[SWING] = dt_s, k
         A_z = self._no_momentum
         if cfg.k_angular_momentum > 0.0:
-            A_z = pin.computeCentroidalMap(self.model, self.data, q)[5]  # (nv,)
-        distances, i[HAS_DISTANCES] = self._no_distances, 0
+            A_z = pin.computeCentroidalMap(m, data, q)[5]  # (nv,)
+        d, pair_index, J_d = self._no_distances
+        i[HAS_DISTANCES] = 0
         # the pairs of pair_mask_for(ref), resolved once (absent where that mask is None)
-        selection = None
-        if self.collision is not None:
-            selection = self._pair_selections.get(self._pair_key(k))
+        selection = self._selection_of_swing[k]
         if selection is not None:
-            res = self.collision.compute(
-                q, self.data, active_distance_m=cfg.activation_distance_m, pairs=selection
-            )
+            res = self.collision.distances(data, cfg.activation_distance_m, selection)
             self.distances = res
-            distances, i[HAS_DISTANCES] = (res.distance_m, res.pair_index, res.J_d), 1
+            d, pair_index, J_d = res.distance_m, res.pair_index, res.J_d
+            i[HAS_DISTANCES] = 1
         if k >= 0:
-            f[BETA], f[DBETA] = self.blend(ref.swing_phase, ref.swing_duration_s)
+            f[BETA], f[DBETA] = self.blend(phase, ref.swing_duration_s)
             self._exp_rot[:] = pin.exp3(f[BETA] * self.offset[3:])
         lim = self.limits
         lim.row_weight = self._row_weights[k]
         i[N_CLAMPED_BEFORE] = lim.n_clamped
         iout = self._iout
-        velocity_kernel(q, self.J, A_z, self.v_prev, self.grad_h, *distances, self._consts,
-                        (ref.pos, ref.rot, ref.vel, ref.toe_rad, ref.toe_rate_radps),
-                        self._state, self._clamp_args[k], self._rotation_args, f, i,
-                        self._fout, iout)  # fmt: skip
+        velocity_kernel(q, self.J, A_z, self.v_prev, self.grad_h, d, pair_index, J_d,
+                        self._consts, ref.kernel_arrays, self._state, self._clamp_args[k],
+                        self._rotation_args, f, i, self._fout, iout)  # fmt: skip
         self.h_coll, self.min_env_distance_m, self.min_self_distance_m, coupling = (
             self._fout.tolist()
         )
         self.implicit_coupling = coupling
         self.tracked_reference.swing = k
-        self.tracked_reference.swing_phase = ref.swing_phase
+        self.tracked_reference.swing_phase = phase
         if iout[0]:
             raise np.linalg.LinAlgError(f"task-space system not positive definite (info {iout[0]})")
         lim.n_clamped = int(iout[2])
