@@ -130,7 +130,10 @@ class PredictionRecorder:
         self.com[i] = law.com_m
         if law.n_clamped:
             self.clamped[i] = law.limits.clamped
-        self.soles[i] = law.sole_positions_m  # (left, right) live views
+        left, right = law.sole_positions_m  # live views
+        soles = self.soles[i]
+        soles[0] = left
+        soles[1] = right
 
 
 class Predictor:

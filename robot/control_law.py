@@ -348,7 +348,7 @@ class ControlLaw:
             getattr(self, "is_self_pair", np.zeros(0, bool)),
             getattr(self, "is_body_pair", np.zeros(0, bool)), self.toe_dofs, self._toe_q,
         )  # fmt: skip
-        self._exp_rot = np.eye(3)  # exp3 of the swing offset's rotation (set per call)
+        self._exp_rot = np.eye(3)  # exp3 of the swing offset's rotation (the kernel sets it)
         t = self.tracked_reference
         self._state = (
             self.offset, self.offset_rate, self.implicit, self._exp_rot, t.pos, t.rot, t.vel,
@@ -465,8 +465,7 @@ class ControlLaw:
             d, pair_index, J_d = res.distance_m, res.pair_index, res.J_d
             i[HAS_DISTANCES] = 1
         if k >= 0:
-            f[BETA], f[DBETA] = self.blend(phase, ref.swing_duration_s)
-            self._exp_rot[:] = pin.exp3(f[BETA] * self.offset[3:])
+            f[BETA], f[DBETA] = self.blend(phase, ref.swing_duration_s)  # the kernel: exp3
         lim = self.limits
         lim.row_weight = self._row_weights[k]
         i[N_CLAMPED_BEFORE] = lim.n_clamped

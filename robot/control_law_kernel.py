@@ -32,6 +32,7 @@ from numba import njit
 
 from robot.numeric_kernels import pairwise_sum
 from robot.numeric_kernels import posv as _posv
+from robot.rotation_kernel import exp3_into
 
 #: The scalars of ``fparams``, in order.
 F_PARAMS = (
@@ -234,8 +235,9 @@ def velocity_kernel(q, J, A_z, v_prev, g, d, pair_index, J_d, consts, ref, state
 
     consts: (held_columns, zero_gradient, joint_limit_gain, nominal_posture, lam2_eye,
     is_self_pair, is_body_pair, toe_dofs, toe_q); ref: (pos, rot, vel, toe_rad,
-    toe_rate_radps); state (written): (offset, offset_rate, implicit, exp_rot, tracked pos,
-    rot, vel, error, xd, v); clamp: (lo, hi, limited, row_weight, lam2_eye, clamped, gain,
+    toe_rate_radps); state (written): (offset, offset_rate, implicit, exp_rot (in a swing,
+    exp3 of beta times the offset's rotation), tracked pos, rot, vel, error, xd, v);
+    clamp: (lo, hi, limited, row_weight, lam2_eye, clamped, gain,
     v_clamped, J_free, g_free); rotations: (com, torso, left and right sole rotations and
     positions, R scratch (3, 3, 3)).
     """
@@ -244,6 +246,9 @@ def velocity_kernel(q, J, A_z, v_prev, g, d, pair_index, J_d, consts, ref, state
     com, r_torso, r_left, r_right, p_left, p_right, R = rotations
     ints = np.zeros(5, np.int32)
     iout[0], iout[1] = 0, 0
+    if i[SWING] >= 0:  # exp3(beta * offset_rot), pinocchio's to the bit (rotation_kernel)
+        beta = f[BETA]
+        exp3_into(beta * offset[3], beta * offset[4], beta * offset[5], exp_rot)
     for c in np.flatnonzero(held):
         J[:, c] = 0.0
     g[6:] = jl_gain * (q[7:] - nominal)

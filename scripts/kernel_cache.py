@@ -29,6 +29,7 @@ KERNEL_MODULES = (
     "robot.broadphase_kernel",
     "robot.control_law_kernel",
     "robot.numeric_kernels",
+    "robot.rotation_kernel",
     "robot.task_jacobian_kernel",
     "sim.joint_monitor",
     "sim.sensors_kernel",
