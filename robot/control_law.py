@@ -58,6 +58,7 @@ from robot.control_law_kernel import (
     I_PARAMS,
     N_CLAMPED_BEFORE,
     SWING,
+    advance_offset,
     task_error_kernel,
     velocity_kernel,
 )
@@ -337,6 +338,7 @@ class ControlLaw:
         _kernel_warm = True
         q = mj_to_pin_q(home_qpos())
         ControlLaw(self.config, self.model).velocity(q, TaskReference(), 0.0015)
+        advance_offset(np.zeros(6), np.zeros(6), 0.0015)
 
     def _build_kernel_args(self) -> None:
         """The arrays `velocity_kernel` reads and writes (robot/control_law_kernel.py): the
@@ -362,6 +364,7 @@ class ControlLaw:
         }  # fmt: skip
         self._rotation_args = (self.com_m, *self._frame_rotations, *self.sole_positions_m, self._R)
         self._no_momentum = np.zeros(nv)  # A_z when the momentum criterion is off
+        self._step_v = np.zeros(nv)  # advance's increment v dt
         self._no_distances = (np.zeros(0), np.zeros(0, np.intp), np.zeros((0, nv)))
         f = dict(
             k_task_per_s=cfg.k_task_per_s, activation_distance_m=cfg.activation_distance_m,
@@ -497,10 +500,10 @@ class ControlLaw:
         (the offset only during a swing; zero otherwise). Returns q_{i+1} (nq,).
         """
         if ref.swing >= 0:
-            self.offset += dt_s * self.offset_rate
+            advance_offset(self.offset, self.offset_rate, dt_s)  # offset += dt_s * rate
         else:
             self.offset[:] = 0.0
-        return pin.integrate(self.model, q, v * dt_s)
+        return pin.integrate(self.model, q, np.multiply(v, dt_s, out=self._step_v))
 
     def step(self, q: np.ndarray, ref: TaskReference, dt_s: float) -> np.ndarray:
         """One forward-Euler step of eq. (13) for (q, w): returns q_next, advances w."""

@@ -278,11 +278,21 @@ def velocity_kernel(q, J, A_z, v_prev, g, d, pair_index, J_d, consts, ref, state
     v_prev[:] = v
 
 
+@njit(cache=True)
+def advance_offset(offset, rate, dt):
+    """offset += dt * rate in place (ControlLaw.advance during a swing): numpy's
+    ``offset += dt * rate`` entry by entry, the product then the sum, without its two
+    array operations' overhead."""
+    for j in range(offset.size):
+        offset[j] += dt * rate[j]
+
+
 __all__ = [
     "F_OUT",
     "F_PARAMS",
     "I_OUT",
     "I_PARAMS",
+    "advance_offset",
     "task_error_kernel",
     "velocity_kernel",
 ]

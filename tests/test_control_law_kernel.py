@@ -30,7 +30,7 @@ from planner.walking_pattern import (
 from robot.broadphase_kernel import close_pairs
 from robot.collision_model import CollisionModel
 from robot.control_law import ControlConfig, ControlLaw, TaskReference
-from robot.control_law_kernel import velocity_kernel
+from robot.control_law_kernel import advance_offset, velocity_kernel
 from robot.kinematics import load_pin_model, mj_to_pin_q
 from robot.model import home_qpos
 from scenes import parse_scene
@@ -43,7 +43,7 @@ OUTPUTS = ("v", "J", "xd", "grad_h", "error", "offset", "offset_rate", "implicit
 SCALARS = ("h_coll", "min_env_distance_m", "min_self_distance_m", "implicit_coupling",
            "n_clamped")  # fmt: skip
 CLAMP = ("clamped", "gain", "v_clamped", "g_free", "n_clamped")
-KERNELS = (velocity_kernel, close_pairs, rollout_cost_sums)
+KERNELS = (velocity_kernel, close_pairs, rollout_cost_sums, advance_offset)
 
 
 @pytest.fixture(scope="module")
@@ -177,3 +177,18 @@ def test_a_made_law_compiles_nothing_more(model, scene):
             rollout(law, q0, pattern, dt_s, reset=True)
         predictor.predict(q0, pattern)
     assert [len(k.signatures) for k in KERNELS] == compiled
+
+
+def test_the_offsets_step_is_numpys_to_the_bit():
+    """advance_offset(offset, rate, dt) is numpy's `offset += dt * rate` (ControlLaw.advance),
+    bit for bit, at random offsets, rates and steps of all sizes (a fused multiply-add or
+    (offset + rate) * dt would differ)."""
+    rng = np.random.default_rng(15)
+    for n in range(2000):
+        offset = rng.standard_normal(6) * 10.0 ** rng.uniform(-6, 0)
+        rate = rng.standard_normal(6) * 10.0 ** rng.uniform(-6, 1)
+        dt = float(rng.choice([0.0015, 0.009, 0.0045])) * rng.uniform(0.1, 1.0)
+        expected = offset.copy()
+        expected += dt * rate
+        advance_offset(offset, rate, dt)
+        assert offset.tobytes() == expected.tobytes(), n
