@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import cho_factor, cho_solve
 
+from optimizer.spd_solve import cho_factor, cho_solve
 from optimizer.witness import ActivePair, active_pairs, pair_motion
 from robot.control_law import ControlLaw, TaskReference
 from robot.kinematics import joint_supports
@@ -100,6 +100,10 @@ class VelocityTangent:
         self.J_mask = np.ones(m.nv)
         self.J_mask[law.held_dofs] = 0.0  # the law zeroes the held joints' columns
         self.support = joint_supports(m)
+        # the damped systems' constant terms, built once (the same doubles every call)
+        self._lam2_6 = law.config.damping**2 * np.eye(6)
+        self._lam2_18 = law.config.damping**2 * np.eye(18)
+        self._eye3 = np.eye(3)
         self.degenerate = 0
         self.approximate = 0
 
@@ -182,7 +186,7 @@ class VelocityTangent:
         de[6:9] = dpos[3:6] - Jdq[6:9]
         de[12:15] = dpos[6:9] - Jdq[12:15]
         oMf, wref = law.data.oMf, law.tracked_reference
-        eye = np.eye(3)
+        eye = self._eye3
         frames = (law.torso_frame, *law.sole_frames)
         for r, (fid, row) in enumerate(zip(frames, (3, 9, 15), strict=True)):
             Re = wref.rot[r] @ oMf[fid].rotation.T
@@ -253,7 +257,7 @@ class VelocityTangent:
                 dgrad -= 2.0 * self.potential_gradient(pair, dq, var, dJ_d[i])
             rows = slice(6 + 6 * k, 12 + 6 * k)
             J_sw = law.J[rows]
-            Nf = cho_factor(J_sw @ J_sw.T + cfg.damping**2 * np.eye(6))
+            Nf = cho_factor(J_sw @ J_sw.T + self._lam2_6)
             x = cho_solve(Nf, J_sw @ grad)
             dJ_sw = var.dJ[:, rows]  # (m, 6, nv)
             dc = np.einsum("jan,n->aj", dJ_sw, grad) + J_sw @ dgrad
@@ -296,7 +300,7 @@ class VelocityTangent:
             dJ[:, :, c] = 0.0
             dg = dg.copy()
             dg[c] = 0.0
-        lam2 = lim.lam2_eye if lim.n_clamped else law.config.damping**2 * np.eye(18)
+        lam2 = lim.lam2_eye if lim.n_clamped else self._lam2_18
         Mf = cho_factor(J @ J.T + lam2)
         y = cho_solve(Mf, b + J @ g)
         Jty = np.einsum("jan,a->nj", dJ, y)  # dJ^T y (nv, m)
