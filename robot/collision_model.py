@@ -320,6 +320,9 @@ class CollisionModel:
         self._w = np.empty((n_pairs, 6))  # [n; p1 x n]
         self._s = np.empty((n_pairs, nv))
         self._jd = np.empty((n_pairs, nv))
+        # the arrays of a result without active pairs (empty views, the same at every call)
+        self._empty = (self._idx[:0], self._dist[:0], self._pts[:0, 0], self._pts[:0, 1],
+                       self._n[:0], self._jd[:0])  # fmt: skip
 
     @staticmethod
     def _adjacent_body_names(mj: mujoco.MjModel, geoms: list[int]) -> set[frozenset[str]]:
@@ -449,6 +452,16 @@ class CollisionModel:
             candidates = self._broadphase(sel, d_cull)
         else:
             candidates = sel.pairs_list
+        if not candidates:  # nothing near: what the narrowphase would give, without it
+            idx, dist, p1, p2, normal, J_d = self._empty
+            return DistanceResult(
+                pair_index=idx, names=(), distance_m=dist, p1=p1, p2=p2, normal=normal, J_d=J_d,
+                min_distance_m={
+                    ENV: d_cull if sel.asked[0] else np.inf,
+                    SELF: d_cull if sel.asked[1] else np.inf,
+                },
+                n_candidates=0,
+            )  # fmt: skip
         active, min_distance = self._narrowphase(candidates, d_a, d_cull)
         k = len(active)
         J_d = self._jacobians(k, data_pin)
