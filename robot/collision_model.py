@@ -344,6 +344,9 @@ class CollisionModel:
         self._w = np.empty((n_pairs, 6))  # [n; p1 x n]
         self._s = np.empty((n_pairs, nv))
         self._jd = np.empty((n_pairs, nv))
+        # the arrays of a result without active pairs (empty views, the same at every call)
+        self._empty = (self._idx[:0], self._dist[:0], self._pts[:0, 0], self._pts[:0, 1],
+                       self._n[:0], self._jd[:0])  # fmt: skip
 
     @staticmethod
     def _adjacent_body_names(mj: mujoco.MjModel, geoms: list[int]) -> set[frozenset[str]]:
@@ -458,8 +461,14 @@ class CollisionModel:
         """
         del q
         d_a = self.config.active_distance_m if active_distance_m is None else active_distance_m
+        return self.distances(data_pin, d_a, self.selection(pairs), cull)
+
+    def distances(
+        self, data_pin: pin.Data, d_a: float, sel: PairSelection, cull: bool = True
+    ) -> DistanceResult:
+        """:meth:`compute` for a resolved selection and activation distance d_a [m] (the
+        control law's call at every tick and prediction sample, without the lookups)."""
         d_cull = float(d_a) + self.config.cull_margin_m
-        sel = self.selection(pairs)
         pin.updateGeometryPlacements(self.model, data_pin, self.geom_model, self.geom_data)
         if not sel.pairs_list:
             candidates = []
@@ -467,6 +476,16 @@ class CollisionModel:
             candidates = self._broadphase(sel, d_cull)
         else:
             candidates = sel.pairs_list
+        if not candidates:  # nothing near: what the narrowphase would give, without it
+            idx, dist, p1, p2, normal, J_d = self._empty
+            return DistanceResult(
+                pair_index=idx, names=(), distance_m=dist, p1=p1, p2=p2, normal=normal, J_d=J_d,
+                min_distance_m={
+                    ENV: d_cull if sel.asked[0] else np.inf,
+                    SELF: d_cull if sel.asked[1] else np.inf,
+                },
+                n_candidates=0,
+            )  # fmt: skip
         active, min_distance = self._narrowphase(candidates, d_a, d_cull)
         k = len(active)
         J_d = self._jacobians(k, data_pin)
@@ -490,9 +509,11 @@ class CollisionModel:
         bounding sphere against the other's box bound, then both geoms' tight boxes
         (`robot/broadphase_kernel.py`)."""
         # robot primitives are centred on their placement: the kernel reads the live views
-        close_pairs(self._centres, self._rotations, sel.robot_geoms, self._placements,
-                    sel.geoms, self._table.half, sel.threshold(d_cull), self._box_half,
-                    self._box_radius, d_cull, sel.close)  # fmt: skip
+        n = close_pairs(self._centres, self._rotations, sel.robot_geoms, self._placements,
+                        sel.geoms, self._table.half, sel.threshold(d_cull), self._box_half,
+                        self._box_radius, d_cull, sel.close)  # fmt: skip
+        if not n:
+            return []
         return sel.pairs[sel.close].tolist()
 
     def _narrowphase(self, candidates: list[int], d_a: float, d_cull: float):
