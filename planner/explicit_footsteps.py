@@ -22,7 +22,7 @@ import math
 from collections.abc import Sequence
 
 from planner.exceptions import PlanningError
-from planner.foothold_support import EDGE_MARGIN_M, support_height_m, support_heights_m
+from planner.foothold_support import EDGE_MARGIN_M, overlapping_tops, support_height_m
 from planner.footstep_plan import FixedFootstepsMixin, Foothold, FootstepPlan, goal_reached
 from planner.swing_parameters import SwingParameters
 from scenes import Footstep, Obstacle, Pose2D
@@ -30,24 +30,24 @@ from scenes.surfaces import walkable_tops
 
 
 def _step_heights(steps, floor_z: float, surfaces: Sequence[Obstacle]) -> list[float]:
-    """Each step's sole height [m]: `floor_z` without walkable surfaces, else the surface
-    it stands on fully (`planner.foothold_support`)."""
+    """Each step's sole height [m]: `floor_z` without walkable surfaces, else `floor_z` plus
+    the height of the surface it stands on fully (`planner.foothold_support`; the tops'
+    heights are measured from the floor, z = 0 in every scene)."""
     if not walkable_tops(surfaces):
         return [floor_z] * len(steps)
     heights = []
     for i, step in enumerate(steps):
-        z = support_height_m(surfaces, step.pose.x, step.pose.y, step.pose.yaw)
+        x, y, yaw = step.pose.x, step.pose.y, step.pose.yaw
+        z = support_height_m(surfaces, x, y, yaw)
         if z is None:
-            found = sorted(
-                {
-                    round(float(h), 4)
-                    for h in support_heights_m(surfaces, step.pose.x, step.pose.y, step.pose.yaw)
-                }
+            tops = ", ".join(
+                f"{o.name!r} ({o.top_z_m:g} m)" for o in overlapping_tops(surfaces, x, y, yaw)
             )
             raise PlanningError(
-                f"footsteps[{i}] ({step.foot} at [{step.pose.x:g}, {step.pose.y:g}]) is not "
-                f"fully on one surface: its sole spans the heights {found} m; place the whole "
-                f"sole at least {EDGE_MARGIN_M:g} m inside a walkable top, or off every top"
+                f"footsteps[{i}] ({step.foot} at [{x:g}, {y:g}]) is not fully on one "
+                f"surface: its sole, grown by {EDGE_MARGIN_M:g} m, reaches over {tops} without "
+                "lying inside the highest; place the whole sole at least "
+                f"{EDGE_MARGIN_M:g} m inside a walkable top, or that far from every top"
             )
         heights.append(floor_z + z)
     return heights

@@ -112,32 +112,34 @@ def add_robot_geometries(
     return robot_body
 
 
-#: The name of a walkable box's proxy for the feet: ``<obstacle name>`` + this.
-FEET_PROXY_SUFFIX = ":feet"
+#: The name of a walkable box's proxy for the feet: ``<obstacle name>`` + this. Obstacle
+#: names never contain "/" (`scenes.model.NAME_SCOPE_SEPARATOR`), so no obstacle can take
+#: a proxy's name.
+FEET_PROXY_SUFFIX = "/feet"
 
 
 def feet_proxy(obstacle: Obstacle, skin_m: float) -> Obstacle | None:
     """What the feet keep clear of a walkable box: the box with its top lowered by
-    `skin_m` [m] (a sole resting on the top is `skin_m` from it); None when nothing is left
-    (a top lower than `skin_m`: the feet meet it as they meet the floor)."""
+    `skin_m` [m] (a sole resting on the top is `skin_m` from it), under the box's name (its
+    geometry is named with `FEET_PROXY_SUFFIX`); None when nothing is left (a top lower
+    than `skin_m`: the feet meet it as they meet the floor)."""
     height = obstacle.size[2] - skin_m
     if height <= 0.0:
         return None
     x, y, z = obstacle.pos
     return dataclasses.replace(
         obstacle,
-        name=obstacle.name + FEET_PROXY_SUFFIX,
         pos=(x, y, z - 0.5 * skin_m),
         size=(obstacle.size[0], obstacle.size[1], height),
         walkable=False,
     )
 
 
-def _add_obstacle(gm: pin.GeometryModel, obstacle: Obstacle, bounds: CullBounds) -> None:
+def _add_obstacle(gm: pin.GeometryModel, obstacle: Obstacle, bounds: CullBounds, name: str) -> None:
     shape, centre, half, radius = obstacle_shape(obstacle)
     R = obstacle_rotation(obstacle, obstacle.yaw)
     placement = pin.SE3(R, np.asarray(obstacle.pos, dtype=float))
-    gm.addGeometryObject(pin.GeometryObject(obstacle.name, 0, 0, placement, shape))
+    gm.addGeometryObject(pin.GeometryObject(name, 0, 0, placement, shape))
     bounds.add(centre, half, radius)
 
 
@@ -155,13 +157,14 @@ def add_obstacles(
                 f"obstacle name '{obstacle.name}' is taken by a robot geom; robot geom "
                 f"names: {sorted(robot_names)}"
             )
-        _add_obstacle(gm, obstacle, bounds)
+        _add_obstacle(gm, obstacle, bounds, obstacle.name)
         out[obstacle.name] = obstacle
         if obstacle.walkable:
             proxy = feet_proxy(obstacle, skin_m)
-            proxies[obstacle.name] = None if proxy is None else proxy.name
+            name = obstacle.name + FEET_PROXY_SUFFIX
+            proxies[obstacle.name] = None if proxy is None else name
             if proxy is not None:
-                _add_obstacle(gm, proxy, bounds)
+                _add_obstacle(gm, proxy, bounds, name)
     return out, proxies
 
 

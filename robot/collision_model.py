@@ -90,8 +90,9 @@ ALL = "all"
 GROUPS = (ENV, SELF)
 #: Leg geoms (per side, `{side}_{part}`) that meet obstacles and the other leg.
 LEG_PARTS = ("foot", "toe", "ankle", "shank", "thigh")
-#: The leg geoms that stand on walkable tops: they meet a walkable box's feet proxy.
-FEET_PARTS = ("foot", "toe")
+#: The leg geoms that come down onto walkable tops (the ankle's capsule is 1.5 cm above a
+#: resting sole): they meet a walkable box's feet proxy.
+FEET_PARTS = ("foot", "toe", "ankle")
 #: Arm geoms (per side) checked against the trunk and the thighs.
 ARM_PARTS = ("upper_arm", "forearm")
 #: Upper-body geoms checked against the obstacles ("body" pairs: kept clear in the
@@ -120,11 +121,14 @@ class CollisionConfig:
             the shapes, so any margin keeps every pair inside d_a; it covers rounding only.
         sole_rounding_m: Swept-sphere radius of the sole boxes [m] (>= 0, below the boxes'
             half-thickness); 0 keeps MuJoCo's sharp boxes.
-        walkable_skin_m: The feet (foot and toe geoms) meet a walkable box as the box
-            with its top lowered by this [m] (>= 0; `robot.collision_geometry.feet_proxy`):
-            the control law's activation distance d_a (0.05 m), so a sole resting on the
-            top, or coming down onto it, is not pushed off it, while the risers below still
-            push. The other leg and body geoms meet the whole box.
+        walkable_skin_m: The feet (foot, toe and ankle geoms, `FEET_PARTS`) meet a
+            walkable box as the box with its top lowered by this [m] (>= 0;
+            `robot.collision_geometry.feet_proxy`). Its default equals the control law's
+            default activation distance d_a (0.05 m; a separate setting: change both
+            together), so a sole resting on the top, or coming down onto it, is not pushed
+            off it, while the risers below still push. The shank, thigh and body geoms
+            meet the whole box. Distances of proxy pairs (and the recording's lines) are to
+            the lowered top, reported under the box's name.
         gjk_tolerance: Convergence tolerance of coal's GJK/EPA for the shape pairs without
             closed-form distances (box, cylinder, convex) [m].
     """

@@ -188,7 +188,7 @@ class Obstacle(ObstacleGeometry):
             )
 
     @property
-    def top_z(self) -> float:
+    def top_z_m(self) -> float:
         """Height of a box's top face [m] (walkable surfaces are boxes)."""
         if self.size is None:
             raise SceneError(f"Obstacle {self.name!r}: a {self.shape} has no flat top")

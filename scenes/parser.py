@@ -299,7 +299,7 @@ class SceneParser:
     def obstacles(self, value: Any, start: Pose2D) -> tuple[Obstacle, ...]:
         items = self.array_of_tables(value, "obstacles")
         obstacles: list[Obstacle] = []
-        first_index: dict[str, int] = {}
+        first_key: dict[str, str] = {}
         stance = footprint.stance_rectangle(start.x, start.y, start.yaw)
         parts = []
         for i, item in enumerate(items):
@@ -309,20 +309,19 @@ class SceneParser:
             else:
                 parts.append((key, self.obstacle(item, key, default_name=f"obstacle_{i}")))
         for key, obstacle in parts:
-            i = key
             if obstacle.name in RESERVED_OBSTACLE_NAMES:
                 self.fail(
                     f"{key}.name",
                     f"obstacle name {obstacle.name!r} is reserved "
                     f"(reserved names: {', '.join(RESERVED_OBSTACLE_NAMES)})",
                 )
-            if obstacle.name in first_index:
+            if obstacle.name in first_key:
                 self.fail(
                     f"{key}.name",
                     f"duplicate obstacle name {obstacle.name!r}, "
-                    f"also used by {first_index[obstacle.name]}",
+                    f"also used by {first_key[obstacle.name]}",
                 )
-            first_index[obstacle.name] = i
+            first_key[obstacle.name] = key
             if obstacle.intersects_vertical_prism(stance, 0.0, footprint.STANCE_HEIGHT_M):
                 self.fail(
                     key,

@@ -1,4 +1,4 @@
-"""Stairs: a flight of steps as walkable boxes, and the walkable surface under a point.
+"""Stairs: a flight of steps as walkable boxes (the surface under a point: `scenes.surfaces`).
 
 A flight (scene shape ``stairs``) has ``steps`` rises of ``rise_m`` each. Its first
 ``steps - 1`` treads are ``run_m`` deep; the top of the last rise is the landing,

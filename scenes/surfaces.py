@@ -35,7 +35,7 @@ def on_top(obstacle: Obstacle, x_m: float, y_m: float) -> bool:
 def surface_height_m(obstacles: Iterable[Obstacle], x_m: float, y_m: float) -> float:
     """Height [m] of the highest walkable top under the world point (x, y), else the
     floor's, 0."""
-    tops = [o.top_z for o in walkable_tops(obstacles) if on_top(o, x_m, y_m)]
+    tops = [o.top_z_m for o in walkable_tops(obstacles) if on_top(o, x_m, y_m)]
     return max(tops, default=0.0)
 
 

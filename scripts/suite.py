@@ -261,7 +261,7 @@ def run_suite(
     jobs, errors, order = plan_jobs(
         scene_args, modes, seeds, out_dir, deterministic, record, grid, time_limit_s
     )
-    commit = project_commit()
+    commit = project_commit(exclude=out_dir)
     hashes = {path: scene_hashes(path) for path in {j.scene_path for j in jobs}}
     keys = [episode_key(j, hashes[j.scene_path], commit) for j in jobs]
     results = _resumed(out_dir, jobs, keys) if resume else [None] * len(jobs)

@@ -148,13 +148,20 @@ def file_sha256(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def project_commit(root: Path = ROOT) -> str:
+#: Untracked files that count towards the dirty digest: what decides an episode (code,
+#: scenes, the robot model, meshes), not results or environments.
+SOURCE_SUFFIXES = (".py", ".toml", ".xml", ".stl", ".obj", ".ply", ".off", ".glb", ".gltf")
+
+
+def project_commit(root: Path = ROOT, exclude: Path | None = None) -> str:
     """``<sha>``, ``<sha>+dirty.<digest>`` or ``unknown`` (no git checkout).
 
     The digest (16 hex digits of a SHA-256) covers ``git diff HEAD`` and the path and bytes
-    of every untracked file git does not ignore, so two different uncommitted states of the
-    project never share a key (`--resume` would otherwise take one's episodes for the
-    other's)."""
+    of every untracked file git does not ignore whose suffix is one of `SOURCE_SUFFIXES`,
+    outside `exclude` (the suite's own output folder), so two different uncommitted states
+    of the project never share a key (`--resume` would otherwise take one's episodes for
+    the other's), and a suite's own files never change it."""
+
     def git(*args: str) -> subprocess.CompletedProcess:
         return subprocess.run(["git", *args], cwd=root, capture_output=True, timeout=60)
 
@@ -168,15 +175,23 @@ def project_commit(root: Path = ROOT) -> str:
             return "unknown"
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
-    names = sorted(n for n in untracked.stdout.decode().split("\0") if n)
+    skip = None if exclude is None else Path(exclude).resolve()
+    names = []
+    for raw in untracked.stdout.split(b"\0"):
+        path = (root / os.fsdecode(raw)).resolve() if raw else None
+        if path is None or path.suffix.lower() not in SOURCE_SUFFIXES:
+            continue
+        if skip is not None and path.is_relative_to(skip):
+            continue
+        names.append(raw)
     commit = sha.stdout.decode().strip()
     if not diff.stdout and not names:
         return commit
     digest = hashlib.sha256(diff.stdout)
-    for name in names:
-        digest.update(b"\0" + name.encode() + b"\0")
+    for raw in sorted(names):
+        digest.update(b"\0" + raw + b"\0")
         try:
-            digest.update((root / name).read_bytes())
+            digest.update((root / os.fsdecode(raw)).read_bytes())
         except OSError:  # vanished or unreadable: its name still counts
             pass
     return f"{commit}+dirty.{digest.hexdigest()[:16]}"
@@ -184,8 +199,10 @@ def project_commit(root: Path = ROOT) -> str:
 
 def scene_hashes(path: str | Path) -> dict:
     """The key's hashes of a scene: ``scene_sha256`` (the file) and ``mesh_sha256`` (every
-    mesh file the scene names, by absolute path; a change to a mesh is a change to the
-    course). A scene that no longer loads keeps only its file's hash (it is an error row)."""
+    mesh file the scene names, by its path relative to the scene's folder, where meshes
+    must lie, so that the key does not depend on where the checkout is; a change to a mesh
+    is a change to the course). A scene that no longer loads keeps only its file's hash (it
+    is an error row)."""
     from scenes import SceneError, load_scene
 
     hashes = {"scene_sha256": file_sha256(path), "mesh_sha256": {}}
@@ -193,8 +210,11 @@ def scene_hashes(path: str | Path) -> dict:
         scene = load_scene(path)
     except SceneError:
         return hashes
-    meshes = {str(o.mesh_file) for o in scene.obstacles if o.mesh_file is not None}
-    hashes["mesh_sha256"] = {m: file_sha256(m) for m in sorted(meshes)}
+    folder = Path(path).resolve().parent
+    meshes = {Path(o.mesh_file) for o in scene.obstacles if o.mesh_file is not None}
+    hashes["mesh_sha256"] = {
+        m.relative_to(folder).as_posix(): file_sha256(m) for m in sorted(meshes)
+    }
     return hashes
 
 

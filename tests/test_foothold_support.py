@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 from planner.exceptions import PlanningError
 from planner.explicit_footsteps import ExplicitFootsteps
-from planner.foothold_support import EDGE_MARGIN_M, sole_samples, support_height_m
+from planner.foothold_support import EDGE_MARGIN_M, grown_sole, support_height_m
 from planner.step_over import SOLE_BACK_M, SOLE_FRONT_M, SOLE_WIDTH_M
 from scenes import Footstep, Obstacle, Pose2D
 from scripts.cli import main
@@ -19,14 +18,22 @@ PLATFORM = Obstacle("platform", "box", (1.15, 0.0, 0.05), size=(1.2, 1.0, 0.1), 
 BAR = Obstacle("bar", "box", (3.0, 0.0, 0.05), size=(0.1, 1.0, 0.1))  # not walkable
 
 
-def test_the_samples_span_the_grown_sole():
-    pts = sole_samples(1.0, 2.0, math.pi / 2, margin_m=0.0)
+def test_the_grown_sole_is_the_sole_rectangle_and_the_margin():
+    centre, axes, half = grown_sole(1.0, 2.0, math.pi / 2, margin_m=0.0)
     # yawed by 90 degrees: along the sole is +y
-    assert pts[:, 1].min() == pytest.approx(2.0 - SOLE_BACK_M)
-    assert pts[:, 1].max() == pytest.approx(2.0 + SOLE_FRONT_M)
-    assert np.ptp(pts[:, 0]) == pytest.approx(SOLE_WIDTH_M)
-    grown = sole_samples(1.0, 2.0, 0.0)
-    assert np.ptp(grown[:, 0]) == pytest.approx(SOLE_BACK_M + SOLE_FRONT_M + 2 * EDGE_MARGIN_M)
+    assert axes[0] == pytest.approx([0.0, 1.0])
+    assert centre == pytest.approx([1.0, 2.0 + 0.5 * (SOLE_FRONT_M - SOLE_BACK_M)])
+    assert half == pytest.approx([0.5 * (SOLE_BACK_M + SOLE_FRONT_M), 0.5 * SOLE_WIDTH_M])
+    assert grown_sole(1.0, 2.0, 0.0)[2] == pytest.approx(half + EDGE_MARGIN_M)
+
+
+def test_a_small_top_under_the_middle_of_the_sole_is_seen():
+    post = Obstacle("post", "box", (0.12, 0.0, 0.05), size=(0.08, 0.08, 0.1), walkable=True)
+    assert support_height_m([post], 0.0, 0.0, 0.0) is None  # not the floor, not on it
+    corner = Obstacle("c", "box", (0.3, 0.2, 0.05), yaw=0.785, size=(0.2, 0.2, 0.1), walkable=True)
+    # only the yawed box's corner pokes in under the sole's toe
+    assert support_height_m([corner], 0.15, 0.0, 0.0) is None
+    assert support_height_m([corner], 0.0, -0.1, 0.0) == 0.0
 
 
 def test_support_is_the_floor_one_top_or_none():
@@ -44,12 +51,15 @@ def test_support_is_the_floor_one_top_or_none():
     assert support_height_m([PLATFORM], outside + 1e-3, 0.0, 0.0) is None
 
 
-def test_a_gap_between_two_tops_of_one_height_is_not_support():
+def test_a_sole_across_two_tops_is_not_supported():
     a = Obstacle("a", "box", (0.0, 0.0, 0.05), size=(0.5, 1.0, 0.1), walkable=True)
     b = Obstacle("b", "box", (0.58, 0.0, 0.05), size=(0.5, 1.0, 0.1), walkable=True)
     joined = Obstacle("c", "box", (0.5, 0.0, 0.05), size=(0.5, 1.0, 0.1), walkable=True)
     assert support_height_m([a, b], 0.22, 0.0, 0.0) is None  # 8 cm gap under the arch
-    assert support_height_m([a, joined], 0.22, 0.0, 0.0) == pytest.approx(0.1)
+    assert support_height_m([a, joined], 0.22, 0.0, 0.0) is None  # conservative
+    assert support_height_m([a, joined], 0.5, 0.0, 0.0) == pytest.approx(0.1)  # inside c
+    low = Obstacle("low", "box", (0.5, 0.0, 0.025), size=(0.6, 1.0, 0.05), walkable=True)
+    assert support_height_m([low, joined], 0.5, 0.0, 0.0) == pytest.approx(0.1)  # c on top
 
 
 def steps(*xs):
@@ -67,7 +77,9 @@ def test_explicit_footsteps_take_the_height_of_the_top_they_stand_on():
 
 
 def test_a_footstep_half_on_a_top_is_a_planning_error():
-    with pytest.raises(PlanningError, match=r"footsteps\[2\] .* not fully on one surface"):
+    with pytest.raises(
+        PlanningError, match=r"footsteps\[2\] .* not fully on one surface.*'platform'"
+    ):
         ExplicitFootsteps(steps(0.25, 0.25, 0.55, 0.55), surfaces=[PLATFORM])
 
 

@@ -59,7 +59,7 @@ def test_four_steps_are_three_treads_and_a_landing(tmp_path):
     names = [o.name for o in scene.obstacles]
     assert names == ["flight_step1", "flight_step2", "flight_step3", "flight_landing"]
     assert all(o.walkable and o.shape == "box" for o in scene.obstacles)
-    tops = [o.top_z for o in scene.obstacles]
+    tops = [o.top_z_m for o in scene.obstacles]
     assert tops == pytest.approx([0.14, 0.28, 0.42, 0.56])
     depths = [o.size[0] for o in scene.obstacles]
     assert depths == pytest.approx([0.30, 0.30, 0.30, 1.0])  # the landing's default depth

@@ -225,7 +225,7 @@ def test_resume_runs_again_when_a_mesh_the_scene_names_changed(tmp_path, capsys)
     argv += ["--out", str(tmp_path / "out")]
     assert main(argv) == 0
     stored = json.loads((tmp_path / "out" / "episodes" / "outside__heuristic__2.json").read_text())
-    assert list(stored["key"]["mesh_sha256"]) == [str(mesh.resolve())]
+    assert list(stored["key"]["mesh_sha256"]) == ["stones/rock.stl"]  # where the scene is
     capsys.readouterr()
     assert main([*argv, "--resume"]) == 0
     assert "resume: skipped 1 episode(s), ran 0" in capsys.readouterr().out
@@ -263,7 +263,13 @@ def test_the_commit_of_the_key_tells_uncommitted_states_apart(tmp_path):
     assert two.startswith(clean + "+dirty.") and three.startswith(clean + "+dirty.")
     assert two != three  # two different edits: two keys
     (root / "b.py").write_text("y = 1\n")  # an untracked source counts too
-    assert suite_episode.project_commit(root) not in (two, three)
+    four = suite_episode.project_commit(root)
+    assert four not in (two, three)
+    (root / "notes.md").write_text("not a source")  # neither results nor notes
+    (root / "suite").mkdir()
+    (root / "suite" / "episode.py").write_text("the suite's own output")
+    assert suite_episode.project_commit(root, exclude=root / "suite") == four
+    assert suite_episode.project_commit(root) != four  # unless it is not excluded
     assert suite_episode.project_commit(tmp_path) == "unknown"  # no checkout
 
 
