@@ -273,6 +273,13 @@ def test_the_commit_of_the_key_tells_uncommitted_states_apart(tmp_path):
     assert suite_episode.project_commit(tmp_path) == "unknown"  # no checkout
 
 
+def _default_sigint():
+    # a pytest started in the background by a non-interactive shell passes SIGINT on
+    # ignored, and Python then leaves it ignored: give the child the default, as a user's
+    # terminal would (as tests/test_run_progress.py does)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("engine", ["local", "ray"])
 def test_ctrl_c_leaves_a_valid_partial_suite_and_resume_runs_the_rest(
     engine, tmp_path, steps_in_place_toml, request
@@ -287,8 +294,9 @@ def test_ctrl_c_leaves_a_valid_partial_suite_and_resume_runs_the_rest(
     command += ["--quiet", "--out", str(out), "--engine", engine]
     env = {**os.environ, "MUJOCO_GL": "egl"}
     proc = subprocess.Popen(
-        command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
+        command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_default_sigint,
+    )  # fmt: skip
     try:  # a failed assertion or a timeout must not leave the suite (and Ray) running
         deadline = time.monotonic() + 180
         while not list(out.glob("episodes/*.json")) and time.monotonic() < deadline:
