@@ -171,7 +171,8 @@ def test_no_walking_step_overruns_its_budget_when_every_phase_is_slower(tmp_path
     walking = [st for st in s["steps"] + s["rejected_steps"] if not st["standing"]]
     assert len(walking) >= 6
     worst = max(st["plan_time_s"] / st["budget_s"] for st in walking)
-    assert worst <= 1.0, worst
+    steps = [(st["index"], st["plan_time_s"], st["budget_s"], st.get("replans")) for st in walking]
+    assert worst <= 1.0, (worst, steps)
     assert s["metrics"]["budget_overruns"] == 0
     # the budgets bind: most steps' planning fills more than half of its budget
     assert statistics.median(st["plan_time_s"] / st["budget_s"] for st in walking) > 0.5
